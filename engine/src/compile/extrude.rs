@@ -1,0 +1,351 @@
+//! Stage: extrude the 2D BSP into the common 3D level. Each subsector becomes a convex prism
+//! cell between its sector's floor and ceiling: a floor polygon, a ceiling polygon and wall
+//! faces (upper / middle / lower). Two-sided segs and minisegs become portals carrying the
+//! opening between the higher floor and the lower ceiling. The 2D partitions become vertical
+//! planes; under each subsector a short chain of nodes (its wall lines where the region reaches
+//! past them, then the floor and ceiling planes) makes everything outside the prism solid, so
+//! one 3D point/ray query works for 2D and 3D maps alike. Entry point: [`extrude`].
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use glam::{DVec2, DVec3};
+
+use super::nodes2d::{Bsp2, Child2};
+use super::subsectors::{EdgeKind, SubsectorPolygon};
+use super::LevelBuilder;
+use crate::diag::{Location, Warning};
+use crate::geom::{Aabb, Line2, Plane, PLANE_EPSILON};
+use crate::level::{ChildRef, Contents, FaceKind, Family, Leaf, Node, Portal};
+use crate::source::map2d::ThingKind;
+use crate::source::Map2D;
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExtrudeStats {
+    pub cells: usize,
+    pub closed_subsectors: usize,
+    pub faces: usize,
+    pub portals: usize,
+    pub unmatched_edges: usize,
+    pub time_ms: f64,
+}
+
+/// Build the 3D level from the 2D BSP and subsector polygons.
+pub fn extrude(
+    map: &Map2D,
+    bsp: &Bsp2,
+    polys: &[SubsectorPolygon],
+    file: &std::path::Path,
+    warnings: &mut Vec<Warning>,
+) -> (LevelBuilder, ExtrudeStats) {
+    let t0 = Instant::now();
+    let mut stats = ExtrudeStats::default();
+    let mut lb = LevelBuilder::new(map.name.clone(), Family::Doom);
+    for (name, c) in &map.materials {
+        lb.set_material_colour(name, [c.r, c.g, c.b]);
+    }
+
+    // Which subsector and edge lies across each directed polygon edge.
+    let mut edge_owner: HashMap<(u32, u32), (u32, usize)> = HashMap::new();
+    for (s, p) in polys.iter().enumerate() {
+        let n = p.vertices.len();
+        for i in 0..n {
+            edge_owner.insert((p.vertices[i], p.vertices[(i + 1) % n]), (s as u32, i));
+        }
+    }
+    let heights = |s: u32| {
+        let sec = &map.sectors[bsp.subsectors[s as usize].sector as usize];
+        (sec.floor, sec.ceiling)
+    };
+    let open = |s: u32| {
+        let (f, c) = heights(s);
+        polys[s as usize].vertices.len() >= 3 && c - f > PLANE_EPSILON
+    };
+
+    // Leaves first: leaf 0 is solid, then one per open subsector.
+    let mut leaf_of = vec![0u32; polys.len()];
+    for s in 0..polys.len() as u32 {
+        if open(s) {
+            leaf_of[s as usize] = lb.leaves.len() as u32;
+            let sector = bsp.subsectors[s as usize].sector;
+            let (f, c) = heights(s);
+            let mut bounds = Aabb::EMPTY;
+            for &v in &polys[s as usize].vertices {
+                let p = bsp.vertices[v as usize];
+                bounds.extend(DVec3::new(p.x, p.y, f));
+                bounds.extend(DVec3::new(p.x, p.y, c));
+            }
+            lb.leaves.push(Leaf {
+                contents: Contents::Empty,
+                first_face: 0,
+                face_count: 0,
+                first_portal: 0,
+                portal_count: 0,
+                bounds,
+                sector,
+            });
+            stats.cells += 1;
+        } else if polys[s as usize].vertices.len() >= 3 {
+            stats.closed_subsectors += 1;
+        }
+    }
+
+    // Faces, per leaf in order so each leaf's faces are contiguous.
+    for s in 0..polys.len() as u32 {
+        if !open(s) {
+            continue;
+        }
+        let leaf = leaf_of[s as usize];
+        let p = &polys[s as usize];
+        let ss = bsp.subsectors[s as usize];
+        let sector = &map.sectors[ss.sector as usize];
+        let (f, c) = (sector.floor, sector.ceiling);
+        let first_face = lb.faces.len() as u32;
+        let n = p.vertices.len();
+
+        // Floor: counterclockwise seen from above (the polygon is clockwise), facing up.
+        let floor: Vec<u32> = p.vertices.iter().rev().map(|&v| lb.vertex_at(v, bsp.vertices[v as usize], f)).collect();
+        let floor_plane = lb.plane(Plane::new(DVec3::Z, f));
+        let fm = lb.material(&sector.floor_material);
+        lb.push_face(floor_plane, &floor, fm, sector.light, FaceKind::Floor, leaf);
+        // Ceiling: facing down.
+        let ceil: Vec<u32> = p.vertices.iter().map(|&v| lb.vertex_at(v, bsp.vertices[v as usize], c)).collect();
+        let ceil_plane = lb.plane(Plane::new(-DVec3::Z, -c));
+        let cm = lb.material(&sector.ceiling_material);
+        lb.push_face(ceil_plane, &ceil, cm, sector.light, FaceKind::Ceiling, leaf);
+
+        for i in 0..n {
+            let (va, vb) = (p.vertices[i], p.vertices[(i + 1) % n]);
+            let (a, b) = (bsp.vertices[va as usize], bsp.vertices[vb as usize]);
+            let wall_plane = lb.plane(Line2::through(a, b).plane());
+            let side = match p.edges[i] {
+                EdgeKind::Seg(si) => {
+                    let seg = &bsp.segs[si as usize];
+                    let l = &map.lines[seg.line as usize];
+                    if seg.side == 0 {
+                        Some(&l.front)
+                    } else {
+                        l.back.as_ref()
+                    }
+                }
+                EdgeKind::Miniseg => None,
+            };
+            let partner = edge_owner.get(&(vb, va)).map(|&(t, _)| t);
+            let wall = |lb: &mut LevelBuilder, lo: f64, hi: f64, name: &str, kind: FaceKind| {
+                if hi - lo > PLANE_EPSILON {
+                    let q = [
+                        lb.vertex_at(va, a, lo),
+                        lb.vertex_at(vb, b, lo),
+                        lb.vertex_at(vb, b, hi),
+                        lb.vertex_at(va, a, hi),
+                    ];
+                    let m = lb.material(name);
+                    lb.push_face(wall_plane, &q, m, sector.light, kind, leaf);
+                }
+            };
+            let pick = |names: [&str; 3]| -> String {
+                names.iter().find(|n| !n.is_empty() && **n != "-").map_or("-".to_string(), |s| (*s).to_string())
+            };
+            match partner {
+                Some(t) => {
+                    let (tf, tc) = heights(t);
+                    let lower_top = tf.clamp(f, c);
+                    let upper_bottom = tc.clamp(f, c).max(lower_top);
+                    let (up, mid, low) = side.map_or(("", "", ""), |s| (&s.upper[..], &s.middle[..], &s.lower[..]));
+                    wall(&mut lb, f, lower_top, &pick([low, mid, up]), FaceKind::Lower);
+                    let t_sector = &map.sectors[bsp.subsectors[t as usize].sector as usize];
+                    // Doom's sky hack: between two sky ceilings the upper wall shows sky.
+                    let upper_name = if is_sky(&sector.ceiling_material) && is_sky(&t_sector.ceiling_material) {
+                        sector.ceiling_material.clone()
+                    } else {
+                        pick([up, mid, low])
+                    };
+                    wall(&mut lb, upper_bottom, c, &upper_name, FaceKind::Upper);
+                    let (lo, hi) = (f.max(tf), c.min(tc));
+                    if hi - lo > PLANE_EPSILON && open(t) && s < t {
+                        let q = [
+                            lb.vertex_at(va, a, lo),
+                            lb.vertex_at(vb, b, lo),
+                            lb.vertex_at(vb, b, hi),
+                            lb.vertex_at(va, a, hi),
+                        ];
+                        lb.pending_portals.push((leaf, leaf_of[t as usize], wall_plane, q.to_vec()));
+                    }
+                }
+                None => {
+                    if p.edges[i] == EdgeKind::Miniseg || map_is_two_sided(map, bsp, p.edges[i]) {
+                        // Nothing across a miniseg or a two-sided seg: the map is open here.
+                        stats.unmatched_edges += 1;
+                        if stats.unmatched_edges <= 20 {
+                            warnings.push(Warning {
+                                location: Location::file(file).element(format!("subsector {s}")),
+                                message: format!(
+                                    "edge ({:.3}, {:.3})-({:.3}, {:.3}) has no neighbour across it; closed with a wall",
+                                    a.x, a.y, b.x, b.y
+                                ),
+                            });
+                        }
+                    }
+                    let name =
+                        side.map_or_else(|| sector.floor_material.clone(), |s| pick([&s.middle, &s.lower, &s.upper]));
+                    wall(&mut lb, f, c, &name, FaceKind::Middle);
+                }
+            }
+        }
+        let face_count = lb.faces.len() as u32 - first_face;
+        let l = &mut lb.leaves[leaf as usize];
+        l.first_face = first_face;
+        l.face_count = face_count;
+    }
+    stats.faces = lb.faces.len();
+
+    // Portals, listed by both leaves.
+    let pending = std::mem::take(&mut lb.pending_portals);
+    let mut per_leaf: Vec<Vec<u32>> = vec![Vec::new(); lb.leaves.len()];
+    for (l0, l1, plane, verts) in pending {
+        let first = lb.portal_vertices.len() as u32;
+        lb.portal_vertices.extend_from_slice(&verts);
+        let idx = lb.portals.len() as u32;
+        lb.portals.push(Portal { leaves: [l0, l1], plane, first_vertex: first, vertex_count: verts.len() as u32 });
+        per_leaf[l0 as usize].push(idx);
+        per_leaf[l1 as usize].push(idx);
+    }
+    for (leaf, list) in per_leaf.into_iter().enumerate() {
+        let l = &mut lb.leaves[leaf];
+        l.first_portal = lb.leaf_portals.len() as u32;
+        l.portal_count = list.len() as u32;
+        lb.leaf_portals.extend(list);
+    }
+    stats.portals = lb.portals.len();
+
+    // The 3D tree: the 2D partitions, then each subsector's chain.
+    if let Some(root) = bsp.root {
+        let r = emit(&mut lb, map, bsp, polys, &leaf_of, &open, &heights, root);
+        lb.root = r;
+    }
+
+    // Things and the player start.
+    for t in &map.things {
+        let p = DVec2::new(t.x, t.y);
+        let z = map.sector_at(p).map_or(0.0, |s| map.sectors[s].floor);
+        lb.things.push(crate::level::Thing {
+            kind: t.kind as u8,
+            position: DVec3::new(t.x, t.y, z),
+            angle: t.angle,
+            radius: t.radius,
+            height: t.height,
+            doom_type: t.doom_type.unwrap_or(0),
+        });
+    }
+    if let Some(t) = map.things.iter().find(|t| t.kind == ThingKind::PlayerStart) {
+        let z = map.sector_at(DVec2::new(t.x, t.y)).map_or(0.0, |s| map.sectors[s].floor);
+        lb.player_start =
+            crate::level::PlayerStart { eye: DVec3::new(t.x, t.y, z + Family::Doom.eye_height()), yaw: t.angle };
+    }
+    stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    (lb, stats)
+}
+
+fn map_is_two_sided(map: &Map2D, bsp: &Bsp2, e: EdgeKind) -> bool {
+    match e {
+        EdgeKind::Seg(si) => map.lines[bsp.segs[si as usize].line as usize].back.is_some(),
+        EdgeKind::Miniseg => false,
+    }
+}
+
+fn is_sky(name: &str) -> bool {
+    super::is_sky_name(name)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn emit(
+    lb: &mut LevelBuilder,
+    map: &Map2D,
+    bsp: &Bsp2,
+    polys: &[SubsectorPolygon],
+    leaf_of: &[u32],
+    open: &dyn Fn(u32) -> bool,
+    heights: &dyn Fn(u32) -> (f64, f64),
+    child: Child2,
+) -> ChildRef {
+    match child {
+        Child2::Node(n) => {
+            let node = bsp.nodes[n as usize];
+            let plane = lb.plane(node.line.plane());
+            let idx = lb.reserve_node(plane);
+            let f = emit(lb, map, bsp, polys, leaf_of, open, heights, node.children[0]);
+            let b = emit(lb, map, bsp, polys, leaf_of, open, heights, node.children[1]);
+            lb.finish_node(idx, [f, b]);
+            ChildRef::node(idx)
+        }
+        Child2::Subsector(s) => {
+            if !open(s) {
+                return ChildRef::SOLID;
+            }
+            let p = &polys[s as usize];
+            let (f, c) = heights(s);
+            // The planes cutting the region down to the prism: wall lines the region reaches past,
+            // then floor and ceiling.
+            let mut planes: Vec<Plane> = Vec::new();
+            let n = p.vertices.len();
+            let mut region = p.region.clone();
+            for i in 0..n {
+                if !matches!(p.edges[i], EdgeKind::Seg(_)) {
+                    continue;
+                }
+                let a = bsp.vertices[p.vertices[i] as usize];
+                let b = bsp.vertices[p.vertices[(i + 1) % n] as usize];
+                let line = Line2::through(a, b);
+                let behind = region.clip_back(&line);
+                if behind.signed_area() > PLANE_EPSILON {
+                    let pl = line.plane();
+                    if !planes
+                        .iter()
+                        .any(|q| (q.normal - pl.normal).length() < 1e-12 && (q.dist - pl.dist).abs() < PLANE_EPSILON)
+                    {
+                        planes.push(pl);
+                    }
+                    region = region.clip_front(&line);
+                }
+            }
+            planes.push(Plane::new(DVec3::Z, f));
+            planes.push(Plane::new(-DVec3::Z, -c));
+            let leaf = ChildRef::leaf(leaf_of[s as usize]);
+            let mut ids = Vec::with_capacity(planes.len());
+            for pl in &planes {
+                let pid = lb.plane(*pl);
+                ids.push(lb.reserve_node(pid));
+            }
+            // Innermost first, so each node's bounds include its finished child's.
+            for (k, &id) in ids.iter().enumerate().rev() {
+                let front = if k + 1 < ids.len() { ChildRef::node(ids[k + 1]) } else { leaf };
+                lb.finish_node(id, [front, ChildRef::SOLID]);
+            }
+            ChildRef::node(ids[0])
+        }
+    }
+}
+
+impl LevelBuilder {
+    fn reserve_node(&mut self, plane: u32) -> u32 {
+        let idx = self.nodes.len() as u32;
+        self.nodes.push(Node { plane, children: [ChildRef::SOLID; 2], bounds: Aabb::EMPTY });
+        idx
+    }
+
+    fn finish_node(&mut self, idx: u32, children: [ChildRef; 2]) {
+        let mut bounds = Aabb::EMPTY;
+        for c in children {
+            if c.is_leaf() {
+                if c.index() != 0 {
+                    bounds = bounds.union(&self.leaves[c.index() as usize].bounds);
+                }
+            } else {
+                bounds = bounds.union(&self.nodes[c.index() as usize].bounds);
+            }
+        }
+        let n = &mut self.nodes[idx as usize];
+        n.children = children;
+        n.bounds = bounds;
+    }
+}

@@ -1,0 +1,312 @@
+//! The compiled level: one format for 2D and 3D maps. A BSP of planes whose leaves are convex
+//! cells (empty or solid), the faces bounding each empty leaf, the portals between leaves,
+//! materials, things and the player start. Flat arrays and indices throughout.
+//!
+//! Invariants (checked by [`Level::validate`], which loading always runs):
+//! - nodes are stored in pre-order: the root is node 0 and every child node index is greater than
+//!   its parent's, so the tree is acyclic;
+//! - leaf 0 is the shared solid leaf; it has no faces and no portals;
+//! - every face belongs to exactly one empty leaf and faces into it; a leaf's faces are contiguous;
+//! - every portal joins two distinct empty leaves and is listed by both; its plane's normal points
+//!   into `leaves[0]`.
+
+pub mod io;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use crate::geom::{Aabb, Plane};
+
+/// A child of a node: a node index or (with [`ChildRef::LEAF_BIT`]) a leaf index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ChildRef(pub u32);
+
+impl ChildRef {
+    pub const LEAF_BIT: u32 = 0x8000_0000;
+    /// The shared solid leaf.
+    pub const SOLID: ChildRef = ChildRef(Self::LEAF_BIT);
+
+    #[must_use]
+    pub fn node(i: u32) -> Self {
+        ChildRef(i)
+    }
+    #[must_use]
+    pub fn leaf(i: u32) -> Self {
+        ChildRef(i | Self::LEAF_BIT)
+    }
+    #[must_use]
+    pub fn is_leaf(self) -> bool {
+        self.0 & Self::LEAF_BIT != 0
+    }
+    #[must_use]
+    pub fn index(self) -> u32 {
+        self.0 & !Self::LEAF_BIT
+    }
+}
+
+/// What fills a leaf.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum Contents {
+    Solid = 0,
+    Empty = 1,
+    Water = 2,
+    Slime = 3,
+    Lava = 4,
+    Sky = 5,
+}
+
+impl Contents {
+    #[must_use]
+    pub fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => Contents::Solid,
+            1 => Contents::Empty,
+            2 => Contents::Water,
+            3 => Contents::Slime,
+            4 => Contents::Lava,
+            5 => Contents::Sky,
+            _ => return None,
+        })
+    }
+
+    /// Leaves the camera and the player may be in.
+    #[must_use]
+    pub fn is_open(self) -> bool {
+        !matches!(self, Contents::Solid | Contents::Sky)
+    }
+}
+
+/// The map family, which sets player size and eye height.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum Family {
+    /// 2D maps (Doom-like): radius 16, height 56, eye at 41.
+    Doom = 0,
+    /// 3D brush maps (Quake-like): 32×32×56 box, eye at 22 above the box centre.
+    Quake = 1,
+}
+
+impl Family {
+    #[must_use]
+    pub fn eye_height(self) -> f64 {
+        match self {
+            Family::Doom => 41.0,
+            Family::Quake => 46.0,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Node {
+    pub plane: u32,
+    /// `[front, back]`.
+    pub children: [ChildRef; 2],
+    pub bounds: Aabb,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leaf {
+    pub contents: Contents,
+    pub first_face: u32,
+    pub face_count: u32,
+    /// Range in [`Level::leaf_portals`].
+    pub first_portal: u32,
+    pub portal_count: u32,
+    pub bounds: Aabb,
+    /// Source sector (2D maps) or `u32::MAX`.
+    pub sector: u32,
+}
+
+/// Which part of the map a face comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum FaceKind {
+    Floor = 0,
+    Ceiling = 1,
+    Upper = 2,
+    Middle = 3,
+    Lower = 4,
+    Brush = 5,
+}
+
+impl FaceKind {
+    #[must_use]
+    pub fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => FaceKind::Floor,
+            1 => FaceKind::Ceiling,
+            2 => FaceKind::Upper,
+            3 => FaceKind::Middle,
+            4 => FaceKind::Lower,
+            5 => FaceKind::Brush,
+            _ => return None,
+        })
+    }
+}
+
+/// A convex polygon bounding an empty leaf, facing into it (counterclockwise seen from the front).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Face {
+    pub plane: u32,
+    pub first_vertex: u32,
+    pub vertex_count: u32,
+    pub material: u32,
+    /// 0–255.
+    pub light: u8,
+    pub kind: FaceKind,
+    pub leaf: u32,
+}
+
+/// An opening between two empty leaves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Portal {
+    pub leaves: [u32; 2],
+    /// Normal points into `leaves[0]`.
+    pub plane: u32,
+    pub first_vertex: u32,
+    pub vertex_count: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct MaterialFlags(pub u8);
+
+impl MaterialFlags {
+    pub const SKY: u8 = 1;
+    pub const LIQUID: u8 = 2;
+
+    #[must_use]
+    pub fn has(self, f: u8) -> bool {
+        self.0 & f != 0
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Material {
+    pub name: String,
+    pub colour: [u8; 3],
+    pub flags: MaterialFlags,
+}
+
+/// A dynamic object (monster, item, decoration) or start spot, standing at `position` (feet).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Thing {
+    pub kind: u8,
+    pub position: DVec3,
+    pub angle: f64,
+    pub radius: f64,
+    pub height: f64,
+    pub doom_type: u16,
+}
+
+/// Where the player starts: the eye position and the yaw in degrees.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlayerStart {
+    pub eye: DVec3,
+    pub yaw: f64,
+}
+
+/// Statistics of the build that stay true for the compiled file (no times: the file is
+/// deterministic).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BuildStats {
+    pub source: String,
+    pub segs: u64,
+    pub splits: u64,
+    pub subsectors: u64,
+    pub minisegs: u64,
+    pub nodes_2d: u64,
+    pub depth_max: u64,
+    pub depth_avg: f64,
+    pub tjunctions_fixed: u64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Level {
+    pub name: String,
+    pub family: Family,
+    pub vertices: Vec<DVec3>,
+    pub planes: Vec<Plane>,
+    pub nodes: Vec<Node>,
+    pub leaves: Vec<Leaf>,
+    pub faces: Vec<Face>,
+    pub face_vertices: Vec<u32>,
+    pub portals: Vec<Portal>,
+    pub portal_vertices: Vec<u32>,
+    pub leaf_portals: Vec<u32>,
+    pub materials: Vec<Material>,
+    pub things: Vec<Thing>,
+    pub player_start: PlayerStart,
+    pub root: ChildRef,
+    pub bounds: Aabb,
+    pub build: BuildStats,
+}
+
+impl Level {
+    /// The leaf containing a point (points on a plane go to its front).
+    #[must_use]
+    pub fn point_leaf(&self, p: DVec3) -> u32 {
+        let mut c = self.root;
+        while !c.is_leaf() {
+            let n = &self.nodes[c.index() as usize];
+            let d = self.planes[n.plane as usize].distance(p);
+            c = n.children[usize::from(d < 0.0)];
+        }
+        c.index()
+    }
+
+    /// The vertices of a face.
+    pub fn face_points(&self, f: &Face) -> impl ExactSizeIterator<Item = DVec3> + '_ {
+        let r = f.first_vertex as usize..(f.first_vertex + f.vertex_count) as usize;
+        self.face_vertices[r].iter().map(|&v| self.vertices[v as usize])
+    }
+
+    pub fn portal_points(&self, p: &Portal) -> impl ExactSizeIterator<Item = DVec3> + '_ {
+        let r = p.first_vertex as usize..(p.first_vertex + p.vertex_count) as usize;
+        self.portal_vertices[r].iter().map(|&v| self.vertices[v as usize])
+    }
+
+    #[must_use]
+    pub fn leaf_faces(&self, leaf: u32) -> &[Face] {
+        let l = &self.leaves[leaf as usize];
+        &self.faces[l.first_face as usize..(l.first_face + l.face_count) as usize]
+    }
+
+    #[must_use]
+    pub fn leaf_portal_ids(&self, leaf: u32) -> &[u32] {
+        let l = &self.leaves[leaf as usize];
+        &self.leaf_portals[l.first_portal as usize..(l.first_portal + l.portal_count) as usize]
+    }
+
+    /// Depth of every leaf occurrence in the tree: (max, average).
+    #[must_use]
+    pub fn depth(&self) -> (usize, f64) {
+        let mut stack = vec![(self.root, 0usize)];
+        let (mut max, mut sum, mut count) = (0usize, 0usize, 0usize);
+        while let Some((c, d)) = stack.pop() {
+            if c.is_leaf() {
+                if c.index() != 0 {
+                    max = max.max(d);
+                    sum += d;
+                    count += 1;
+                }
+            } else {
+                for ch in self.nodes[c.index() as usize].children {
+                    stack.push((ch, d + 1));
+                }
+            }
+        }
+        (max, if count == 0 { 0.0 } else { sum as f64 / count as f64 })
+    }
+
+    /// Number of empty (open) leaves.
+    #[must_use]
+    pub fn open_leaves(&self) -> usize {
+        self.leaves.iter().filter(|l| l.contents.is_open()).count()
+    }
+
+    /// Check every invariant of the module docs; loading calls this.
+    pub fn validate(&self) -> Result<(), io::LoadError> {
+        io::validate(self)
+    }
+}

@@ -1,0 +1,81 @@
+//! The software framebuffer: colour (`0x00RRGGBB`), inverse depth, face ids and a write counter.
+
+use std::path::Path;
+
+use super::shade::unpack;
+
+/// Colour of pixels no face covers.
+pub const BACKGROUND: u32 = 0x0010_1018;
+
+#[derive(Clone, Debug, Default)]
+pub struct Framebuffer {
+    pub width: usize,
+    pub height: usize,
+    pub color: Vec<u32>,
+    /// Inverse depth `1/z` of the visible surface (0 = nothing).
+    pub depth: Vec<f32>,
+    /// Visible face index + 1 (0 = nothing).
+    pub ids: Vec<u32>,
+    /// How many times each pixel was written this frame (kept only when counting is on).
+    pub writes: Vec<u16>,
+}
+
+impl Framebuffer {
+    #[must_use]
+    pub fn new(width: usize, height: usize) -> Self {
+        let mut fb = Self::default();
+        fb.resize(width, height);
+        fb
+    }
+
+    pub fn resize(&mut self, width: usize, height: usize) {
+        let n = width * height;
+        self.width = width;
+        self.height = height;
+        self.color.resize(n, BACKGROUND);
+        self.depth.resize(n, 0.0);
+        self.ids.resize(n, 0);
+    }
+
+    /// Clear for a new frame. `count_writes` sizes and clears the write counter.
+    pub fn clear(&mut self, count_writes: bool) {
+        self.color.fill(BACKGROUND);
+        self.depth.fill(0.0);
+        self.ids.fill(0);
+        if count_writes {
+            self.writes.resize(self.width * self.height, 0);
+            self.writes.fill(0);
+        }
+    }
+
+    /// RGB bytes, row by row.
+    #[must_use]
+    pub fn rgb_bytes(&self) -> Vec<u8> {
+        self.color.iter().flat_map(|&c| unpack(c)).collect()
+    }
+
+    /// Encode as PNG.
+    pub fn encode_png(&self) -> Result<Vec<u8>, image::ImageError> {
+        encode_png_rgb(&self.rgb_bytes(), self.width, self.height)
+    }
+
+    /// Write a PNG atomically.
+    pub fn save_png(&self, path: &Path) -> Result<(), crate::Error> {
+        let bytes = self.encode_png().map_err(|e| crate::Error::Image(e.to_string()))?;
+        crate::level::io::write_atomic(path, &bytes)?;
+        Ok(())
+    }
+}
+
+/// Encode RGB8 pixels as a PNG.
+pub fn encode_png_rgb(rgb: &[u8], width: usize, height: usize) -> Result<Vec<u8>, image::ImageError> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out).write_image(
+        rgb,
+        width as u32,
+        height as u32,
+        image::ExtendedColorType::Rgb8,
+    )?;
+    Ok(out)
+}

@@ -1,0 +1,190 @@
+//! Map sources: the formats a level is compiled from, parsed and validated, every error with a
+//! location (file:line:col and the element index).
+
+pub mod builder;
+pub mod map2d;
+pub mod ron_locate;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use crate::diag::{Location, Warning};
+pub use map2d::Map2D;
+
+/// A parsed, validated map of any family.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    Map2D(Map2D),
+}
+
+impl Source {
+    #[must_use]
+    pub fn name(&self) -> &str {
+        match self {
+            Source::Map2D(m) => &m.name,
+        }
+    }
+}
+
+/// Why a source could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    #[error("{}: cannot read: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{location}: {kind}")]
+    Invalid { location: Location, kind: Invalid },
+}
+
+impl SourceError {
+    pub(crate) fn syntax(path: &Path, e: &ron::error::SpannedError) -> SourceError {
+        SourceError::Invalid {
+            location: Location::file(path).at(e.span.start.line, e.span.start.col),
+            kind: Invalid::Syntax(e.code.to_string()),
+        }
+    }
+
+    /// The rule that was broken, when the input was read but refused.
+    #[must_use]
+    pub fn invalid(&self) -> Option<&Invalid> {
+        match self {
+            SourceError::Invalid { kind, .. } => Some(kind),
+            SourceError::Io { .. } => None,
+        }
+    }
+}
+
+/// The rules a source can break. Each names what it found.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Invalid {
+    Syntax(String),
+    UnknownFormat(String),
+    UnsupportedVersion { found: u32, supported: u32 },
+    Empty,
+    BadCoordinate { value: f64, limit: f64 },
+    FloorAboveCeiling { floor: f64, ceiling: f64 },
+    DanglingVertex { vertex: u32, count: usize },
+    DanglingSector { side: &'static str, sector: u32, count: usize },
+    ZeroLength { v1: u32, v2: u32 },
+    SameSectorSameFacing { sector: u32 },
+    SideFacesAway { side: &'static str, sector: u32 },
+    SectorUnused,
+    SectorNotClosed { vertex: u32, excess: i32, lines: Vec<usize> },
+    NoPlayerStart,
+    PlayerStartOutside { x: f64, y: f64 },
+}
+
+impl fmt::Display for Invalid {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Invalid::Syntax(m) => write!(f, "syntax error: {m}"),
+            Invalid::UnknownFormat(m) => write!(f, "unknown map format: {m}"),
+            Invalid::UnsupportedVersion { found, supported } => {
+                write!(f, "unsupported format version {found} (this build reads version {supported})")
+            }
+            Invalid::Empty => write!(f, "the map has no lines or no sectors"),
+            Invalid::BadCoordinate { value, limit } => {
+                write!(f, "coordinate {value} is not a finite number within ±{limit:e}")
+            }
+            Invalid::FloorAboveCeiling { floor, ceiling } => {
+                write!(f, "floor height {floor} is above ceiling height {ceiling}")
+            }
+            Invalid::DanglingVertex { vertex, count } => {
+                write!(f, "vertex index {vertex} does not exist (the map has {count} vertices)")
+            }
+            Invalid::DanglingSector { side, sector, count } => {
+                write!(f, "{side} side names sector {sector}, which does not exist (the map has {count} sectors)")
+            }
+            Invalid::ZeroLength { v1, v2 } => {
+                write!(f, "zero-length line: its vertices {v1} and {v2} are at the same point")
+            }
+            Invalid::SameSectorSameFacing { sector } => write!(
+                f,
+                "two-sided line has sector {sector} on both sides, but both sides face the same way \
+                 (one side is outside sector {sector}); make it one-sided or fix the sector"
+            ),
+            Invalid::SideFacesAway { side, sector } => write!(
+                f,
+                "the {side} side faces away from its sector {sector} (the front is on the right of v1 -> v2; \
+                 swap v1 and v2 or the sides)"
+            ),
+            Invalid::SectorUnused => write!(f, "no line side refers to this sector"),
+            Invalid::SectorNotClosed { vertex, excess, lines } => write!(
+                f,
+                "sector does not close: at vertex {vertex} {} more line(s) {} than {} (lines touching it: {:?})",
+                excess.abs(),
+                if *excess > 0 { "leave" } else { "arrive" },
+                if *excess > 0 { "arrive" } else { "leave" },
+                lines
+            ),
+            Invalid::NoPlayerStart => write!(f, "the map has no player start (a thing with kind: PlayerStart)"),
+            Invalid::PlayerStartOutside { x, y } => write!(f, "the player start ({x}, {y}) is outside every sector"),
+        }
+    }
+}
+
+/// The result of reading a source: the map and any warnings.
+pub type Loaded = (Source, Vec<Warning>);
+
+/// Read a native RON map (2D), dispatching on the leading struct name.
+pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
+    match leading_ident(text) {
+        Some("Map2D") => {
+            let (m, w) = Map2D::from_ron(text, path)?;
+            Ok((Source::Map2D(m), w))
+        }
+        other => {
+            let (line, col) = first_token_position(text);
+            Err(SourceError::Invalid {
+                location: Location::file(path).at(line, col),
+                kind: Invalid::UnknownFormat(format!(
+                    "expected the file to start with `Map2D(`, found {}",
+                    other.map_or("something else".to_string(), |s| format!("`{s}`"))
+                )),
+            })
+        }
+    }
+}
+
+/// Read a map source file of any supported kind (by extension and content).
+pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
+    let bytes = std::fs::read(path).map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
+    let text = String::from_utf8(bytes).map_err(|e| SourceError::Invalid {
+        location: Location::file(path),
+        kind: Invalid::Syntax(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),
+    })?;
+    load_ron(&text, path)
+}
+
+/// The first identifier after comments, whitespace and `#![...]` attributes.
+fn leading_ident(text: &str) -> Option<&str> {
+    let rest = skip_preamble(text);
+    let end = rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).unwrap_or(rest.len());
+    (end > 0).then(|| &rest[..end])
+}
+
+fn skip_preamble(mut text: &str) -> &str {
+    loop {
+        let t = text.trim_start();
+        if let Some(r) = t.strip_prefix("//") {
+            text = r.find('\n').map_or("", |i| &r[i..]);
+        } else if let Some(r) = t.strip_prefix("/*") {
+            text = r.find("*/").map_or("", |i| &r[i + 2..]);
+        } else if let Some(r) = t.strip_prefix("#") {
+            text = r.find(']').map_or("", |i| &r[i + 1..]);
+        } else {
+            return t;
+        }
+    }
+}
+
+fn first_token_position(text: &str) -> (usize, usize) {
+    let offset = text.len() - skip_preamble(text).len();
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}

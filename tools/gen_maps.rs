@@ -1,0 +1,21 @@
+//! Rewrite the generated maps in `maps/` from their descriptions in `maps/gen.rs`.
+//! Run: `cargo run --example gen-maps`.
+
+#[path = "../maps/gen.rs"]
+mod gen;
+
+fn main() -> anyhow::Result<()> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps");
+    for (name, map) in gen::all() {
+        let path = dir.join(name);
+        std::fs::write(&path, map.to_ron())?;
+        println!(
+            "{}: {} vertices, {} lines, {} sectors",
+            path.display(),
+            map.vertices.len(),
+            map.lines.len(),
+            map.sectors.len()
+        );
+    }
+    Ok(())
+}
