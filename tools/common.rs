@@ -18,7 +18,10 @@ pub fn run(tool: &str, body: impl FnOnce() -> Result<()>) -> ExitCode {
         Err(e) => {
             let mut msg = format!("{tool}: error: {e}");
             for cause in e.chain().skip(1) {
-                msg.push_str(&format!(": {cause}"));
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg.push_str(&format!(": {c}"));
+                }
             }
             eprintln!("{msg}");
             ExitCode::FAILURE

@@ -100,7 +100,7 @@ fn build(input: &Path, output: Option<PathBuf>, json: bool, options: &CompileOpt
 
 fn info(path: &Path, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
-    let level = sightline::level::io::load(path).with_context(|| format!("loading {}", path.display()))?;
+    let level = sightline::level::io::load(path)?;
     let time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let b = &level.build;
     let (depth_max, depth_avg) = level.depth();

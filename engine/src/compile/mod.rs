@@ -50,6 +50,12 @@ pub struct CompileReport {
     pub portals: usize,
     pub vertices: usize,
     pub tjunctions_fixed: usize,
+    /// Segs not found on their subsector's boundary (0 on a sound map).
+    pub segs_lost: usize,
+    /// Minisegs and two-sided segs with no neighbouring leaf across them (0 on a closed map).
+    pub unmatched_edges: usize,
+    /// Subsectors whose polygon came out empty.
+    pub degenerate_subsectors: usize,
     pub warnings: usize,
     /// Wall-clock time of each stage and of the whole compile, milliseconds.
     pub stages_ms: BTreeMap<String, f64>,
@@ -138,6 +144,9 @@ fn compile_2d(
     report.minisegs = sstats.minisegs;
     fill_level_counts(&mut report, &level);
     report.tjunctions_fixed = (sstats.tjunctions_fixed + tstats.inserted) as usize;
+    report.segs_lost = sstats.segs_lost;
+    report.unmatched_edges = estats.unmatched_edges;
+    report.degenerate_subsectors = sstats.degenerate;
     report.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok((level, report))
 }

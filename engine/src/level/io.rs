@@ -30,11 +30,13 @@ pub enum LoadError {
         #[source]
         source: std::io::Error,
     },
+    #[error("{}: {error}", path.display())]
+    InFile { path: PathBuf, error: Box<LoadError> },
     #[error("not a sightline level (bad magic bytes)")]
     BadMagic,
     #[error("unsupported level version {found} (this build reads version {supported})")]
     UnsupportedVersion { found: u32, supported: u32 },
-    #[error("truncated: section {section} needs {need} bytes at offset {offset}, the file has {have}")]
+    #[error("truncated: section {section} needs {need} bytes at offset {offset}, but only {have} remain")]
     Truncated { section: String, offset: usize, need: usize, have: usize },
     #[error("corrupted: checksum {found:016x} does not match the stored {expected:016x}")]
     Checksum { expected: u64, found: u64 },
@@ -343,10 +345,7 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     }
     let count = h.u32()? as usize;
     let checksum = h.u64()?;
-    let found = fnv1a(&data[HEADER_LEN..]);
-    if found != checksum {
-        return Err(LoadError::Checksum { expected: checksum, found });
-    }
+    // The directory first, so a short file reports what is missing rather than a bad checksum.
     h.section = "directory";
     let mut dir: Vec<([u8; 4], usize, usize)> = Vec::new();
     if count > 64 {
@@ -365,6 +364,10 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
             });
         }
         dir.push((tag, off as usize, len as usize));
+    }
+    let found = fnv1a(&data[HEADER_LEN..]);
+    if found != checksum {
+        return Err(LoadError::Checksum { expected: checksum, found });
     }
     let section = |tag: &'static str| -> Result<In<'_>, LoadError> {
         let &(_, off, len) =
@@ -515,10 +518,10 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     Ok(level)
 }
 
-/// Load and validate a level file.
+/// Load and validate a level file. Errors name the file.
 pub fn load(path: &Path) -> Result<Level, LoadError> {
     let data = std::fs::read(path).map_err(|source| LoadError::Io { path: path.to_path_buf(), source })?;
-    from_bytes(&data)
+    from_bytes(&data).map_err(|e| LoadError::InFile { path: path.to_path_buf(), error: Box::new(e) })
 }
 
 fn check(what: &'static str, index: usize, field: &'static str, value: u64, limit: u64) -> Result<(), LoadError> {

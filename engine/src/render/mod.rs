@@ -9,6 +9,7 @@
 //! span writer resolves visibility (depth test, or coverage for front-to-back).
 
 pub mod camera;
+pub mod cameras;
 pub mod framebuffer;
 mod methods;
 pub mod overlay;

@@ -148,27 +148,35 @@ impl Map2D {
         let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
         let map: Map2D = options.from_str(text).map_err(|e| SourceError::syntax(path, &e))?;
         let index = RonIndex::scan(text);
-        let locate = |field: &str, i: usize| {
-            let mut loc = Location::file(path).element(format!("{field}[{i}]"));
-            loc.line_col = index.element(field, i);
-            loc
+        let locate = |field: &str, i: Option<usize>| match i {
+            Some(i) => {
+                let mut loc = Location::file(path).element(format!("{field}[{i}]"));
+                loc.line_col = index.element(field, i);
+                loc
+            }
+            None => {
+                let mut loc = Location::file(path).element(field.to_string());
+                loc.line_col = index.field(field);
+                loc
+            }
         };
-        let warnings = map.validate(path, &locate)?;
+        let warnings = map.validate(&locate)?;
         Ok((map, warnings))
     }
 
     /// Check every rule of the format. `locate(field, index)` gives the place of an element.
-    pub fn validate(&self, path: &Path, locate: &dyn Fn(&str, usize) -> Location) -> Result<Vec<Warning>, SourceError> {
+    pub fn validate(&self, locate_any: &dyn Fn(&str, Option<usize>) -> Location) -> Result<Vec<Warning>, SourceError> {
+        let locate = |field: &str, i: usize| locate_any(field, Some(i));
         let err = |loc: Location, kind: Invalid| Err(SourceError::Invalid { location: loc, kind });
         let warnings = Vec::new();
         if self.version != MAP2D_VERSION {
             return err(
-                Location::file(path).element("version"),
+                locate_any("version", None),
                 Invalid::UnsupportedVersion { found: self.version, supported: MAP2D_VERSION },
             );
         }
         if self.lines.is_empty() || self.sectors.is_empty() {
-            return err(Location::file(path), Invalid::Empty);
+            return err(locate_any(if self.lines.is_empty() { "lines" } else { "sectors" }, None), Invalid::Empty);
         }
         for (i, &(x, y)) in self.vertices.iter().enumerate() {
             for v in [x, y] {
@@ -220,20 +228,25 @@ impl Map2D {
             if edges.is_empty() {
                 return err(locate("sectors", s), Invalid::SectorUnused);
             }
-            let mut balance: BTreeMap<u32, (i32, Vec<usize>)> = BTreeMap::new();
+            // Per vertex: (edges leaving, edges arriving, lines).
+            let mut balance: BTreeMap<u32, (u32, u32, Vec<usize>)> = BTreeMap::new();
             for e in edges {
                 let a = balance.entry(e.from).or_default();
                 a.0 += 1;
-                a.1.push(e.line);
+                a.2.push(e.line);
                 let b = balance.entry(e.to).or_default();
-                b.0 -= 1;
-                b.1.push(e.line);
+                b.1 += 1;
+                b.2.push(e.line);
             }
-            if let Some((&vertex, (bal, lines))) = balance.iter().find(|(_, (b, _))| *b != 0) {
+            if let Some((&vertex, (leaving, arriving, lines))) = balance.iter().find(|(_, b)| b.0 != b.1) {
                 let mut lines = lines.clone();
                 lines.sort_unstable();
                 lines.dedup();
-                return err(locate("sectors", s), Invalid::SectorNotClosed { vertex, excess: *bal, lines });
+                let (x, y) = self.vertices[vertex as usize];
+                return err(
+                    locate("sectors", s),
+                    Invalid::SectorNotClosed { vertex, x, y, leaving: *leaving, arriving: *arriving, lines },
+                );
             }
         }
 
@@ -274,7 +287,7 @@ impl Map2D {
 
         // The player must start inside the map.
         let Some((ti, start)) = self.things.iter().enumerate().find(|(_, t)| t.kind == ThingKind::PlayerStart) else {
-            return err(Location::file(path).element("things"), Invalid::NoPlayerStart);
+            return err(locate_any("things", None), Invalid::NoPlayerStart);
         };
         if self.sector_at(DVec2::new(start.x, start.y)).is_none() {
             return err(locate("things", ti), Invalid::PlayerStartOutside { x: start.x, y: start.y });

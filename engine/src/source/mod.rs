@@ -72,7 +72,7 @@ pub enum Invalid {
     SameSectorSameFacing { sector: u32 },
     SideFacesAway { side: &'static str, sector: u32 },
     SectorUnused,
-    SectorNotClosed { vertex: u32, excess: i32, lines: Vec<usize> },
+    SectorNotClosed { vertex: u32, x: f64, y: f64, leaving: u32, arriving: u32, lines: Vec<usize> },
     NoPlayerStart,
     PlayerStartOutside { x: f64, y: f64 },
 }
@@ -112,13 +112,10 @@ impl fmt::Display for Invalid {
                  swap v1 and v2 or the sides)"
             ),
             Invalid::SectorUnused => write!(f, "no line side refers to this sector"),
-            Invalid::SectorNotClosed { vertex, excess, lines } => write!(
+            Invalid::SectorNotClosed { vertex, x, y, leaving, arriving, lines } => write!(
                 f,
-                "sector does not close: at vertex {vertex} {} more line(s) {} than {} (lines touching it: {:?})",
-                excess.abs(),
-                if *excess > 0 { "leave" } else { "arrive" },
-                if *excess > 0 { "arrive" } else { "leave" },
-                lines
+                "sector does not close at vertex {vertex} ({x}, {y}): its boundary arrives there {arriving} time(s) \
+                 but leaves {leaving} time(s) (lines touching it: {lines:?}; a wall is missing or points the wrong way)"
             ),
             Invalid::NoPlayerStart => write!(f, "the map has no player start (a thing with kind: PlayerStart)"),
             Invalid::PlayerStartOutside { x, y } => write!(f, "the player start ({x}, {y}) is outside every sector"),

@@ -1,0 +1,7 @@
+//! The end-to-end suite: one test binary (so it links once) with a module per concern.
+
+mod helpers;
+mod malformed;
+mod maps;
+mod visibility;
+mod walk;

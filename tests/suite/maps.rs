@@ -1,0 +1,189 @@
+//! Every map in `maps/` compiles into a sound level: convex leaves, every seg in exactly one
+//! leaf, subsectors tiling the sectors exactly, portals that pair up; compiles are deterministic;
+//! the generated maps match their generator.
+
+use sightline::compile::nodes2d::build_nodes;
+use sightline::compile::subsectors::{build_subsectors, EdgeKind};
+use sightline::compile::NodeOptions;
+use sightline::glam::DVec3;
+use sightline::level::Level;
+use sightline::source::{load_file, Source};
+
+use super::helpers::{compile, map_files, root, run, scratch};
+
+#[path = "../../maps/gen.rs"]
+mod gen;
+
+const EPS: f64 = 1e-6;
+
+/// Every vertex of a leaf's faces and portals lies on or in front of every one of its faces'
+/// planes (and on the right side of its portals' planes): the cell is convex.
+fn assert_leaves_convex(level: &Level, name: &str) {
+    for (li, leaf) in level.leaves.iter().enumerate().skip(1) {
+        let mut points: Vec<DVec3> = level.leaf_faces(li as u32).iter().flat_map(|f| level.face_points(f)).collect();
+        for &p in level.leaf_portal_ids(li as u32) {
+            points.extend(level.portal_points(&level.portals[p as usize]));
+        }
+        assert!(leaf.face_count > 0, "{name}: leaf {li} has no faces");
+        for f in level.leaf_faces(li as u32) {
+            let plane = level.planes[f.plane as usize];
+            for &p in &points {
+                assert!(plane.distance(p) >= -EPS, "{name}: leaf {li} is not convex: {p} is behind a face plane");
+            }
+            // The face is planar and convex, wound counterclockwise seen from the front.
+            let pts: Vec<DVec3> = level.face_points(f).collect();
+            for (k, &p) in pts.iter().enumerate() {
+                assert!(plane.distance(p).abs() <= EPS, "{name}: face of leaf {li} is not planar");
+                let a = pts[(k + 1) % pts.len()] - p;
+                let b = pts[(k + 2) % pts.len()] - pts[(k + 1) % pts.len()];
+                assert!(a.cross(b).dot(plane.normal) >= -EPS, "{name}: face of leaf {li} is not convex");
+            }
+        }
+        for &p in level.leaf_portal_ids(li as u32) {
+            let portal = &level.portals[p as usize];
+            let mut plane = level.planes[portal.plane as usize];
+            if portal.leaves[1] == li as u32 {
+                plane = plane.flipped();
+            }
+            for &q in &points {
+                assert!(plane.distance(q) >= -EPS, "{name}: portal {p} cuts leaf {li}");
+            }
+        }
+    }
+}
+
+#[test]
+fn every_map_compiles_into_sound_levels() {
+    for path in map_files() {
+        let name = path.display().to_string();
+        let (level, report) = compile(&path);
+        assert_eq!(report.warnings, 0, "{name}: {:?}", report.warning_list);
+        assert_eq!(report.segs_lost, 0, "{name}: segs lost");
+        assert_eq!(report.unmatched_edges, 0, "{name}: edges without a neighbour");
+        assert_eq!(report.degenerate_subsectors, 0, "{name}: degenerate subsectors");
+        assert!(report.nodes + 1 == report.leaves, "{name}: a binary tree has one more leaf than nodes");
+        assert!(report.depth_max >= 1 || report.leaves == 1, "{name}");
+        assert!(report.portals > 0 || report.leaves == 1, "{name}: no portals");
+        level.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_leaves_convex(&level, &name);
+        let start = level.player_start.eye;
+        assert!(level.leaves[level.point_leaf(start) as usize].contents.is_open(), "{name}: player start in solid");
+    }
+}
+
+/// Sum of a sector boundary's signed area (clockwise boundaries, so negated).
+fn sector_areas(map: &sightline::source::Map2D) -> f64 {
+    map.sector_boundaries()
+        .iter()
+        .map(|edges| {
+            -edges
+                .iter()
+                .map(|e| {
+                    let (a, b) = (map.vertex(e.from), map.vertex(e.to));
+                    a.x * b.y - b.x * a.y
+                })
+                .sum::<f64>()
+                * 0.5
+        })
+        .sum()
+}
+
+#[test]
+fn subsectors_are_convex_and_tile_the_sectors_exactly() {
+    for path in map_files() {
+        let name = path.display().to_string();
+        let Ok((Source::Map2D(map), _)) = load_file(&path) else { panic!("{name} is not a 2D map") };
+        let mut bsp = build_nodes(&map, &NodeOptions::default());
+        let (polys, stats) = build_subsectors(&mut bsp);
+        assert_eq!(stats.segs_lost, 0, "{name}");
+        // Every seg is in exactly one subsector, and appears as exactly one stretch of boundary.
+        let mut owner = vec![usize::MAX; bsp.segs.len()];
+        for (s, ss) in bsp.subsectors.iter().enumerate() {
+            for i in ss.first_seg..ss.first_seg + ss.seg_count {
+                assert_eq!(owner[i as usize], usize::MAX, "{name}: seg {i} in two subsectors");
+                owner[i as usize] = s;
+            }
+            for e in &polys[s].edges {
+                if let EdgeKind::Seg(i) = e {
+                    assert_eq!(owner[*i as usize], s, "{name}: subsector {s} has a boundary on another's seg");
+                }
+            }
+        }
+        assert!(owner.iter().all(|&o| o != usize::MAX), "{name}: a seg is in no subsector");
+        // Polygons convex (clockwise) and together exactly as large as the sectors.
+        let mut area = 0.0;
+        for (s, p) in polys.iter().enumerate() {
+            let pts: Vec<_> = p.vertices.iter().map(|&v| bsp.vertices[v as usize]).collect();
+            let n = pts.len();
+            assert!(n >= 3, "{name}: subsector {s} has no polygon");
+            for k in 0..n {
+                let (a, b, c) = (pts[k], pts[(k + 1) % n], pts[(k + 2) % n]);
+                let turn = (b - a).perp_dot(c - b);
+                assert!(turn <= EPS, "{name}: subsector {s} is not convex (turn {turn})");
+            }
+            area -= (0..n).map(|k| pts[k].perp_dot(pts[(k + 1) % n])).sum::<f64>() * 0.5;
+        }
+        let expect = sector_areas(&map);
+        assert!((area - expect).abs() <= 1e-6 * expect, "{name}: subsectors cover {area}, sectors {expect}");
+    }
+}
+
+#[test]
+fn compiling_twice_gives_identical_bytes() {
+    let dir = scratch("determinism");
+    for path in map_files() {
+        let (a, _) = compile(&path);
+        let (b, _) = compile(&path);
+        assert_eq!(sightline::level::io::to_bytes(&a), sightline::level::io::to_bytes(&b), "{}", path.display());
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let (o1, o2) = (dir.join(format!("{stem}-1.lvl")), dir.join(format!("{stem}-2.lvl")));
+        for o in [&o1, &o2] {
+            let out = run("mapc", &["build", path.to_str().unwrap(), "-o", o.to_str().unwrap()]);
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        }
+        assert_eq!(std::fs::read(&o1).unwrap(), std::fs::read(&o2).unwrap(), "{}: mapc output differs", path.display());
+    }
+}
+
+#[test]
+fn saved_levels_load_back_identically() {
+    for path in map_files() {
+        let (level, _) = compile(&path);
+        let bytes = sightline::level::io::to_bytes(&level);
+        let back = sightline::level::io::from_bytes(&bytes).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(back, level, "{}", path.display());
+    }
+}
+
+#[test]
+fn generated_maps_match_their_generator() {
+    for (file, map) in gen::all() {
+        let path = root().join("maps").join(file);
+        let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(committed, map.to_ron(), "{file} differs from maps/gen.rs: run `cargo run --example gen-maps`");
+    }
+}
+
+#[test]
+fn mapc_json_has_the_documented_keys() {
+    let dir = scratch("mapc-json");
+    let out_path = dir.join("courtyard.lvl");
+    let out = run("mapc", &["build", "maps/courtyard.ron", "-o", out_path.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    for key in ["nodes", "leaves", "segs", "splits", "depth_max", "depth_avg", "time_ms"] {
+        assert!(v.get(key).is_some_and(|x| x.is_number()), "build --json lacks {key}: {v}");
+    }
+    let out = run("mapc", &["info", out_path.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let i: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    for key in ["nodes", "leaves", "segs", "splits", "depth_max", "depth_avg", "time_ms", "bounds", "player_start"] {
+        assert!(i.get(key).is_some(), "info --json lacks {key}: {i}");
+    }
+    for key in ["nodes", "leaves", "segs", "splits", "depth_max"] {
+        assert_eq!(i[key], v[key], "info and build disagree on {key}");
+    }
+    let ps = i["player_start"].as_array().expect("array");
+    assert_eq!(ps.len(), 4);
+    assert_eq!(ps[2].as_f64(), Some(41.0), "eye height above a floor at 0");
+}

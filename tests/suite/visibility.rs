@@ -1,0 +1,72 @@
+//! The exact methods against each other and against the ray-cast reference, over seeded random
+//! cameras in every map: z-buffer and front-to-back give identical images, front-to-back writes
+//! each covered pixel exactly once, and both match the ray cast except documented ties.
+
+use sightline::render::cameras::random_cameras;
+use sightline::render::{Framebuffer, Method, RenderOptions, Renderer, Scene};
+
+use super::helpers::{compile, map_files};
+
+const CAMERAS: usize = 50;
+
+fn options(method: Method, count_writes: bool) -> RenderOptions {
+    RenderOptions { method, count_writes, ..RenderOptions::default() }
+}
+
+#[test]
+fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
+    let (w, h) = (320, 200);
+    let mut frames = 0;
+    for (k, path) in map_files().into_iter().enumerate() {
+        let name = path.display().to_string();
+        let (level, _) = compile(&path);
+        let cams = random_cameras(&level, CAMERAS, 1000 + k as u64);
+        assert_eq!(cams.len(), CAMERAS, "{name}: could not place {CAMERAS} cameras");
+        let scene = Scene::new(level);
+        let mut r = Renderer::new();
+        let (mut zb, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
+        for (c, cam) in cams.iter().enumerate() {
+            let zs = r.render(&scene, cam, &options(Method::ZBuffer, false), &mut zb);
+            let fs = r.render(&scene, cam, &options(Method::FrontToBack, true), &mut fb);
+            let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
+            assert_eq!(diff, 0, "{name} camera {c} {cam:?}: {diff} pixels differ between zbuffer and front-to-back");
+            assert_eq!(zb.ids, fb.ids, "{name} camera {c}: visible faces differ");
+            for (i, (&wr, &id)) in fb.writes.iter().zip(&fb.ids).enumerate() {
+                assert_eq!(wr, u16::from(id != 0), "{name} camera {c}: pixel {i} written {wr} times");
+            }
+            assert!(
+                fs.pixels_covered > (w * h) as u64 * 9 / 10,
+                "{name} camera {c}: only {} pixels covered",
+                fs.pixels_covered
+            );
+            assert_eq!(zs.pixels_covered, fs.pixels_covered);
+            frames += 1;
+        }
+    }
+    println!("checked {frames} frames");
+}
+
+#[test]
+fn rasterizers_match_the_ray_cast_reference() {
+    // Ties: a pixel centre within rounding of an edge may go to either face. Allowed: 0.01%.
+    let (w, h) = (160, 100);
+    let mut frames = 0;
+    let mut worst = 0usize;
+    for (k, path) in map_files().into_iter().enumerate() {
+        let name = path.display().to_string();
+        let (level, _) = compile(&path);
+        let cams = random_cameras(&level, 20, 2000 + k as u64);
+        let scene = Scene::new(level);
+        let mut r = Renderer::new();
+        let (mut rc, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
+        for (c, cam) in cams.iter().enumerate() {
+            r.render(&scene, cam, &options(Method::Raycast, false), &mut rc);
+            r.render(&scene, cam, &options(Method::FrontToBack, false), &mut fb);
+            let diff = rc.ids.iter().zip(&fb.ids).filter(|(a, b)| a != b).count();
+            worst = worst.max(diff);
+            assert!(diff * 10_000 <= w * h, "{name} camera {c} {cam:?}: {diff} pixels differ from the ray cast");
+            frames += 1;
+        }
+    }
+    println!("checked {frames} frames against the ray cast; worst frame: {worst} differing pixels");
+}
