@@ -29,9 +29,9 @@ pub fn run(tool: &str, body: impl FnOnce() -> Result<()>) -> ExitCode {
     }
 }
 
-/// A level from a `.lvl` file or a map source compiled in memory.
-pub fn load_level(path: &Path, options: &CompileOptions) -> Result<(Level, Option<CompileReport>)> {
-    let (level, report) = sightline::load_level(path, options)?;
+/// A level from a `.lvl` file or a map source (RON, or `map` of a WAD) compiled in memory.
+pub fn load_level(path: &Path, map: Option<&str>, options: &CompileOptions) -> Result<(Level, Option<CompileReport>)> {
+    let (level, report) = sightline::load_level(path, map, options)?;
     if let Some(r) = &report {
         for w in &r.warning_list {
             eprintln!("{w}");

@@ -34,9 +34,11 @@ pub enum Error {
     Image(String),
 }
 
-/// Load a level from a compiled `.lvl` file, or compile a map source in memory.
+/// Load a level from a compiled `.lvl` file, or compile a map source (a RON map, or map `map`
+/// of a WAD) in memory.
 pub fn load_level(
     path: &Path,
+    map: Option<&str>,
     options: &compile::CompileOptions,
 ) -> Result<(level::Level, Option<compile::CompileReport>), Error> {
     let is_level = std::fs::File::open(path)
@@ -49,6 +51,7 @@ pub fn load_level(
     if is_level || path.extension().is_some_and(|e| e == "lvl") {
         return Ok((level::io::load(path)?, None));
     }
-    let (level, report) = compile::compile_file(path, options)?;
+    let (source, warnings) = source::load_map(path, map)?;
+    let (level, report) = compile::compile(&source, path, options, warnings)?;
     Ok((level, Some(report)))
 }

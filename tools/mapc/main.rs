@@ -1,5 +1,5 @@
-//! mapc: the map compiler. `mapc build MAP` compiles a map source into a `.lvl`;
-//! `mapc info LEVEL` prints a compiled level's statistics.
+//! mapc: the map compiler. `mapc build MAP` compiles a map source (a native `.ron` map, or maps
+//! of a Doom WAD) into `.lvl` files; `mapc info LEVEL` prints a compiled level's statistics.
 
 #[path = "../common.rs"]
 mod common;
@@ -7,10 +7,11 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use serde_json::json;
-use sightline::compile::{CompileOptions, NodeOptions};
+use sightline::compile::{CompileOptions, CompileReport, NodeOptions};
+use sightline::source::{self, Source};
 
 #[derive(Parser)]
 #[command(name = "mapc", version, about = "sightline map compiler: map source -> BSP/portal level (.lvl)")]
@@ -19,26 +20,50 @@ struct Cli {
     command: Command,
 }
 
+#[derive(clap::Args, Clone, Copy)]
+struct NodeArgs {
+    /// Node builder: cost of one seg split.
+    #[arg(long, default_value_t = NodeOptions::default().split_weight)]
+    split_weight: f64,
+    /// Node builder: cost of one seg of imbalance between the two sides.
+    #[arg(long, default_value_t = NodeOptions::default().balance_weight)]
+    balance_weight: f64,
+    /// Node builder: candidate partitions tried per node on large seg sets.
+    #[arg(long, default_value_t = NodeOptions::default().max_candidates)]
+    candidates: usize,
+}
+
+impl NodeArgs {
+    fn options(self) -> NodeOptions {
+        NodeOptions {
+            split_weight: self.split_weight,
+            balance_weight: self.balance_weight,
+            max_candidates: self.candidates,
+            ..NodeOptions::default()
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
-    /// Compile a map source (native .ron) into a level file.
+    /// Compile a map source (native .ron, or a WAD with --map or --all) into level files.
     Build {
         input: PathBuf,
-        /// Output file (default: INPUT with the extension .lvl).
+        /// Output file; with --all, the output folder. Default: INPUT with the extension .lvl
+        /// (for a WAD map: INPUT-MAP.lvl next to the WAD).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Print the statistics as one JSON object on stdout.
+        /// The map to compile from a WAD (E1M1, MAP01, ...).
+        #[arg(long)]
+        map: Option<String>,
+        /// Compile every map of a WAD.
+        #[arg(long, conflicts_with = "map")]
+        all: bool,
+        /// Print the statistics as JSON: one object per map, one per line.
         #[arg(long)]
         json: bool,
-        /// Node builder: cost of one seg split.
-        #[arg(long, default_value_t = NodeOptions::default().split_weight)]
-        split_weight: f64,
-        /// Node builder: cost of one seg of imbalance between the two sides.
-        #[arg(long, default_value_t = NodeOptions::default().balance_weight)]
-        balance_weight: f64,
-        /// Node builder: candidate partitions tried per node on large seg sets.
-        #[arg(long, default_value_t = NodeOptions::default().max_candidates)]
-        candidates: usize,
+        #[command(flatten)]
+        nodes: NodeArgs,
     },
     /// Print the statistics of a compiled level.
     Info {
@@ -51,51 +76,99 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     common::run("mapc", || match cli.command {
-        Command::Build { input, output, json, split_weight, balance_weight, candidates } => {
-            let nodes =
-                NodeOptions { split_weight, balance_weight, max_candidates: candidates, ..NodeOptions::default() };
-            build(&input, output, json, &CompileOptions { nodes })
+        Command::Build { input, output, map, all, json, nodes } => {
+            let options = CompileOptions { nodes: nodes.options() };
+            if all {
+                build_all(&input, output, json, &options)
+            } else {
+                let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
+                let (source, warnings) = source::load_map(&input, map.as_deref())?;
+                build_one(&input, &source, warnings, &output, json, &options)
+            }
         }
         Command::Info { level, json } => info(&level, json),
     })
 }
 
-fn build(input: &Path, output: Option<PathBuf>, json: bool, options: &CompileOptions) -> Result<()> {
-    let output = output.unwrap_or_else(|| input.with_extension("lvl"));
-    let (source, warnings) = sightline::source::load_file(input)?;
-    let (level, report) = sightline::compile::compile(&source, input, options, warnings)?;
+fn default_output(input: &Path, map: Option<&str>) -> PathBuf {
+    match map {
+        Some(m) => {
+            let stem = input.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned());
+            input.with_file_name(format!("{stem}-{}.lvl", m.to_ascii_uppercase()))
+        }
+        None => input.with_extension("lvl"),
+    }
+}
+
+fn build_all(input: &Path, output: Option<PathBuf>, json: bool, options: &CompileOptions) -> Result<()> {
+    if !source::is_wad(input) {
+        bail!("{}: --all needs a WAD file", input.display());
+    }
+    let wad = source::wad::Wad::open(input)?;
+    let maps = wad.map_names();
+    if maps.is_empty() {
+        bail!("{}: the WAD has no maps", input.display());
+    }
+    let dir = output.unwrap_or_else(|| input.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let stem = input.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned());
+    let t0 = std::time::Instant::now();
+    for (k, name) in maps.iter().enumerate() {
+        let dm = wad.read_map(name)?;
+        let (m, warnings) = source::wad::import::import(&wad, &dm)?;
+        let out = dir.join(format!("{stem}-{name}.lvl"));
+        if json {
+            eprintln!("[{}/{}] {name}", k + 1, maps.len());
+        }
+        build_one(input, &Source::Map2D(m), warnings, &out, json, options).with_context(|| format!("map {name}"))?;
+    }
+    if !json {
+        println!("{} maps in {:.1} s", maps.len(), t0.elapsed().as_secs_f64());
+    }
+    Ok(())
+}
+
+fn build_one(
+    input: &Path,
+    source: &Source,
+    warnings: Vec<sightline::diag::Warning>,
+    output: &Path,
+    json: bool,
+    options: &CompileOptions,
+) -> Result<()> {
+    let (level, report) = sightline::compile::compile(source, input, options, warnings)?;
     for w in &report.warning_list {
         eprintln!("{w}");
     }
-    sightline::level::io::save(&level, &output).with_context(|| format!("writing {}", output.display()))?;
+    sightline::level::io::save(&level, output)?;
     if json {
         let mut v = serde_json::to_value(&report)?;
         v["input"] = json!(input.display().to_string());
+        v["map"] = json!(source.name());
         v["output"] = json!(output.display().to_string());
         v["warning_messages"] = json!(report.warning_list.iter().map(ToString::to_string).collect::<Vec<_>>());
         println!("{v}");
     } else {
-        println!("{} -> {}", input.display(), output.display());
-        println!(
-            "  node builder  {:>8} nodes {:>8} leaves {:>8} segs {:>6} splits  depth max {} avg {:.2}",
-            report.nodes, report.leaves, report.segs, report.splits, report.depth_max, report.depth_avg
-        );
-        println!(
-            "  level         {:>8} nodes {:>8} leaves {:>8} faces {:>6} portals  {} vertices, {} T-junctions fixed",
-            report.level_nodes,
-            report.level_leaves,
-            report.faces,
-            report.portals,
-            report.vertices,
-            report.tjunctions_fixed
-        );
-        let stages: Vec<String> = report.stages_ms.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
-        println!("  time          {:.1} ms ({})", report.time_ms, stages.join(", "));
-        if report.warnings > 0 {
-            println!("  {} warning(s)", report.warnings);
-        }
+        print_report(input, source.name(), output, &report);
     }
     Ok(())
+}
+
+fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
+    println!("{} [{name}] -> {}", input.display(), output.display());
+    println!(
+        "  node builder  {:>8} nodes {:>8} leaves {:>8} segs {:>6} splits  depth max {} avg {:.2}",
+        r.nodes, r.leaves, r.segs, r.splits, r.depth_max, r.depth_avg
+    );
+    println!(
+        "  level         {:>8} nodes {:>8} leaves {:>8} faces {:>6} portals  {} vertices, {} T-junctions fixed",
+        r.level_nodes, r.level_leaves, r.faces, r.portals, r.vertices, r.tjunctions_fixed
+    );
+    let stages: Vec<String> = r.stages_ms.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
+    println!("  time          {:.1} ms ({})", r.time_ms, stages.join(", "));
+    if r.warnings > 0 {
+        println!("  {} warning(s)", r.warnings);
+    }
 }
 
 fn info(path: &Path, json: bool) -> Result<()> {

@@ -23,8 +23,11 @@ struct Cli {
 enum Command {
     /// Render one frame to a PNG.
     Render {
-        /// A compiled level (.lvl) or a map source.
+        /// A compiled level (.lvl) or a map source (.ron, or a WAD with --map).
         level: PathBuf,
+        /// The map to use from a WAD (E1M1, MAP01, ...).
+        #[arg(long)]
+        map: Option<String>,
         /// X,Y,Z,YAW,PITCH in map units and degrees, or `start`.
         #[arg(long, default_value = "start", allow_hyphen_values = true)]
         camera: String,
@@ -50,13 +53,13 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     common::run("vischeck", || match cli.command {
-        Command::Render { level, camera, fov, size, method, cull, output, json } => {
+        Command::Render { level, map, camera, fov, size, method, cull, output, json } => {
             let method = Method::parse(&method).ok_or_else(|| {
                 anyhow!("unknown method {method:?} (choose from: {})", Method::ALL.map(|m| m.name()).join(", "))
             })?;
             let cull = parse_cull(&cull)?;
             let (w, h) = common::parse_size(&size)?;
-            let (lvl, _) = common::load_level(&level, &CompileOptions::default())?;
+            let (lvl, _) = common::load_level(&level, map.as_deref(), &CompileOptions::default())?;
             let cam = common::parse_camera(&camera, &lvl, fov)?;
             let scene = Scene::new(lvl);
             let mut fb = Framebuffer::new(w, h);

@@ -26,6 +26,9 @@ const DEFAULT_MAP_NAME: &str = "maps/courtyard.ron (embedded)";
 struct Cli {
     /// A compiled level (.lvl) or a map source; default: the embedded courtyard map.
     input: Option<PathBuf>,
+    /// The map to use from a WAD (E1M1, MAP01, ...).
+    #[arg(long)]
+    map: Option<String>,
     /// Run this many frames, then exit (with --screenshot, save the last one).
     #[arg(long)]
     frames: Option<u64>,
@@ -80,8 +83,12 @@ fn load(cli: &Cli) -> Result<(Level, String)> {
     let options = CompileOptions::default();
     match &cli.input {
         Some(path) => {
-            let (level, _) = common::load_level(path, &options)?;
-            Ok((level, path.display().to_string()))
+            let (level, _) = common::load_level(path, cli.map.as_deref(), &options)?;
+            let name = match &cli.map {
+                Some(m) => format!("{} {m}", path.display()),
+                None => path.display().to_string(),
+            };
+            Ok((level, name))
         }
         None => {
             let path = std::path::Path::new(DEFAULT_MAP_NAME);

@@ -7,25 +7,33 @@ use std::time::Instant;
 
 use glam::DVec2;
 
+use super::subsectors::VertexGrid;
 use crate::geom::{classify, Line2, Side, PLANE_EPSILON};
 use crate::source::Map2D;
 
-/// Weights of the partition cost `splits * split_weight + |front - back| * balance_weight`,
-/// minus a bonus for axis-aligned partitions.
+/// How partitions are chosen. Among the partitions whose larger side holds at most
+/// `max_side_ratio` of the segs (balance as a constraint, which bounds the depth), the one with
+/// the lowest `splits·split_weight + |front − back|·balance_weight` wins (the weights trade
+/// splits against balance within the constraint).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NodeOptions {
     pub split_weight: f64,
     pub balance_weight: f64,
-    /// Subtracted from the cost of a horizontal or vertical partition, per seg in the set.
-    pub axis_bonus: f64,
-    /// Seg sets larger than this are partitioned by the best of a sample of candidate lines
-    /// (evenly spaced through the set) instead of every line.
+    /// The balance constraint; 0 (or ≥ 1) turns it off, leaving the plain weighted cost.
+    pub max_side_ratio: f64,
+    /// Also try axis-aligned partitions through integer vertex coordinates (not along any seg):
+    /// they divide clusters (pillars, alcoves) along a gap at little cost, and vanilla nodes can
+    /// store them exactly.
+    pub vertex_lines: bool,
+    /// On large seg sets, at most this many diagonal candidate lines are tried (evenly spaced
+    /// through the set); axis-aligned lines are always all tried.
     pub max_candidates: usize,
 }
 
 impl Default for NodeOptions {
+    /// Measured on Freedoom against zdbsp and the shipped nodes: `docs/nodes-benchmark.md`.
     fn default() -> Self {
-        Self { split_weight: 8.0, balance_weight: 1.0, axis_bonus: 0.0, max_candidates: 64 }
+        Self { split_weight: 100.0, balance_weight: 0.1, max_side_ratio: 0.9, vertex_lines: true, max_candidates: 64 }
     }
 }
 
@@ -125,33 +133,49 @@ pub fn build_nodes(map: &Map2D, options: &NodeOptions) -> Bsp2 {
         nodes: Vec::new(),
         subsectors: Vec::new(),
         splits: 0,
-        split_vertices: HashMap::new(),
-        partition_id: 0,
+        grid: VertexGrid::new(64.0),
+        extents: Extents::default(),
     };
+    for (i, v) in b.vertices.iter().enumerate() {
+        b.grid.insert(*v, i as u32);
+    }
+    // Vertices at the same position (Doom maps have them) become one, so edges match by index.
+    let mut first_at: HashMap<(u64, u64), u32> = HashMap::new();
+    let canon: Vec<u32> = map
+        .vertices
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y))| *first_at.entry((x.to_bits(), y.to_bits())).or_insert(i as u32))
+        .collect();
     let mut segs = Vec::with_capacity(map.lines.len() * 2);
     for (i, l) in map.lines.iter().enumerate() {
+        let (v1, v2) = (canon[l.v1 as usize], canon[l.v2 as usize]);
         segs.push(WorkSeg {
             seg: Seg {
-                start: l.v1,
-                end: l.v2,
+                start: v1,
+                end: v2,
                 line: i as u32,
                 side: 0,
                 sector: l.front.sector,
                 back_sector: l.back.as_ref().map(|s| s.sector),
                 offset: 0.0,
             },
+            a: map.vertex(l.v1),
+            b: map.vertex(l.v2),
         });
         if let Some(back) = &l.back {
             segs.push(WorkSeg {
                 seg: Seg {
-                    start: l.v2,
-                    end: l.v1,
+                    start: v2,
+                    end: v1,
                     line: i as u32,
                     side: 1,
                     sector: back.sector,
                     back_sector: Some(l.front.sector),
                     offset: 0.0,
                 },
+                a: map.vertex(l.v2),
+                b: map.vertex(l.v1),
             });
         }
     }
@@ -177,9 +201,12 @@ pub fn build_nodes(map: &Map2D, options: &NodeOptions) -> Bsp2 {
     bsp
 }
 
+/// A seg being partitioned, with its endpoints inline.
 #[derive(Clone, Copy, Debug)]
 struct WorkSeg {
     seg: Seg,
+    a: DVec2,
+    b: DVec2,
 }
 
 struct Builder<'a> {
@@ -190,10 +217,10 @@ struct Builder<'a> {
     nodes: Vec<Node2>,
     subsectors: Vec<Subsector>,
     splits: usize,
-    /// (linedef, partition) → the split vertex, so both sides of a linedef split by the same
-    /// partition share one vertex.
-    split_vertices: HashMap<(u32, u32), u32>,
-    partition_id: u32,
+    /// Every vertex by position, so a split point that coincides with an existing vertex (both
+    /// sides of a linedef, or two linedefs meeting on the partition) reuses it.
+    grid: VertexGrid,
+    extents: Extents,
 }
 
 /// How a seg lies relative to a candidate partition.
@@ -204,19 +231,29 @@ enum SegSide {
     Split,
 }
 
-impl Builder<'_> {
-    fn p(&self, v: u32) -> DVec2 {
-        self.vertices[v as usize]
+/// A candidate partition as a normalised line equation: `distance(p) = n·p − c`, positive in
+/// front (on the right of the linedef's direction).
+#[derive(Clone, Copy)]
+struct Part {
+    line: Line2,
+    n: DVec2,
+    c: f64,
+}
+
+impl Part {
+    fn new(line: Line2) -> Part {
+        let n = line.normal();
+        Part { line, n, c: n.dot(line.point) }
     }
 
-    fn side_of(&self, part: &Line2, s: &Seg) -> SegSide {
-        let a = classify(part.distance(self.p(s.start)));
-        let b = classify(part.distance(self.p(s.end)));
-        match (a, b) {
+    #[inline]
+    fn side(&self, a: DVec2, b: DVec2) -> SegSide {
+        let da = classify(self.n.dot(a) - self.c);
+        let db = classify(self.n.dot(b) - self.c);
+        match (da, db) {
+            // Collinear: same direction goes front, opposite goes back.
             (Side::On, Side::On) => {
-                // Collinear: same direction goes front, opposite goes back.
-                let d = self.p(s.end) - self.p(s.start);
-                if d.dot(part.dir) > 0.0 {
+                if (b - a).dot(self.line.dir) > 0.0 {
                     SegSide::Front
                 } else {
                     SegSide::Back
@@ -227,66 +264,245 @@ impl Builder<'_> {
             _ => SegSide::Front,
         }
     }
+}
 
-    /// Cost of partitioning `segs` by `part`, or `None` if it leaves one side empty.
-    fn cost(&self, part: &Line2, segs: &[WorkSeg], best: f64) -> Option<f64> {
-        let (mut front, mut back, mut splits) = (0usize, 0usize, 0usize);
+/// Per-node sorted extents of the segs, for O(log n) evaluation of axis-aligned candidates:
+/// against `x = x0` a seg's side depends only on its x range. Buffers are reused across nodes.
+#[derive(Default)]
+struct Extents {
+    min: [Vec<f64>; 2],
+    max: [Vec<f64>; 2],
+    /// Distinct integer endpoint coordinates per axis (vertex-line candidates).
+    coords: [Vec<f64>; 2],
+    /// Axis-aligned seg lines: (axis, coordinate bits, seg index, same-direction?).
+    lines: Vec<(u8, u64, u32, bool)>,
+    diagonal: Vec<u32>,
+}
+
+impl Extents {
+    fn fill(&mut self, segs: &[WorkSeg]) {
+        for axis in 0..2 {
+            self.min[axis].clear();
+            self.max[axis].clear();
+            for ws in segs {
+                let (u, v) = (ws.a[axis], ws.b[axis]);
+                self.min[axis].push(u.min(v));
+                self.max[axis].push(u.max(v));
+            }
+            self.min[axis].sort_unstable_by(f64::total_cmp);
+            self.max[axis].sort_unstable_by(f64::total_cmp);
+            // Endpoint coordinates are exactly the union of the mins and maxes.
+            let c = &mut self.coords[axis];
+            c.clear();
+            let (mut i, mut j) = (0, 0);
+            let (lo, hi) = (&self.min[axis], &self.max[axis]);
+            while i < lo.len() || j < hi.len() {
+                let v = if j >= hi.len() || (i < lo.len() && lo[i] <= hi[j]) {
+                    i += 1;
+                    lo[i - 1]
+                } else {
+                    j += 1;
+                    hi[j - 1]
+                };
+                if v.fract() == 0.0 && c.last() != Some(&v) {
+                    c.push(v);
+                }
+            }
+        }
+    }
+
+    /// (entirely at or below `v`, entirely at or above `v`) counts along `axis`, within the epsilon.
+    fn counts(&self, axis: usize, v: f64) -> (usize, usize) {
+        let below = self.max[axis].partition_point(|&m| m - v <= PLANE_EPSILON);
+        let above = self.min[axis].len() - self.min[axis].partition_point(|&m| m - v < -PLANE_EPSILON);
+        (below, above)
+    }
+}
+
+/// The counts a partition produces.
+#[derive(Clone, Copy, Default)]
+struct Tally {
+    front: usize,
+    back: usize,
+    splits: usize,
+}
+
+impl Builder<'_> {
+    fn p(&self, v: u32) -> DVec2 {
+        self.vertices[v as usize]
+    }
+
+    /// Cost of a partition (lower is better), or `None` if it leaves a side empty. Within the
+    /// balance constraint: `splits·split_weight + |front − back|·balance_weight`; a partition
+    /// outside it ranks after every one inside, most balanced first.
+    fn cost_of(&self, t: Tally, n: usize) -> Option<f64> {
+        if t.front == 0 || t.back == 0 {
+            return None;
+        }
         let o = &self.options;
-        let axial = part.dir.x == 0.0 || part.dir.y == 0.0;
-        let bonus = if axial { o.axis_bonus * segs.len() as f64 } else { 0.0 };
+        let cost = t.splits as f64 * o.split_weight + (t.front as f64 - t.back as f64).abs() * o.balance_weight;
+        let larger = t.front.max(t.back) as f64;
+        if o.max_side_ratio > 0.0 && larger > o.max_side_ratio * n as f64 {
+            return Some(1e12 + larger * 1e3 + cost);
+        }
+        Some(cost)
+    }
+
+    /// Exact tally by classifying every seg; stops early once the splits alone exceed `limit`.
+    fn tally(&self, part: &Part, segs: &[WorkSeg], limit: f64) -> Option<Tally> {
+        let mut t = Tally::default();
+        let w = self.options.split_weight;
         for ws in segs {
-            match self.side_of(part, &ws.seg) {
-                SegSide::Front => front += 1,
-                SegSide::Back => back += 1,
+            match part.side(ws.a, ws.b) {
+                SegSide::Front => t.front += 1,
+                SegSide::Back => t.back += 1,
                 SegSide::Split => {
-                    splits += 1;
-                    front += 1;
-                    back += 1;
-                    if splits as f64 * o.split_weight - bonus > best {
+                    t.splits += 1;
+                    t.front += 1;
+                    t.back += 1;
+                    if t.splits as f64 * w > limit {
                         return None;
                     }
                 }
             }
         }
-        if front == 0 || back == 0 {
-            return None;
-        }
-        Some(splits as f64 * o.split_weight + (front as f64 - back as f64).abs() * o.balance_weight - bonus)
+        Some(t)
     }
 
     /// Choose the partition line, or `None` if the set is convex.
-    fn choose(&self, segs: &[WorkSeg]) -> Option<Line2> {
+    ///
+    /// Every distinct seg line is a candidate. Axis-aligned ones (most of a Doom map) are
+    /// evaluated from sorted extents in O(log n) each; diagonal ones by classifying every seg,
+    /// sampled evenly down to `max_candidates` on large sets. If no candidate divides the set, a
+    /// full exact scan decides whether it really is convex. Only a set known not to be convex
+    /// is also offered axis-aligned lines through its integer vertex coordinates.
+    fn choose(&self, segs: &[WorkSeg], ext: &mut Extents) -> Option<Line2> {
         let n = segs.len();
         let mut best: Option<(f64, Line2)> = None;
-        let mut tried_lines: Vec<u32> = Vec::new();
-        let k = self.options.max_candidates;
-        if k > 0 && n > k {
-            for j in 0..k {
-                self.consider(segs, j * n / k, &mut tried_lines, &mut best);
+        let consider = |cost: Option<f64>, line: Line2, best: &mut Option<(f64, Line2)>| {
+            if let Some(c) = cost {
+                if best.is_none_or(|b| c < b.0) {
+                    *best = Some((c, line));
+                }
             }
-            if let Some(b) = best {
-                return Some(b.1);
+        };
+        let fast = n > 8;
+        if fast {
+            ext.fill(segs);
+            ext.lines.clear();
+            ext.diagonal.clear();
+            for (i, ws) in segs.iter().enumerate() {
+                let dir = self.line_dir(&ws.seg);
+                if dir.x == 0.0 || dir.y == 0.0 {
+                    let ax = usize::from(dir.x != 0.0);
+                    // Same direction as the +axis orientation? (vertical: +y, horizontal: +x)
+                    let positive = if ax == 0 { dir.y > 0.0 } else { dir.x > 0.0 };
+                    ext.lines.push((ax as u8, ws.a[ax].to_bits(), i as u32, positive));
+                } else {
+                    ext.diagonal.push(i as u32);
+                }
             }
-            tried_lines.clear();
+            // One candidate per diagonal linedef: the first of its segs in the set.
+            ext.diagonal.sort_unstable_by_key(|&i| (segs[i as usize].seg.line, i));
+            ext.diagonal.dedup_by_key(|i| segs[*i as usize].seg.line);
+            ext.diagonal.sort_unstable();
+            ext.lines.sort_unstable_by_key(|l| (l.0, l.1, l.2));
+            // (binary_search below relies on this order)
+            let mut k = 0;
+            while k < ext.lines.len() {
+                let (ax, bits) = (ext.lines[k].0 as usize, ext.lines[k].1);
+                let mut end = k;
+                let (mut pos, mut neg) = (0usize, 0usize);
+                while end < ext.lines.len() && ext.lines[end].0 as usize == ax && ext.lines[end].1 == bits {
+                    if ext.lines[end].3 {
+                        pos += 1;
+                    } else {
+                        neg += 1;
+                    }
+                    end += 1;
+                }
+                let first = &segs[ext.lines[k].2 as usize];
+                let line = self.line_of(&first.seg);
+                let line_positive = ext.lines[k].3;
+                let (same, opposite) = if line_positive { (pos, neg) } else { (neg, pos) };
+                let (below, above) = ext.counts(ax, f64::from_bits(bits));
+                let on = same + opposite;
+                let (less, greater) = (below.saturating_sub(on), above.saturating_sub(on));
+                let splits = n.saturating_sub(less + greater + on);
+                // The front is where n·p − c > 0: "greater" along the axis when the normal's
+                // component is positive (a vertical line running +y, a horizontal one running −x).
+                let normal_positive = line.normal()[ax] > 0.0;
+                let (f, b) = if normal_positive { (greater, less) } else { (less, greater) };
+                let t = Tally { front: f + same + splits, back: b + opposite + splits, splits };
+                consider(self.cost_of(t, n), line, &mut best);
+                k = end;
+            }
+            let cap = self.options.max_candidates.max(1);
+            let step = ext.diagonal.len().div_ceil(cap).max(1);
+            for &i in ext.diagonal.iter().step_by(step) {
+                let line = self.line_of(&segs[i as usize].seg);
+                let limit = best.map_or(f64::INFINITY, |b| b.0);
+                let t = self.tally(&Part::new(line), segs, limit);
+                consider(t.and_then(|t| self.cost_of(t, n)), line, &mut best);
+            }
         }
-        for i in 0..n {
-            self.consider(segs, i, &mut tried_lines, &mut best);
+        if best.is_none() {
+            let mut tried: Vec<u32> = Vec::new();
+            for ws in segs {
+                if tried.contains(&ws.seg.line) {
+                    continue;
+                }
+                tried.push(ws.seg.line);
+                let line = self.line_of(&ws.seg);
+                let limit = best.map_or(f64::INFINITY, |b| b.0);
+                let t = self.tally(&Part::new(line), segs, limit);
+                consider(t.and_then(|t| self.cost_of(t, n)), line, &mut best);
+            }
+        }
+        if best.is_some() && self.options.vertex_lines {
+            // Axis-aligned lines through integer vertex coordinates that no seg lies on: they can
+            // divide clusters (pillars, alcoves) along a gap at little cost.
+            if !fast {
+                ext.fill(segs);
+            }
+            for ax in 0..2 {
+                for &v in &ext.coords[ax] {
+                    if fast && ext.lines.binary_search_by_key(&(ax as u8, v.to_bits()), |l| (l.0, l.1)).is_ok() {
+                        continue; // a seg lies on this line: it was a seg-line candidate
+                    }
+                    let (below, above) = ext.counts(ax, v);
+                    let splits = n.saturating_sub(below + above);
+                    let line = if ax == 0 {
+                        Line2::new(DVec2::new(v, 0.0), DVec2::new(0.0, 1.0))
+                    } else {
+                        Line2::new(DVec2::new(0.0, v), DVec2::new(1.0, 0.0))
+                    };
+                    // +y vertical: front is greater x; +x horizontal: front is smaller y.
+                    let (f, b) = if ax == 0 { (above, below) } else { (below, above) };
+                    let t = if fast {
+                        Tally { front: f + splits, back: b + splits, splits }
+                    } else {
+                        let limit = best.map_or(f64::INFINITY, |b| b.0);
+                        match self.tally(&Part::new(line), segs, limit) {
+                            Some(t) => t,
+                            None => continue,
+                        }
+                    };
+                    consider(self.cost_of(t, n), line, &mut best);
+                }
+            }
         }
         best.map(|b| b.1)
     }
 
-    fn consider(&self, segs: &[WorkSeg], i: usize, tried_lines: &mut Vec<u32>, best: &mut Option<(f64, Line2)>) {
-        let s = &segs[i].seg;
-        if tried_lines.contains(&s.line) {
-            return;
-        }
-        tried_lines.push(s.line);
-        let part = self.line_of(s);
-        let limit = best.map_or(f64::INFINITY, |b| b.0);
-        if let Some(c) = self.cost(&part, segs, limit) {
-            if best.is_none_or(|b| c < b.0) {
-                *best = Some((c, part));
-            }
+    /// Direction of a seg's linedef line, oriented like the seg.
+    fn line_dir(&self, s: &Seg) -> DVec2 {
+        let l = &self.map.lines[s.line as usize];
+        let d = self.map.vertex(l.v2) - self.map.vertex(l.v1);
+        if s.side == 0 {
+            d
+        } else {
+            -d
         }
     }
 
@@ -302,50 +518,54 @@ impl Builder<'_> {
     }
 
     fn split_vertex(&mut self, s: &Seg, part: &Line2) -> u32 {
-        let key = (s.line, self.partition_id);
-        if let Some(&v) = self.split_vertices.get(&key) {
-            return v;
-        }
         // Intersect the partition with the linedef's own line, from its exact original vertices.
         let l = &self.map.lines[s.line as usize];
         let (a, b) = (self.map.vertex(l.v1), self.map.vertex(l.v2));
         let p = part.intersect_segment(a, b).unwrap_or((self.p(s.start) + self.p(s.end)) * 0.5);
+        if let Some(v) = self.grid.find(p, &self.vertices) {
+            return v;
+        }
         let v = self.vertices.len() as u32;
         self.vertices.push(p);
-        self.split_vertices.insert(key, v);
+        self.grid.insert(p, v);
         v
     }
 
     fn build(&mut self, segs: Vec<WorkSeg>) -> Child2 {
-        let Some(part) = self.choose(&segs) else {
+        let mut ext = std::mem::take(&mut self.extents);
+        let chosen = self.choose(&segs, &mut ext);
+        self.extents = ext;
+        let Some(line) = chosen else {
             return self.make_subsector(segs);
         };
-        self.partition_id += 1;
+        let part = Part::new(line);
         let mut front = Vec::with_capacity(segs.len() / 2 + 1);
         let mut back = Vec::with_capacity(segs.len() / 2 + 1);
         for ws in segs {
-            match self.side_of(&part, &ws.seg) {
+            match part.side(ws.a, ws.b) {
                 SegSide::Front => front.push(ws),
                 SegSide::Back => back.push(ws),
                 SegSide::Split => {
                     let s = ws.seg;
-                    let v = self.split_vertex(&s, &part);
-                    let len = (self.p(v) - self.p(s.start)).length();
-                    let first = Seg { end: v, ..s };
-                    let second = Seg { start: v, offset: s.offset + len, ..s };
+                    let v = self.split_vertex(&s, &line);
+                    let pv = self.p(v);
+                    let len = (pv - ws.a).length();
+                    let first = WorkSeg { seg: Seg { end: v, ..s }, a: ws.a, b: pv };
+                    let second = WorkSeg { seg: Seg { start: v, offset: s.offset + len, ..s }, a: pv, b: ws.b };
                     self.splits += 1;
-                    let start_front = classify(part.distance(self.p(s.start))) == Side::Front;
+                    let start_front = classify(part.n.dot(ws.a) - part.c) == Side::Front;
                     let (f, bk) = if start_front { (first, second) } else { (second, first) };
-                    front.push(WorkSeg { seg: f });
-                    back.push(WorkSeg { seg: bk });
+                    front.push(f);
+                    back.push(bk);
                 }
             }
         }
+        let line = part.line;
         // Reserve this node's slot after its children, so the root ends up last (Doom order).
         let f = self.build(front);
         let b = self.build(back);
         let idx = self.nodes.len() as u32;
-        self.nodes.push(Node2 { line: part, children: [f, b] });
+        self.nodes.push(Node2 { line, children: [f, b] });
         Child2::Node(idx)
     }
 

@@ -111,14 +111,14 @@ pub fn build_subsectors(bsp: &mut Bsp2) -> (Vec<SubsectorPolygon>, SubsectorStat
         }
     }
 
-    // Insert every used vertex that lies on another polygon's edge (T-junctions).
+    // Insert every polygon vertex and seg endpoint that lies on a polygon's edge (T-junctions,
+    // and collinear seg ends the clipping had no reason to keep).
     let mut used = VertexGrid::new(64.0);
     let mut seen = vec![false; bsp.vertices.len()];
-    for p in &polys {
-        for &v in &p.vertices {
-            if !std::mem::replace(&mut seen[v as usize], true) {
-                used.insert(bsp.vertices[v as usize], v);
-            }
+    let seg_ends = bsp.segs.iter().flat_map(|s| [s.start, s.end]);
+    for v in polys.iter().flat_map(|p| p.vertices.iter().copied()).chain(seg_ends) {
+        if !std::mem::replace(&mut seen[v as usize], true) {
+            used.insert(bsp.vertices[v as usize], v);
         }
     }
     for p in &mut polys {
@@ -263,7 +263,14 @@ impl VertexGrid {
             }
         }
         found.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        found.dedup_by_key(|x| x.1);
-        found.into_iter().map(|x| x.1).collect()
+        // One vertex per position: the lowest index of any that coincide.
+        let mut out: Vec<u32> = Vec::with_capacity(found.len());
+        for (_, v) in found {
+            match out.last() {
+                Some(&last) if vertices[last as usize].distance(vertices[v as usize]) <= PLANE_EPSILON => {}
+                _ => out.push(v),
+            }
+        }
+        out
     }
 }

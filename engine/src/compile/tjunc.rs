@@ -71,9 +71,16 @@ pub fn fix_tjunctions(lb: &mut LevelBuilder) -> TjuncStats {
                 }
             }
             found.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-            found.dedup_by_key(|x| x.1);
-            inserted += found.len();
-            new_fv.extend(found.iter().map(|x| x.1));
+            let mut last: Option<DVec3> = None;
+            for &(_, v) in &found {
+                let p = lb.vertices[v as usize];
+                if last.is_some_and(|q| q.distance(p) <= PLANE_EPSILON) {
+                    continue;
+                }
+                last = Some(p);
+                new_fv.push(v);
+                inserted += 1;
+            }
         }
         f.first_vertex = first;
         f.vertex_count = new_fv.len() as u32 - first;

@@ -4,6 +4,7 @@
 pub mod builder;
 pub mod map2d;
 pub mod ron_locate;
+pub mod wad;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -37,6 +38,10 @@ pub enum SourceError {
     },
     #[error("{location}: {kind}")]
     Invalid { location: Location, kind: Invalid },
+    #[error(transparent)]
+    Wad(#[from] wad::WadError),
+    #[error("{}: a WAD holds several maps; name one with --map (it has: {})", path.display(), maps.join(" "))]
+    WadNeedsMap { path: PathBuf, maps: Vec<String> },
 }
 
 impl SourceError {
@@ -52,7 +57,7 @@ impl SourceError {
     pub fn invalid(&self) -> Option<&Invalid> {
         match self {
             SourceError::Invalid { kind, .. } => Some(kind),
-            SourceError::Io { .. } => None,
+            _ => None,
         }
     }
 }
@@ -146,7 +151,29 @@ pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
     }
 }
 
-/// Read a map source file of any supported kind (by extension and content).
+/// True if the file starts like a WAD.
+#[must_use]
+pub fn is_wad(path: &Path) -> bool {
+    let mut magic = [0u8; 4];
+    std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic)).is_ok()
+        && (&magic == b"IWAD" || &magic == b"PWAD")
+}
+
+/// Read a map source: a native RON map, or map `map` of a WAD.
+pub fn load_map(path: &Path, map: Option<&str>) -> Result<Loaded, SourceError> {
+    if is_wad(path) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("wad")) {
+        let wad = wad::Wad::open(path)?;
+        let Some(name) = map else {
+            return Err(SourceError::WadNeedsMap { path: path.to_path_buf(), maps: wad.map_names() });
+        };
+        let dm = wad.read_map(name)?;
+        let (m, w) = wad::import::import(&wad, &dm)?;
+        return Ok((Source::Map2D(m), w));
+    }
+    load_file(path)
+}
+
+/// Read a native map source file.
 pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
     let bytes = std::fs::read(path).map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
     let text = String::from_utf8(bytes).map_err(|e| SourceError::Invalid {

@@ -1,0 +1,204 @@
+//! Import a Doom map into the native 2D model. Doom's data has real-world defects; what can be
+//! repaired is repaired with a warning naming the linedef or sector, the rest is refused.
+//!
+//! Repairs: a linedef with no front (right) side but a back side is flipped; one with neither is
+//! dropped; zero-length linedefs and exact duplicates are dropped. Tolerated with a warning:
+//! sectors whose boundary does not close (Doom draws them anyway). Refused: no player 1 start.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+use super::textures::average_colours;
+use super::{DoomMap, Wad, WadError, WadErrorKind, NO_SIDE};
+use crate::diag::{Location, Warning};
+use crate::source::map2d::{Linedef, Map2D, MaterialColour, Sector, Sidedef, Thing, ThingKind, MAP2D_VERSION};
+
+/// Kind and size (radius, height) of a Doom thing type.
+#[must_use]
+pub fn thing_class(doom_type: u16) -> (ThingKind, f64, f64) {
+    match doom_type {
+        1 => (ThingKind::PlayerStart, 16.0, 56.0),
+        2..=4 | 11 => (ThingKind::Other, 16.0, 56.0),
+        7 => (ThingKind::Monster, 128.0, 100.0),
+        16 => (ThingKind::Monster, 40.0, 110.0),
+        67 => (ThingKind::Monster, 48.0, 64.0),
+        68 => (ThingKind::Monster, 64.0, 64.0),
+        69 | 3003 => (ThingKind::Monster, 24.0, 64.0),
+        58 | 3002 => (ThingKind::Monster, 30.0, 56.0),
+        71 | 3005 => (ThingKind::Monster, 31.0, 56.0),
+        3006 => (ThingKind::Monster, 16.0, 56.0),
+        9 | 64 | 65 | 66 | 84 | 3001 | 3004 | 72 | 88 | 89 => (ThingKind::Monster, 20.0, 56.0),
+        34 | 35 | 44..=47 | 55..=57 | 70 | 85 | 86 | 2028 => (ThingKind::Light, 16.0, 48.0),
+        5 | 6 | 8 | 13 | 17 | 38..=40 | 82 | 83 | 2001..=2027 | 2029..=2034 | 2036..=2049 => {
+            (ThingKind::Item, 20.0, 16.0)
+        }
+        _ => (ThingKind::Decoration, 16.0, 48.0),
+    }
+}
+
+/// Convert a map read from `wad` into a [`Map2D`], with the repairs it needed as warnings.
+/// Material colours are the average colours of the WAD's textures and flats where it has them.
+pub fn import(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<Warning>), WadError> {
+    let file = wad.path.as_path();
+    let mut warnings = Vec::new();
+    let warn = |warnings: &mut Vec<Warning>, element: String, message: String| {
+        warnings.push(Warning { location: Location::file(file).element(format!("{} {element}", map.name)), message });
+    };
+    let vertices: Vec<(f64, f64)> = map.vertexes.iter().map(|&(x, y)| (f64::from(x), f64::from(y))).collect();
+    let side = |i: u16| {
+        let s = &map.sidedefs[i as usize];
+        Sidedef {
+            sector: u32::from(s.sector),
+            upper: s.upper.clone(),
+            middle: s.middle.clone(),
+            lower: s.lower.clone(),
+        }
+    };
+    let mut lines = Vec::with_capacity(map.linedefs.len());
+    let mut seen: BTreeSet<(u16, u16)> = BTreeSet::new();
+    let (mut flipped, mut dropped) = (0usize, 0usize);
+    for (i, l) in map.linedefs.iter().enumerate() {
+        let (mut v1, mut v2, mut right, mut left) = (l.v1, l.v2, l.right, l.left);
+        if right == NO_SIDE {
+            if left == NO_SIDE {
+                warn(&mut warnings, format!("linedef {i}"), "has no sidedefs; dropped".into());
+                dropped += 1;
+                continue;
+            }
+            std::mem::swap(&mut v1, &mut v2);
+            std::mem::swap(&mut right, &mut left);
+            flipped += 1;
+            if flipped <= 10 {
+                warn(&mut warnings, format!("linedef {i}"), "has a back side but no front side; flipped it".into());
+            }
+        }
+        if vertices[v1 as usize] == vertices[v2 as usize] {
+            warn(
+                &mut warnings,
+                format!("linedef {i}"),
+                format!("zero length (vertices {v1} and {v2} coincide); dropped"),
+            );
+            dropped += 1;
+            continue;
+        }
+        if !seen.insert((v1.min(v2), v1.max(v2))) {
+            warn(
+                &mut warnings,
+                format!("linedef {i}"),
+                format!("duplicates an earlier linedef between vertices {v1} and {v2}; dropped"),
+            );
+            dropped += 1;
+            continue;
+        }
+        lines.push(Linedef {
+            v1: u32::from(v1),
+            v2: u32::from(v2),
+            front: side(right),
+            back: (left != NO_SIDE).then(|| side(left)),
+        });
+    }
+    if flipped > 10 {
+        warn(&mut warnings, "linedefs".into(), format!("{flipped} linedefs in all were flipped"));
+    }
+
+    let sectors: Vec<Sector> = map
+        .sectors
+        .iter()
+        .map(|s| Sector {
+            floor: f64::from(s.floor),
+            ceiling: f64::from(s.ceiling.max(s.floor)),
+            light: s.light.clamp(0, 255) as u8,
+            floor_material: s.floor_flat.clone(),
+            ceiling_material: s.ceiling_flat.clone(),
+        })
+        .collect();
+    for (i, s) in map.sectors.iter().enumerate() {
+        if s.ceiling < s.floor {
+            warn(
+                &mut warnings,
+                format!("sector {i}"),
+                format!("ceiling {} below floor {}; raised to the floor", s.ceiling, s.floor),
+            );
+        }
+    }
+
+    let things: Vec<Thing> = map
+        .things
+        .iter()
+        .map(|t| {
+            let (kind, radius, height) = thing_class(t.kind);
+            Thing {
+                kind,
+                x: f64::from(t.x),
+                y: f64::from(t.y),
+                angle: f64::from(t.angle),
+                doom_type: Some(t.kind),
+                radius,
+                height,
+            }
+        })
+        .collect();
+    if !things.iter().any(|t| t.kind == ThingKind::PlayerStart) {
+        return Err(WadError {
+            file: file.to_path_buf(),
+            kind: WadErrorKind::Invalid { map: map.name.clone(), message: "no player 1 start (thing type 1)".into() },
+        });
+    }
+
+    let mut names: BTreeSet<String> = BTreeSet::new();
+    for l in &lines {
+        for s in std::iter::once(&l.front).chain(l.back.as_ref()) {
+            for n in [&s.upper, &s.middle, &s.lower] {
+                if !n.is_empty() && n != "-" {
+                    names.insert(n.clone());
+                }
+            }
+        }
+    }
+    for s in &sectors {
+        names.insert(s.floor_material.clone());
+        names.insert(s.ceiling_material.clone());
+    }
+    let materials: BTreeMap<String, MaterialColour> =
+        average_colours(wad, &names).into_iter().map(|(k, [r, g, b])| (k, MaterialColour { r, g, b })).collect();
+
+    let m = Map2D { version: MAP2D_VERSION, name: map.name.clone(), vertices, sectors, lines, things, materials };
+
+    // Doom tolerates sectors that do not close; say which, once.
+    let open: Vec<usize> = m
+        .sector_boundaries()
+        .iter()
+        .enumerate()
+        .filter(|(_, edges)| {
+            let mut bal: BTreeMap<u32, i32> = BTreeMap::new();
+            for e in edges.iter() {
+                *bal.entry(e.from).or_default() += 1;
+                *bal.entry(e.to).or_default() -= 1;
+            }
+            bal.values().any(|&b| b != 0)
+        })
+        .map(|(i, _)| i)
+        .collect();
+    if !open.is_empty() {
+        let list: Vec<String> = open.iter().take(12).map(ToString::to_string).collect();
+        warn(
+            &mut warnings,
+            "sectors".into(),
+            format!(
+                "{} sector(s) do not close ({}{}); compiled as drawn",
+                open.len(),
+                list.join(", "),
+                if open.len() > 12 { ", ..." } else { "" }
+            ),
+        );
+    }
+    let _ = dropped;
+    Ok((m, warnings))
+}
+
+/// Read and import one map of a WAD file.
+pub fn load_wad_map(path: &Path, map: &str) -> Result<(Map2D, Vec<Warning>), WadError> {
+    let wad = Wad::open(path)?;
+    let dm = wad.read_map(map)?;
+    import(&wad, &dm)
+}
