@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use sightline::compile::{compile_file, CompileOptions, CompileReport};
+use sightline::glam::DVec3;
 use sightline::level::Level;
 
 pub fn root() -> PathBuf {
@@ -53,11 +54,63 @@ pub fn scratch(name: &str) -> PathBuf {
 /// Look up a program on PATH; a missing one fails the test loudly (CI installs them).
 pub fn require_program(name: &str, package: &str) -> PathBuf {
     let path = std::env::var_os("PATH").unwrap_or_default();
-    for dir in std::env::split_paths(&path) {
+    // Debian installs games (chocolate-doom) in /usr/games, often not on PATH.
+    for dir in std::env::split_paths(&path).chain([PathBuf::from("/usr/games")]) {
         let p = dir.join(name);
         if p.is_file() {
             return p;
         }
     }
     panic!("this test needs `{name}` (Debian package `{package}`; .ci/run installs it): apt-get install {package}");
+}
+
+const EPS: f64 = 1e-6;
+
+/// Every vertex of a leaf's faces and portals lies on or in front of every one of its faces'
+/// planes (and on the right side of its portals' planes): the cell is convex.
+pub fn assert_leaves_convex(level: &Level, name: &str) {
+    for (li, leaf) in level.leaves.iter().enumerate().skip(1) {
+        let mut points: Vec<DVec3> = level.leaf_faces(li as u32).iter().flat_map(|f| level.face_points(f)).collect();
+        for &p in level.leaf_portal_ids(li as u32) {
+            points.extend(level.portal_points(&level.portals[p as usize]));
+        }
+        assert!(leaf.face_count > 0, "{name}: leaf {li} has no faces");
+        for f in level.leaf_faces(li as u32) {
+            let plane = level.planes[f.plane as usize];
+            for &p in &points {
+                assert!(plane.distance(p) >= -EPS, "{name}: leaf {li} is not convex: {p} is behind a face plane");
+            }
+            // The face is planar and convex, wound counterclockwise seen from the front.
+            let pts: Vec<DVec3> = level.face_points(f).collect();
+            for (k, &p) in pts.iter().enumerate() {
+                assert!(plane.distance(p).abs() <= EPS, "{name}: face of leaf {li} is not planar");
+                let a = pts[(k + 1) % pts.len()] - p;
+                let b = pts[(k + 2) % pts.len()] - pts[(k + 1) % pts.len()];
+                assert!(a.cross(b).dot(plane.normal) >= -EPS, "{name}: face of leaf {li} is not convex");
+            }
+        }
+        for &p in level.leaf_portal_ids(li as u32) {
+            let portal = &level.portals[p as usize];
+            let mut plane = level.planes[portal.plane as usize];
+            if portal.leaves[1] == li as u32 {
+                plane = plane.flipped();
+            }
+            for &q in &points {
+                assert!(plane.distance(q) >= -EPS, "{name}: portal {p} cuts leaf {li}");
+            }
+        }
+    }
+}
+
+/// Freedoom's IWADs (Debian package `freedoom`); a missing one fails loudly.
+pub fn freedoom(which: &str) -> PathBuf {
+    let dir = std::env::var_os("SIGHTLINE_FREEDOOM_DIR")
+        .map_or_else(|| PathBuf::from("/usr/share/games/doom"), PathBuf::from);
+    let p = dir.join(format!("{which}.wad"));
+    assert!(
+        p.is_file(),
+        "{} is missing: install Freedoom (apt-get install freedoom; .ci/run does) or set SIGHTLINE_FREEDOOM_DIR",
+        p.display()
+    );
+    p
 }

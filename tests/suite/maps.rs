@@ -5,53 +5,14 @@
 use sightline::compile::nodes2d::build_nodes;
 use sightline::compile::subsectors::{build_subsectors, EdgeKind};
 use sightline::compile::NodeOptions;
-use sightline::glam::DVec3;
-use sightline::level::Level;
 use sightline::source::{load_file, Source};
 
-use super::helpers::{compile, map_files, root, run, scratch};
+use super::helpers::{assert_leaves_convex, compile, map_files, root, run, scratch};
 
 #[path = "../../maps/gen.rs"]
 mod gen;
 
 const EPS: f64 = 1e-6;
-
-/// Every vertex of a leaf's faces and portals lies on or in front of every one of its faces'
-/// planes (and on the right side of its portals' planes): the cell is convex.
-fn assert_leaves_convex(level: &Level, name: &str) {
-    for (li, leaf) in level.leaves.iter().enumerate().skip(1) {
-        let mut points: Vec<DVec3> = level.leaf_faces(li as u32).iter().flat_map(|f| level.face_points(f)).collect();
-        for &p in level.leaf_portal_ids(li as u32) {
-            points.extend(level.portal_points(&level.portals[p as usize]));
-        }
-        assert!(leaf.face_count > 0, "{name}: leaf {li} has no faces");
-        for f in level.leaf_faces(li as u32) {
-            let plane = level.planes[f.plane as usize];
-            for &p in &points {
-                assert!(plane.distance(p) >= -EPS, "{name}: leaf {li} is not convex: {p} is behind a face plane");
-            }
-            // The face is planar and convex, wound counterclockwise seen from the front.
-            let pts: Vec<DVec3> = level.face_points(f).collect();
-            for (k, &p) in pts.iter().enumerate() {
-                assert!(plane.distance(p).abs() <= EPS, "{name}: face of leaf {li} is not planar");
-                let a = pts[(k + 1) % pts.len()] - p;
-                let b = pts[(k + 2) % pts.len()] - pts[(k + 1) % pts.len()];
-                assert!(a.cross(b).dot(plane.normal) >= -EPS, "{name}: face of leaf {li} is not convex");
-            }
-        }
-        for &p in level.leaf_portal_ids(li as u32) {
-            let portal = &level.portals[p as usize];
-            let mut plane = level.planes[portal.plane as usize];
-            if portal.leaves[1] == li as u32 {
-                plane = plane.flipped();
-            }
-            for &q in &points {
-                assert!(plane.distance(q) >= -EPS, "{name}: portal {p} cuts leaf {li}");
-            }
-        }
-    }
-}
-
 #[test]
 fn every_map_compiles_into_sound_levels() {
     for path in map_files() {

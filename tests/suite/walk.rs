@@ -8,13 +8,13 @@ use std::time::{Duration, Instant};
 use super::helpers::{bin, require_program, scratch};
 
 /// A private Xvfb server, killed on drop.
-struct Display {
+pub struct Display {
     server: Child,
-    name: String,
+    pub name: String,
 }
 
 impl Display {
-    fn start() -> Display {
+    pub fn start() -> Display {
         let xvfb = require_program("Xvfb", "xvfb");
         for n in 90..140 {
             if Path::new(&format!("/tmp/.X{n}-lock")).exists() {

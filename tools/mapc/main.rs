@@ -28,9 +28,15 @@ struct NodeArgs {
     /// Node builder: cost of one seg of imbalance between the two sides.
     #[arg(long, default_value_t = NodeOptions::default().balance_weight)]
     balance_weight: f64,
-    /// Node builder: candidate partitions tried per node on large seg sets.
+    /// Node builder: diagonal candidate partitions tried per node on large seg sets.
     #[arg(long, default_value_t = NodeOptions::default().max_candidates)]
     candidates: usize,
+    /// Node builder: largest share of a node's segs either side may hold (0 = no constraint).
+    #[arg(long, default_value_t = NodeOptions::default().max_side_ratio)]
+    max_side_ratio: f64,
+    /// Node builder: do not try partitions through vertices that no seg lies on.
+    #[arg(long)]
+    no_vertex_lines: bool,
 }
 
 impl NodeArgs {
@@ -39,7 +45,8 @@ impl NodeArgs {
             split_weight: self.split_weight,
             balance_weight: self.balance_weight,
             max_candidates: self.candidates,
-            ..NodeOptions::default()
+            max_side_ratio: self.max_side_ratio,
+            vertex_lines: !self.no_vertex_lines,
         }
     }
 }
@@ -65,6 +72,27 @@ enum Command {
         #[command(flatten)]
         nodes: NodeArgs,
     },
+    /// Rebuild a WAD's nodes with our node builder and write them in vanilla format (NODES, SEGS,
+    /// SSECTORS, VERTEXES; the map's BLOCKMAP and REJECT are kept), for real Doom engines.
+    ExportWad {
+        input: PathBuf,
+        #[arg(short, long)]
+        output: PathBuf,
+        /// One map (E1M1, MAP01, ...); default: every map.
+        #[arg(long)]
+        map: Option<String>,
+        /// Every map (the default).
+        #[arg(long, conflicts_with = "map")]
+        all: bool,
+        /// One JSON object per map on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Worker threads (default: one per core). The output does not depend on it.
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        #[command(flatten)]
+        nodes: NodeArgs,
+    },
     /// Print the statistics of a compiled level.
     Info {
         level: PathBuf,
@@ -85,6 +113,9 @@ fn main() -> ExitCode {
                 let (source, warnings) = source::load_map(&input, map.as_deref())?;
                 build_one(&input, &source, warnings, &output, json, &options)
             }
+        }
+        Command::ExportWad { input, output, map, all: _, json, jobs, nodes } => {
+            export_wad(&input, &output, map.as_deref(), json, jobs, &nodes.options())
         }
         Command::Info { level, json } => info(&level, json),
     })
@@ -169,6 +200,70 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
     if r.warnings > 0 {
         println!("  {} warning(s)", r.warnings);
     }
+}
+
+fn export_wad(
+    input: &Path,
+    output: &Path,
+    map: Option<&str>,
+    json: bool,
+    jobs: Option<usize>,
+    options: &NodeOptions,
+) -> Result<()> {
+    use rayon::prelude::*;
+    use source::wad::export::{export_map, write_pwad};
+    let t0 = std::time::Instant::now();
+    let wad = source::wad::Wad::open(input)?;
+    let maps = match map {
+        Some(m) => vec![m.to_ascii_uppercase()],
+        None => wad.map_names(),
+    };
+    if maps.is_empty() {
+        bail!("{}: the WAD has no maps", input.display());
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.unwrap_or(0)).build()?;
+    let results: Vec<_> = pool.install(|| {
+        maps.par_iter().map(|name| wad.read_map(name).and_then(|dm| export_map(&wad, &dm, options))).collect()
+    });
+    let mut lumps = Vec::new();
+    let mut worst: f64 = 0.0;
+    for r in results {
+        let e = r?;
+        for w in &e.warnings {
+            eprintln!("{w}");
+        }
+        let s = &e.stats;
+        worst = worst.max(s.worst_rounding);
+        if json {
+            println!("{}", serde_json::to_string(s)?);
+        } else {
+            println!(
+                "{:<6} {:>6} segs {:>5} splits {:>5} subsectors {:>5} nodes  depth max {:>2} avg {:>5.2}  worst rounding {:.3}{}",
+                s.map,
+                s.segs,
+                s.splits,
+                s.subsectors,
+                s.nodes,
+                s.depth_max,
+                s.depth_avg,
+                s.worst_rounding,
+                if s.zero_length_segs > 0 { format!(" ({} segs rounded to zero length)", s.zero_length_segs) } else { String::new() }
+            );
+        }
+        lumps.extend(e.lumps);
+    }
+    write_pwad(output, &lumps)?;
+    if !json {
+        println!(
+            "{} -> {}: {} map(s) in {:.0} ms; worst split-vertex rounding {:.3} units",
+            input.display(),
+            output.display(),
+            maps.len(),
+            t0.elapsed().as_secs_f64() * 1e3,
+            worst
+        );
+    }
+    Ok(())
 }
 
 fn info(path: &Path, json: bool) -> Result<()> {

@@ -54,7 +54,7 @@ pub fn build_ramp(colour: [u8; 3], light: u8, contrast: f64, fullbright: bool) -
             // Brighter sectors keep their light further out.
             let reach = 160.0 + 1400.0 * l * l;
             let fade = 1.0 / (1.0 + z / reach);
-            (l * (0.45 + 0.75 * fade) * contrast).clamp(0.04, 1.0)
+            (l.powf(0.6) * (0.5 + 0.9 * fade) * contrast).clamp(0.04, 1.0)
         };
         let c = colour.map(|v| (f64::from(v) * b).round().clamp(0.0, 255.0) as u8);
         *e = pack(c);

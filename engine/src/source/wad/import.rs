@@ -39,6 +39,29 @@ pub fn thing_class(doom_type: u16) -> (ThingKind, f64, f64) {
 /// Convert a map read from `wad` into a [`Map2D`], with the repairs it needed as warnings.
 /// Material colours are the average colours of the WAD's textures and flats where it has them.
 pub fn import(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<Warning>), WadError> {
+    let (mut m, _, warnings) = import_geometry(wad, map)?;
+    let mut names: BTreeSet<String> = BTreeSet::new();
+    for l in &m.lines {
+        for s in std::iter::once(&l.front).chain(l.back.as_ref()) {
+            for n in [&s.upper, &s.middle, &s.lower] {
+                if !n.is_empty() && n != "-" {
+                    names.insert(n.clone());
+                }
+            }
+        }
+    }
+    for s in &m.sectors {
+        names.insert(s.floor_material.clone());
+        names.insert(s.ceiling_material.clone());
+    }
+    m.materials =
+        average_colours(wad, &names).into_iter().map(|(k, [r, g, b])| (k, MaterialColour { r, g, b })).collect();
+    Ok((m, warnings))
+}
+
+/// The geometry of the import alone (no colours), with each line's origin: the WAD linedef it
+/// came from and whether it was flipped.
+pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<(u32, bool)>, Vec<Warning>), WadError> {
     let file = wad.path.as_path();
     let mut warnings = Vec::new();
     let warn = |warnings: &mut Vec<Warning>, element: String, message: String| {
@@ -55,10 +78,12 @@ pub fn import(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<Warning>), WadErro
         }
     };
     let mut lines = Vec::with_capacity(map.linedefs.len());
+    let mut origin = Vec::with_capacity(map.linedefs.len());
     let mut seen: BTreeSet<(u16, u16)> = BTreeSet::new();
     let (mut flipped, mut dropped) = (0usize, 0usize);
     for (i, l) in map.linedefs.iter().enumerate() {
         let (mut v1, mut v2, mut right, mut left) = (l.v1, l.v2, l.right, l.left);
+        let flip = right == NO_SIDE;
         if right == NO_SIDE {
             if left == NO_SIDE {
                 warn(&mut warnings, format!("linedef {i}"), "has no sidedefs; dropped".into());
@@ -90,6 +115,7 @@ pub fn import(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<Warning>), WadErro
             dropped += 1;
             continue;
         }
+        origin.push((i as u32, flip));
         lines.push(Linedef {
             v1: u32::from(v1),
             v2: u32::from(v2),
@@ -145,24 +171,15 @@ pub fn import(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<Warning>), WadErro
         });
     }
 
-    let mut names: BTreeSet<String> = BTreeSet::new();
-    for l in &lines {
-        for s in std::iter::once(&l.front).chain(l.back.as_ref()) {
-            for n in [&s.upper, &s.middle, &s.lower] {
-                if !n.is_empty() && n != "-" {
-                    names.insert(n.clone());
-                }
-            }
-        }
-    }
-    for s in &sectors {
-        names.insert(s.floor_material.clone());
-        names.insert(s.ceiling_material.clone());
-    }
-    let materials: BTreeMap<String, MaterialColour> =
-        average_colours(wad, &names).into_iter().map(|(k, [r, g, b])| (k, MaterialColour { r, g, b })).collect();
-
-    let m = Map2D { version: MAP2D_VERSION, name: map.name.clone(), vertices, sectors, lines, things, materials };
+    let m = Map2D {
+        version: MAP2D_VERSION,
+        name: map.name.clone(),
+        vertices,
+        sectors,
+        lines,
+        things,
+        materials: BTreeMap::new(),
+    };
 
     // Doom tolerates sectors that do not close; say which, once.
     let open: Vec<usize> = m
@@ -193,7 +210,7 @@ pub fn import(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<Warning>), WadErro
         );
     }
     let _ = dropped;
-    Ok((m, warnings))
+    Ok((m, origin, warnings))
 }
 
 /// Read and import one map of a WAD file.

@@ -4,6 +4,7 @@
 //! bad file gives a [`WadError`] naming the lump and record. Hexen-format and UDMF maps are
 //! refused, not misread.
 
+pub mod export;
 pub mod import;
 pub mod textures;
 

@@ -1,0 +1,252 @@
+//! Real maps: every Freedoom map imports and compiles into a sound level whose exact methods
+//! agree; malformed WADs give typed errors; exported vanilla nodes read back intact and a real
+//! Doom engine (chocolate-doom) plays every Freedoom demo to its end on them.
+
+use std::process::{Command, Stdio};
+
+use sightline::compile::{compile, CompileOptions, NodeOptions};
+use sightline::render::cameras::random_cameras;
+use sightline::render::{Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::source::wad::export::{export_map, write_pwad};
+use sightline::source::wad::{import::import, Wad, WadErrorKind};
+use sightline::source::Source;
+
+use super::helpers::{assert_leaves_convex, freedoom, require_program, scratch};
+use super::walk::Display;
+
+#[test]
+fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
+    let (w, h) = (320, 200);
+    let mut frames = 0;
+    for which in ["freedoom1", "freedoom2"] {
+        let path = freedoom(which);
+        let wad = Wad::open(&path).unwrap();
+        let names = wad.map_names();
+        assert!(names.len() >= 32, "{which}: only {} maps", names.len());
+        for (k, name) in names.iter().enumerate() {
+            let tag = format!("{which} {name}");
+            let dm = wad.read_map(name).unwrap_or_else(|e| panic!("{tag}: {e}"));
+            let (map, warnings) = import(&wad, &dm).unwrap_or_else(|e| panic!("{tag}: {e}"));
+            let (level, report) = compile(&Source::Map2D(map), &path, &CompileOptions::default(), warnings)
+                .unwrap_or_else(|e| panic!("{tag}: {e}"));
+            assert_eq!(report.segs_lost, 0, "{tag}: segs lost");
+            assert_eq!(report.unmatched_edges, 0, "{tag}: edges without a neighbour");
+            level.validate().unwrap_or_else(|e| panic!("{tag}: {e}"));
+            assert_leaves_convex(&level, &tag);
+            let start = level.player_start.eye;
+            assert!(level.leaves[level.point_leaf(start) as usize].contents.is_open(), "{tag}: start in solid");
+            let cams = random_cameras(&level, 20, 7000 + k as u64);
+            assert_eq!(cams.len(), 20, "{tag}: could not place 20 cameras");
+            let scene = Scene::new(level);
+            let mut r = Renderer::new();
+            let (mut zb, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
+            for (c, cam) in cams.iter().enumerate() {
+                r.render(&scene, cam, &RenderOptions { method: Method::ZBuffer, ..RenderOptions::default() }, &mut zb);
+                let opts =
+                    RenderOptions { method: Method::FrontToBack, count_writes: true, ..RenderOptions::default() };
+                r.render(&scene, cam, &opts, &mut fb);
+                let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
+                assert_eq!(diff, 0, "{tag} camera {c} {cam:?}: zbuffer and front-to-back differ in {diff} pixels");
+                assert!(fb.writes.iter().all(|&n| n <= 1), "{tag} camera {c}: a pixel written twice");
+                frames += 1;
+            }
+        }
+    }
+    println!("checked {frames} frames of Freedoom maps");
+}
+
+/// A minimal vanilla WAD around one of our maps' geometry, for the malformed corpus.
+fn tiny_wad(lumps: &[(&str, Vec<u8>)]) -> Vec<u8> {
+    let mut data = b"PWAD".to_vec();
+    data.extend_from_slice(&(lumps.len() as i32).to_le_bytes());
+    data.extend_from_slice(&0i32.to_le_bytes());
+    let mut dir = Vec::new();
+    for (name, bytes) in lumps {
+        dir.extend_from_slice(&(data.len() as i32).to_le_bytes());
+        dir.extend_from_slice(&(bytes.len() as i32).to_le_bytes());
+        let mut n = [0u8; 8];
+        n[..name.len()].copy_from_slice(name.as_bytes());
+        dir.extend_from_slice(&n);
+        data.extend_from_slice(bytes);
+    }
+    let off = data.len() as i32;
+    data[8..12].copy_from_slice(&off.to_le_bytes());
+    data.extend_from_slice(&dir);
+    data
+}
+
+/// The lumps of a square room: 4 vertices, 4 one-sided linedefs, 4 sidedefs, 1 sector, 1 start.
+fn room_lumps() -> Vec<(&'static str, Vec<u8>)> {
+    let i16s = |v: &[i16]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+    let mut sides = Vec::new();
+    for _ in 0..4 {
+        sides.extend(i16s(&[0, 0]));
+        sides.extend(b"-\0\0\0\0\0\0\0-\0\0\0\0\0\0\0STARTAN3");
+        sides.extend(i16s(&[0]));
+    }
+    let mut sector = i16s(&[0, 128]);
+    sector.extend(b"FLOOR4_8CEIL3_5\0");
+    sector.extend(i16s(&[160, 0, 0]));
+    vec![
+        ("MAP01", Vec::new()),
+        ("THINGS", i16s(&[128, 128, 90, 1, 7])),
+        ("LINEDEFS", i16s(&[0, 1, 1, 0, 0, 0, -1, 1, 2, 1, 0, 0, 1, -1, 2, 3, 1, 0, 0, 2, -1, 3, 0, 1, 0, 0, 3, -1])),
+        ("SIDEDEFS", sides),
+        ("VERTEXES", i16s(&[0, 0, 0, 256, 256, 256, 256, 0])),
+        ("SECTORS", sector),
+    ]
+}
+
+#[test]
+fn malformed_wads_give_typed_errors() {
+    let dir = scratch("malformed-wads");
+    let good = tiny_wad(&room_lumps());
+    let path = dir.join("room.wad");
+    std::fs::write(&path, &good).unwrap();
+    let wad = Wad::open(&path).expect("the tiny room WAD is valid");
+    let (map, _) = import(&wad, &wad.read_map("MAP01").unwrap()).unwrap();
+    assert_eq!(map.lines.len(), 4);
+
+    let with = |f: &dyn Fn(&mut Vec<(&'static str, Vec<u8>)>)| {
+        let mut l = room_lumps();
+        f(&mut l);
+        tiny_wad(&l)
+    };
+    let mut cases: Vec<(&str, Vec<u8>, fn(&WadErrorKind) -> bool)> = vec![
+        ("truncated header", good[..7].to_vec(), |k| matches!(k, WadErrorKind::Truncated { what: "header", .. })),
+        ("truncated directory", good[..good.len() - 10].to_vec(), |k| {
+            matches!(k, WadErrorKind::Truncated { what: "directory", .. })
+        }),
+        ("not a WAD", b"ZWAD\x01\x00\x00\x00\x0c\x00\x00\x00".to_vec(), |k| matches!(k, WadErrorKind::NotAWad { .. })),
+        ("bad vertex index", with(&|l| l[2].1[2] = 9), |k| {
+            matches!(k, WadErrorKind::BadIndex { lump: "LINEDEFS", record: 0, field: "v2", value: 9, .. })
+        }),
+        ("bad sidedef index", with(&|l| l[2].1[10] = 7), |k| {
+            matches!(k, WadErrorKind::BadIndex { lump: "LINEDEFS", record: 0, field: "right sidedef", .. })
+        }),
+        ("bad sector index", with(&|l| l[3].1[28] = 5), |k| {
+            matches!(k, WadErrorKind::BadIndex { lump: "SIDEDEFS", record: 0, field: "sector", .. })
+        }),
+        ("wrong record size", with(&|l| l[4].1.push(0)), |k| {
+            matches!(k, WadErrorKind::RecordSize { lump: "VERTEXES", .. })
+        }),
+        (
+            "missing lump",
+            with(&|l| {
+                l.remove(5);
+            }),
+            |k| matches!(k, WadErrorKind::MissingLump { lump: "SECTORS", .. }),
+        ),
+        ("Hexen map", with(&|l| l.push(("BEHAVIOR", vec![0; 16]))), |k| matches!(k, WadErrorKind::Hexen { .. })),
+        ("UDMF map", tiny_wad(&[("MAP01", Vec::new()), ("TEXTMAP", b"namespace=\"doom\";".to_vec())]), |k| {
+            matches!(k, WadErrorKind::Udmf { .. })
+        }),
+        ("no such map", good.clone(), |k| matches!(k, WadErrorKind::MapNotFound { .. })),
+    ];
+    // A lump past the end of the file: point the last directory entry's offset beyond it.
+    let mut past = good.clone();
+    let n = past.len();
+    past[n - 16..n - 12].copy_from_slice(&(n as i32 + 100).to_le_bytes());
+    cases.push(("lump past end of file", past, |k| matches!(k, WadErrorKind::LumpOutsideFile { .. })));
+    for (what, bytes, expect) in cases {
+        let p = dir.join("bad.wad");
+        std::fs::write(&p, &bytes).unwrap();
+        let map = if what == "no such map" { "MAP07" } else { "MAP01" };
+        let result = Wad::open(&p).and_then(|w| w.read_map(map).map(|_| ()));
+        let e = result.expect_err(what);
+        assert!(expect(&e.kind), "{what}: unexpected error {e}");
+        assert!(e.to_string().contains("bad.wad"), "{what}: {e} does not name the file");
+        // And through the tool: one line, exit 1, nothing written.
+        let out_path = dir.join("out.lvl");
+        let out = Command::new(super::helpers::bin("mapc"))
+            .args(["build", p.to_str().unwrap(), "--map", map, "-o", out_path.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{what}: {err}");
+        assert!(!err.contains("panicked") && err.trim().lines().count() == 1, "{what}: {err}");
+        assert!(!out_path.exists(), "{what}: wrote an output");
+    }
+}
+
+/// Demo length in tics, from the lump: a 13-byte header, 4 bytes per tic, an end marker.
+fn demo_tics(wad: &Wad, demo: &str) -> usize {
+    let i = wad.find(demo).unwrap_or_else(|| panic!("no {demo}"));
+    (wad.lump_data(i).len() - 14) / 4
+}
+
+#[test]
+fn exported_vanilla_nodes_read_back_and_chocolate_doom_plays_every_demo() {
+    let choco = require_program("chocolate-doom", "chocolate-doom");
+    let dir = scratch("vanilla-export");
+    let display = Display::start();
+    let mut runs = Vec::new();
+    for which in ["freedoom1", "freedoom2"] {
+        let path = freedoom(which);
+        let wad = Wad::open(&path).unwrap();
+        let mut lumps = Vec::new();
+        let mut worst: f64 = 0.0;
+        for name in wad.map_names() {
+            let dm = wad.read_map(&name).unwrap();
+            let e = export_map(&wad, &dm, &NodeOptions::default()).unwrap_or_else(|e| panic!("{which} {name}: {e}"));
+            worst = worst.max(e.stats.worst_rounding);
+            lumps.extend(e.lumps.clone());
+            // Round trip through our own reader.
+            let p = dir.join(format!("{which}-{name}.wad"));
+            write_pwad(&p, &e.lumps).unwrap();
+            let back = Wad::open(&p).unwrap().read_map(&name).unwrap();
+            let nodes =
+                back.shipped.as_ref().unwrap_or_else(|| panic!("{which} {name}: exported nodes do not read back"));
+            assert_eq!(nodes.segs.len(), e.stats.segs, "{which} {name}");
+            assert_eq!(nodes.subsectors.len(), e.stats.subsectors, "{which} {name}");
+            assert_eq!(nodes.nodes.len(), e.stats.nodes, "{which} {name}");
+            assert_eq!(nodes.splits(), e.stats.splits, "{which} {name}: splits");
+            assert_eq!(nodes.depth().0, e.stats.depth_max, "{which} {name}: depth");
+            assert_eq!(back.vertexes.len(), e.stats.vertices, "{which} {name}");
+            assert_eq!(&back.linedefs, &dm.linedefs, "{which} {name}: linedefs changed");
+            assert_eq!(&back.blockmap, &dm.blockmap, "{which} {name}: blockmap not kept");
+            assert_eq!(&back.reject, &dm.reject, "{which} {name}: reject not kept");
+        }
+        assert!(
+            worst <= std::f64::consts::FRAC_1_SQRT_2 + 1e-9,
+            "{which}: rounding {worst} exceeds half a unit per axis"
+        );
+        let out = dir.join(format!("{which}-nodes.wad"));
+        write_pwad(&out, &lumps).unwrap();
+        for d in 1..=4 {
+            let demo = format!("DEMO{d}");
+            runs.push((which, path.clone(), out.clone(), demo_tics(&wad, &demo), d));
+        }
+    }
+    // Two demos at a time (CI has two cores).
+    let home = dir.join("home");
+    std::fs::create_dir_all(&home).unwrap();
+    for pair in runs.chunks(2) {
+        let children: Vec<_> = pair
+            .iter()
+            .map(|(which, iwad, pwad, tics, d)| {
+                let child = Command::new(&choco)
+                    .args(["-iwad", iwad.to_str().unwrap(), "-file", pwad.to_str().unwrap()])
+                    .args(["-timedemo", &format!("demo{d}"), "-nosound", "-nogui", "-nomusic"])
+                    .env("DISPLAY", &display.name)
+                    .env("HOME", &home)
+                    .env("SDL_AUDIODRIVER", "dummy")
+                    .stdout(Stdio::piped())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .expect("start chocolate-doom");
+                (which, d, tics, child)
+            })
+            .collect();
+        for (which, d, tics, child) in children {
+            let out = child.wait_with_output().expect("chocolate-doom ran");
+            let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            let line = text.lines().find(|l| l.starts_with("timed ")).unwrap_or_else(|| {
+                panic!("{which} demo{d}: chocolate-doom did not finish the demo on our nodes:\n{text}")
+            });
+            let played: usize = line.split_whitespace().nth(1).and_then(|n| n.parse().ok()).unwrap_or(0);
+            assert_eq!(played, *tics, "{which} demo{d}: played {played} of {tics} tics ({line})");
+            println!("{which} demo{d}: {line}");
+        }
+    }
+}
