@@ -11,6 +11,7 @@
 
 pub use glam;
 
+pub mod collide;
 pub mod compile;
 pub mod diag;
 pub mod geom;

@@ -69,7 +69,7 @@ const EPS: f64 = 1e-6;
 /// Every vertex of a leaf's faces and portals lies on or in front of every one of its faces'
 /// planes (and on the right side of its portals' planes): the cell is convex.
 pub fn assert_leaves_convex(level: &Level, name: &str) {
-    for (li, leaf) in level.leaves.iter().enumerate().skip(1) {
+    for (li, leaf) in level.leaves.iter().enumerate().filter(|(_, l)| l.contents.is_open()) {
         let mut points: Vec<DVec3> = level.leaf_faces(li as u32).iter().flat_map(|f| level.face_points(f)).collect();
         for &p in level.leaf_portal_ids(li as u32) {
             points.extend(level.portal_points(&level.portals[p as usize]));

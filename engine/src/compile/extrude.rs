@@ -83,6 +83,8 @@ pub fn extrude(
                 portal_count: 0,
                 bounds,
                 sector,
+                first_brush: 0,
+                brush_count: 0,
             });
             stats.cells += 1;
         } else if polys[s as usize].vertices.len() >= 3 {
@@ -280,7 +282,7 @@ fn emit(
         }
         Child2::Subsector(s) => {
             if !open(s) {
-                return ChildRef::SOLID;
+                return lb.solid_leaf();
             }
             let p = &polys[s as usize];
             let (f, c) = heights(s);
@@ -319,7 +321,8 @@ fn emit(
             // Innermost first, so each node's bounds include its finished child's.
             for (k, &id) in ids.iter().enumerate().rev() {
                 let front = if k + 1 < ids.len() { ChildRef::node(ids[k + 1]) } else { leaf };
-                lb.finish_node(id, [front, ChildRef::SOLID]);
+                let solid = lb.solid_leaf();
+                lb.finish_node(id, [front, solid]);
             }
             ChildRef::node(ids[0])
         }
@@ -327,6 +330,23 @@ fn emit(
 }
 
 impl LevelBuilder {
+    /// A new solid leaf: each solid region of the tree gets its own, so collision can give it a brush.
+    fn solid_leaf(&mut self) -> ChildRef {
+        let idx = self.leaves.len() as u32;
+        self.leaves.push(Leaf {
+            contents: Contents::Solid,
+            first_face: 0,
+            face_count: 0,
+            first_portal: 0,
+            portal_count: 0,
+            bounds: Aabb::EMPTY,
+            sector: u32::MAX,
+            first_brush: 0,
+            brush_count: 0,
+        });
+        ChildRef::leaf(idx)
+    }
+
     fn reserve_node(&mut self, plane: u32) -> u32 {
         let idx = self.nodes.len() as u32;
         self.nodes.push(Node { plane, children: [ChildRef::SOLID; 2], bounds: Aabb::EMPTY });
@@ -337,8 +357,9 @@ impl LevelBuilder {
         let mut bounds = Aabb::EMPTY;
         for c in children {
             if c.is_leaf() {
-                if c.index() != 0 {
-                    bounds = bounds.union(&self.leaves[c.index() as usize].bounds);
+                let l = &self.leaves[c.index() as usize];
+                if l.contents.is_open() {
+                    bounds = bounds.union(&l.bounds);
                 }
             } else {
                 bounds = bounds.union(&self.nodes[c.index() as usize].bounds);

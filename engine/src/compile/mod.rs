@@ -4,6 +4,7 @@
 //! 2D: [`nodes2d::build_nodes`] → [`subsectors::build_subsectors`] → [`extrude::extrude`] →
 //! [`tjunc::fix_tjunctions`] → [`Level`].
 
+pub mod collision;
 pub mod extrude;
 pub mod nodes2d;
 pub mod subsectors;
@@ -50,6 +51,8 @@ pub struct CompileReport {
     pub portals: usize,
     pub vertices: usize,
     pub tjunctions_fixed: usize,
+    /// Collision brushes (one per solid region for 2D maps).
+    pub brushes: usize,
     /// Segs not found on their subsector's boundary (0 on a sound map).
     pub segs_lost: usize,
     /// Minisegs and two-sided segs with no neighbouring leaf across them (0 on a closed map).
@@ -116,6 +119,10 @@ fn compile_2d(
 
     let tstats = tjunc::fix_tjunctions(&mut lb);
     report.stages_ms.insert("tjunctions".into(), tstats.time_ms);
+
+    let cstats = collision::build_collision(&mut lb);
+    report.stages_ms.insert("collision".into(), cstats.time_ms);
+    report.brushes = cstats.brushes;
 
     let s = &bsp.stats;
     lb.build = BuildStats {
@@ -220,6 +227,9 @@ pub struct LevelBuilder {
     pub player_start: PlayerStart,
     pub root: ChildRef,
     pub build: BuildStats,
+    pub brushes: Vec<crate::level::Brush>,
+    pub brush_planes: Vec<Plane>,
+    pub leaf_brushes: Vec<u32>,
     pub(crate) pending_portals: Vec<(u32, u32, u32, Vec<u32>)>,
     plane_ids: HashMap<[u64; 4], u32>,
     vertex_ids: HashMap<(u32, u64), u32>,
@@ -238,6 +248,8 @@ impl LevelBuilder {
             portal_count: 0,
             bounds: Aabb::EMPTY,
             sector: u32::MAX,
+            first_brush: 0,
+            brush_count: 0,
         };
         Self {
             name,
@@ -256,6 +268,9 @@ impl LevelBuilder {
             player_start: PlayerStart { eye: DVec3::ZERO, yaw: 0.0 },
             root: ChildRef::SOLID,
             build: BuildStats::default(),
+            brushes: Vec::new(),
+            brush_planes: Vec::new(),
+            leaf_brushes: Vec::new(),
             pending_portals: Vec::new(),
             plane_ids: HashMap::new(),
             vertex_ids: HashMap::new(),
@@ -358,6 +373,9 @@ impl LevelBuilder {
             root: self.root,
             bounds,
             build: self.build,
+            brushes: self.brushes,
+            brush_planes: self.brush_planes,
+            leaf_brushes: self.leaf_brushes,
         }
     }
 }

@@ -12,13 +12,13 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 
 use super::{
-    BuildStats, ChildRef, Contents, Face, FaceKind, Family, Leaf, Level, Material, MaterialFlags, Node, PlayerStart,
-    Portal, Thing,
+    Brush, BuildStats, ChildRef, Contents, Face, FaceKind, Family, Leaf, Level, Material, MaterialFlags, Node,
+    PlayerStart, Portal, Thing,
 };
 use crate::geom::{Aabb, Plane};
 
 pub const MAGIC: &[u8; 4] = b"SLVL";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const HEADER_LEN: usize = 20;
 
 /// Why a level file could not be loaded (or saved).
@@ -186,6 +186,32 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
         o.u8(m.flags.0);
     }
     sections.push((*b"MATS", std::mem::take(&mut o.buf)));
+
+    o.u32(level.brushes.len() as u32);
+    for b in &level.brushes {
+        o.u32(b.first_plane);
+        o.u32(b.plane_count);
+        o.u8(b.contents as u8);
+        o.aabb(&b.bounds);
+    }
+    sections.push((*b"BRSH", std::mem::take(&mut o.buf)));
+
+    o.u32(level.brush_planes.len() as u32);
+    for p in &level.brush_planes {
+        o.vec3(p.normal);
+        o.f64(p.dist);
+    }
+    sections.push((*b"BPLN", std::mem::take(&mut o.buf)));
+
+    o.u32(level.leaves.len() as u32);
+    for l in &level.leaves {
+        o.u32(l.first_brush);
+        o.u32(l.brush_count);
+    }
+    for &b in &level.leaf_brushes {
+        o.u32(b);
+    }
+    sections.push((*b"LBRS", std::mem::take(&mut o.buf)));
 
     o.u32(level.things.len() as u32);
     for t in &level.things {
@@ -430,9 +456,12 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
                 portal_count: s.u32()?,
                 sector: s.u32()?,
                 bounds: s.aabb()?,
+                first_brush: 0,
+                brush_count: 0,
             })
         })
         .collect::<Result<Vec<_>, LoadError>>()?;
+    let mut leaves = leaves;
 
     let mut s = section("FACE")?;
     let n = s.count(22)?;
@@ -495,7 +524,43 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
         })
         .collect::<Result<Vec<_>, LoadError>>()?;
 
+    let mut s = section("BRSH")?;
+    let n = s.count(57)?;
+    let brushes = (0..n)
+        .map(|i| {
+            let first_plane = s.u32()?;
+            let plane_count = s.u32()?;
+            let c = s.u8()?;
+            let contents = Contents::from_u8(c).ok_or_else(|| LoadError::BadValue {
+                what: "brush",
+                index: i,
+                reason: format!("unknown contents {c}"),
+            })?;
+            Ok(Brush { first_plane, plane_count, contents, bounds: s.aabb()? })
+        })
+        .collect::<Result<Vec<_>, LoadError>>()?;
+    let mut s = section("BPLN")?;
+    let n = s.count(32)?;
+    let brush_planes = (0..n).map(|_| Ok(Plane::new(s.vec3()?, s.f64()?))).collect::<Result<Vec<_>, LoadError>>()?;
+    let mut s = section("LBRS")?;
+    let n = s.count(8)?;
+    if n != leaves.len() {
+        return Err(LoadError::BadCount { section: "LBRS".into(), count: n as u64, length: leaves.len() as u64 });
+    }
+    for l in &mut leaves {
+        l.first_brush = s.u32()?;
+        l.brush_count = s.u32()?;
+    }
+    if (s.data.len() - s.pos) % 4 != 0 {
+        return Err(LoadError::BadCount { section: "LBRS".into(), count: (s.data.len() - s.pos) as u64, length: 4 });
+    }
+    let rest = (s.data.len() - s.pos) / 4;
+    let leaf_brushes = (0..rest).map(|_| s.u32()).collect::<Result<Vec<_>, _>>()?;
+
     let level = Level {
+        brushes,
+        brush_planes,
+        leaf_brushes,
         name,
         family,
         vertices,
@@ -597,6 +662,9 @@ pub fn validate(level: &Level) -> Result<(), LoadError> {
         }
     }
     for (i, l) in level.leaves.iter().enumerate() {
+        if !l.contents.is_open() && l.contents != Contents::Sky && (l.face_count != 0 || l.portal_count != 0) {
+            return bad("leaf", i, "a solid leaf has faces or portals");
+        }
         check_range("leaf", i, "faces", l.first_face, l.face_count, nf)?;
         check_range("leaf", i, "portals", l.first_portal, l.portal_count, level.leaf_portals.len())?;
         for f in &level.faces[l.first_face as usize..(l.first_face + l.face_count) as usize] {
@@ -634,8 +702,8 @@ pub fn validate(level: &Level) -> Result<(), LoadError> {
         check("portal", i, "plane", u64::from(p.plane), np)?;
         for l in p.leaves {
             check("portal", i, "leaf", u64::from(l), nl)?;
-            if l == 0 {
-                return bad("portal", i, "opens into the solid leaf");
+            if !level.leaves[l as usize].contents.is_open() {
+                return bad("portal", i, "opens into a solid leaf");
             }
             if !level.leaf_portal_ids(l).contains(&(i as u32)) {
                 return bad("portal", i, "is not listed by one of its leaves");
@@ -651,6 +719,23 @@ pub fn validate(level: &Level) -> Result<(), LoadError> {
     }
     for (i, &p) in level.leaf_portals.iter().enumerate() {
         check("leaf portal", i, "portal", u64::from(p), level.portals.len() as u64)?;
+    }
+    for (i, l) in level.leaves.iter().enumerate() {
+        check_range("leaf", i, "brushes", l.first_brush, l.brush_count, level.leaf_brushes.len())?;
+    }
+    for (i, &b) in level.leaf_brushes.iter().enumerate() {
+        check("leaf brush", i, "brush", u64::from(b), level.brushes.len() as u64)?;
+    }
+    for (i, b) in level.brushes.iter().enumerate() {
+        check_range("brush", i, "planes", b.first_plane, b.plane_count, level.brush_planes.len())?;
+        if b.plane_count < 4 {
+            return bad("brush", i, "has fewer than 4 planes");
+        }
+    }
+    for (i, p) in level.brush_planes.iter().enumerate() {
+        if (p.normal.length() - 1.0).abs() > 1e-6 {
+            return bad("brush plane", i, "normal is not unit length");
+        }
     }
     Ok(())
 }

@@ -5,7 +5,8 @@
 //! Invariants (checked by [`Level::validate`], which loading always runs):
 //! - nodes are stored in pre-order: the root is node 0 and every child node index is greater than
 //!   its parent's, so the tree is acyclic;
-//! - leaf 0 is the shared solid leaf; it has no faces and no portals;
+//! - leaf 0 is a solid leaf; solid leaves have no faces and no portals (each solid region of
+//!   the tree may have its own solid leaf, which collision gives a brush);
 //! - every face belongs to exactly one empty leaf and faces into it; a leaf's faces are contiguous;
 //! - every portal joins two distinct empty leaves and is listed by both; its plane's normal points
 //!   into `leaves[0]`.
@@ -54,6 +55,8 @@ pub enum Contents {
     Slime = 3,
     Lava = 4,
     Sky = 5,
+    /// Blocks movement, is not drawn (brushes only).
+    Clip = 6,
 }
 
 impl Contents {
@@ -66,6 +69,7 @@ impl Contents {
             3 => Contents::Slime,
             4 => Contents::Lava,
             5 => Contents::Sky,
+            6 => Contents::Clip,
             _ => return None,
         })
     }
@@ -73,7 +77,13 @@ impl Contents {
     /// Leaves the camera and the player may be in.
     #[must_use]
     pub fn is_open(self) -> bool {
-        !matches!(self, Contents::Solid | Contents::Sky)
+        !matches!(self, Contents::Solid | Contents::Sky | Contents::Clip)
+    }
+
+    /// Brushes that stop a moving box.
+    #[must_use]
+    pub fn blocks_movement(self) -> bool {
+        matches!(self, Contents::Solid | Contents::Sky | Contents::Clip)
     }
 }
 
@@ -116,6 +126,19 @@ pub struct Leaf {
     pub bounds: Aabb,
     /// Source sector (2D maps) or `u32::MAX`.
     pub sector: u32,
+    /// Range in [`Level::leaf_brushes`]: the collision brushes touching this leaf.
+    pub first_brush: u32,
+    pub brush_count: u32,
+}
+
+/// A convex collision solid: the intersection of the back sides of its planes (faces and bevels).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Brush {
+    /// Range in [`Level::brush_planes`].
+    pub first_plane: u32,
+    pub plane_count: u32,
+    pub contents: Contents,
+    pub bounds: Aabb,
 }
 
 /// Which part of the map a face comes from.
@@ -240,6 +263,9 @@ pub struct Level {
     pub root: ChildRef,
     pub bounds: Aabb,
     pub build: BuildStats,
+    pub brushes: Vec<Brush>,
+    pub brush_planes: Vec<Plane>,
+    pub leaf_brushes: Vec<u32>,
 }
 
 impl Level {
@@ -273,6 +299,17 @@ impl Level {
     }
 
     #[must_use]
+    pub fn leaf_brush_ids(&self, leaf: u32) -> &[u32] {
+        let l = &self.leaves[leaf as usize];
+        &self.leaf_brushes[l.first_brush as usize..(l.first_brush + l.brush_count) as usize]
+    }
+
+    #[must_use]
+    pub fn brush_plane_list(&self, b: &Brush) -> &[Plane] {
+        &self.brush_planes[b.first_plane as usize..(b.first_plane + b.plane_count) as usize]
+    }
+
+    #[must_use]
     pub fn leaf_portal_ids(&self, leaf: u32) -> &[u32] {
         let l = &self.leaves[leaf as usize];
         &self.leaf_portals[l.first_portal as usize..(l.first_portal + l.portal_count) as usize]
@@ -285,7 +322,7 @@ impl Level {
         let (mut max, mut sum, mut count) = (0usize, 0usize, 0usize);
         while let Some((c, d)) = stack.pop() {
             if c.is_leaf() {
-                if c.index() != 0 {
+                if self.leaves[c.index() as usize].contents.is_open() {
                     max = max.max(d);
                     sum += d;
                     count += 1;

@@ -226,12 +226,11 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
             break;
         }
         if c.is_leaf() {
-            let leaf = c.index();
-            if leaf == 0 {
+            let l = &level.leaves[c.index() as usize];
+            if l.face_count == 0 {
                 continue;
             }
             stats.leaves_visited += 1;
-            let l = &level.leaves[leaf as usize];
             for fi in l.first_face as usize..(l.first_face + l.face_count) as usize {
                 if face_visible(scene, view, options, fi, mask, stats)
                     && draw_face(r, scene, view, fi, &mut sink, stats)
