@@ -52,7 +52,7 @@ pub fn load_level(
     if is_level || path.extension().is_some_and(|e| e == "lvl") {
         return Ok((level::io::load(path)?, None));
     }
-    let (source, warnings) = source::load_map(path, map)?;
+    let (source, warnings) = source::load_map_with(path, map, options.doors)?;
     let (level, report) = compile::compile(&source, path, options, warnings)?;
     Ok((level, Some(report)))
 }

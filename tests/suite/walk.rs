@@ -15,8 +15,13 @@ pub struct Display {
 
 impl Display {
     pub fn start() -> Display {
+        use std::sync::atomic::{AtomicU32, Ordering};
+        // Tests run in parallel threads: hand out display numbers from one counter so two tests
+        // never race for the same free number.
+        static NEXT: AtomicU32 = AtomicU32::new(90);
         let xvfb = require_program("Xvfb", "xvfb");
-        for n in 90..140 {
+        for _ in 0..50 {
+            let n = NEXT.fetch_add(1, Ordering::SeqCst);
             if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
                 continue;
             }
@@ -32,7 +37,12 @@ impl Display {
             let t0 = Instant::now();
             while t0.elapsed() < Duration::from_secs(10) {
                 if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
-                    return Display { server, name };
+                    // Ours only if our server is still running once the socket is there.
+                    std::thread::sleep(Duration::from_millis(100));
+                    if server.try_wait().ok().flatten().is_none() {
+                        return Display { server, name };
+                    }
+                    break;
                 }
                 if server.try_wait().ok().flatten().is_some() {
                     break;
@@ -41,7 +51,7 @@ impl Display {
             }
             let _ = server.kill();
         }
-        panic!("could not start Xvfb on any display :90..:139");
+        panic!("could not start Xvfb on a free display");
     }
 }
 
@@ -133,4 +143,75 @@ fn holding_w_moves_the_camera() {
     let differing =
         a.enumerate_pixels().filter(|(_, y, _)| *y >= 20).filter(|(x, y, p)| b.get_pixel(*x, *y) != *p).count();
     assert!(differing > 1000, "holding w changed only {differing} pixels below the HUD");
+}
+
+fn run_walk(display: &Display, args: &[&str], cwd: &Path) -> std::process::Output {
+    Command::new(bin("walk"))
+        .args(args)
+        .current_dir(cwd)
+        .env("DISPLAY", &display.name)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run walk")
+}
+
+fn summary(out: &std::process::Output) -> serde_json::Value {
+    assert!(out.status.success(), "walk failed: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().last().unwrap_or_else(|| panic!("walk printed nothing: {text}"));
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"))
+}
+
+#[test]
+fn scripted_walks_replay_identically_in_a_window_and_headless() {
+    let display = Display::start();
+    let dir = scratch("walk-script");
+    let script = super::helpers::root().join("maps/scripts/courtyard-tour.ron");
+    let s = script.to_str().unwrap();
+    let a = summary(&run_walk(&display, &["--script", s, "--fps-cap", "200"], &dir));
+    let b = summary(&run_walk(&display, &["--script", s, "--fps-cap", "90"], &dir));
+    for key in ["position", "leaf", "frames", "mean_frame_ms"] {
+        assert!(a.get(key).is_some(), "summary lacks {key}: {a}");
+    }
+    assert_eq!(a["position"], b["position"], "two windowed replays at different frame rates differ");
+    assert_eq!(a["ticks"], serde_json::json!(720));
+    let h = summary(&run_walk(&display, &["--headless", "--script", s, "--size", "320x200"], &dir));
+    assert_eq!(a["position"], h["position"], "the headless replay differs from the windowed one");
+    let start = [1088.0, 1536.0];
+    let p = a["position"].as_array().unwrap();
+    let moved = ((p[0].as_f64().unwrap() - start[0]).powi(2) + (p[1].as_f64().unwrap() - start[1]).powi(2)).sqrt();
+    assert!(moved > 200.0, "the script barely moved the player ({moved})");
+}
+
+#[test]
+fn f12_writes_a_screenshot() {
+    let xdotool = require_program("xdotool", "xdotool");
+    let display = Display::start();
+    let dir = scratch("walk-f12");
+    let mut walk = Command::new(bin("walk"))
+        .args(["--frames", "100000", "--fps-cap", "60"])
+        .current_dir(&dir)
+        .env("DISPLAY", &display.name)
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start walk");
+    let xdo =
+        |args: &[&str]| Command::new(&xdotool).args(args).env("DISPLAY", &display.name).output().expect("xdotool");
+    let search = xdo(&["search", "--sync", "--onlyvisible", "--name", "sightline walk"]);
+    let id = String::from_utf8_lossy(&search.stdout).lines().next().unwrap_or_default().trim().to_string();
+    assert!(!id.is_empty(), "walk's window did not appear");
+    xdo(&["windowfocus", "--sync", &id]);
+    std::thread::sleep(Duration::from_millis(300));
+    xdo(&["key", "--window", &id, "F12"]);
+    let shot = dir.join("walk-001.png");
+    let t0 = Instant::now();
+    while !shot.exists() && t0.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let _ = walk.kill();
+    let _ = walk.wait();
+    assert!(shot.exists(), "F12 wrote no screenshot");
+    assert!(distinct_colours(&shot) > 20, "the F12 screenshot looks blank");
 }

@@ -11,6 +11,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use serde_json::json;
 use sightline::compile::{CompileOptions, CompileReport, NodeOptions};
+use sightline::source::wad::import::Doors;
 use sightline::source::{self, Source};
 
 #[derive(Parser)]
@@ -69,6 +70,9 @@ enum Command {
         /// Print the statistics as JSON: one object per map, one per line.
         #[arg(long)]
         json: bool,
+        /// Draw a WAD's doors shut, as in the map, instead of open.
+        #[arg(long)]
+        closed_doors: bool,
         #[command(flatten)]
         nodes: NodeArgs,
     },
@@ -104,13 +108,14 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     common::run("mapc", || match cli.command {
-        Command::Build { input, output, map, all, json, nodes } => {
-            let options = CompileOptions { nodes: nodes.options() };
+        Command::Build { input, output, map, all, json, closed_doors, nodes } => {
+            let doors = if closed_doors { Doors::AsDrawn } else { Doors::Open };
+            let options = CompileOptions { nodes: nodes.options(), doors };
             if all {
                 build_all(&input, output, json, &options)
             } else {
                 let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
-                let (source, warnings) = source::load_map(&input, map.as_deref())?;
+                let (source, warnings) = source::load_map_with(&input, map.as_deref(), doors)?;
                 build_one(&input, &source, warnings, &output, json, &options)
             }
         }
@@ -146,7 +151,7 @@ fn build_all(input: &Path, output: Option<PathBuf>, json: bool, options: &Compil
     let t0 = std::time::Instant::now();
     for (k, name) in maps.iter().enumerate() {
         let dm = wad.read_map(name)?;
-        let (m, warnings) = source::wad::import::import(&wad, &dm)?;
+        let (m, warnings) = source::wad::import::import_with(&wad, &dm, options.doors)?;
         let out = dir.join(format!("{stem}-{name}.lvl"));
         if json {
             eprintln!("[{}/{}] {name}", k + 1, maps.len());

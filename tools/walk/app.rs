@@ -1,15 +1,14 @@
-//! The window: winit events in, a software frame out through softbuffer.
+//! The window: winit events in, a software frame out through softbuffer. Simulation runs in
+//! fixed ticks of the game's tick rate; frames are paced to the display (or a cap) and show
+//! the state between the last two ticks.
 
-use std::collections::HashSet;
 use std::num::NonZeroU32;
 use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context, Result};
-use sightline::glam::DVec3;
-use sightline::render::overlay::{draw_text, shade_rect};
-use sightline::render::{Camera, FrameStats, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::render::{Framebuffer, Method};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{DeviceEvent, DeviceId, ElementState, MouseButton, WindowEvent};
@@ -17,10 +16,12 @@ use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{CursorGrabMode, Window, WindowId};
 
+use super::game::{Game, View};
+use super::script::{self, WalkScript};
+
 pub struct Config {
-    pub scene: Scene,
-    pub camera: Camera,
-    pub options: RenderOptions,
+    pub game: Game,
+    pub script: Option<WalkScript>,
     pub title: String,
     pub size: (usize, usize),
     pub frames: Option<u64>,
@@ -34,39 +35,45 @@ struct Gfx {
 }
 
 struct App {
-    cfg: Config,
+    game: Game,
+    script: Option<script::Player>,
+    title: String,
+    size: (usize, usize),
+    max_frames: Option<u64>,
+    screenshot: Option<PathBuf>,
+    fps_cap: f64,
     gfx: Option<Gfx>,
-    renderer: Renderer,
     fb: Framebuffer,
-    keys: HashSet<KeyCode>,
     captured: bool,
     last: Instant,
+    accumulator: f64,
     next_frame: Instant,
     frame_interval: Duration,
     frames: u64,
-    fps: f64,
-    last_stats: FrameStats,
     screenshots: u32,
     error: Option<anyhow::Error>,
 }
 
-/// Open the window and run until it closes (or `--frames` is reached).
+/// Open the window and run until it closes (or `--frames` / the script ends).
 pub fn run(cfg: Config) -> Result<()> {
     let event_loop = EventLoop::new().map_err(|e| anyhow!("cannot start the window system: {e}"))?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
         fb: Framebuffer::new(cfg.size.0, cfg.size.1),
-        cfg,
+        game: cfg.game,
+        script: cfg.script.map(script::Player::new),
+        title: cfg.title,
+        size: cfg.size,
+        max_frames: cfg.frames,
+        screenshot: cfg.screenshot,
+        fps_cap: cfg.fps_cap,
         gfx: None,
-        renderer: Renderer::new(),
-        keys: HashSet::new(),
         captured: false,
         last: Instant::now(),
+        accumulator: 0.0,
         next_frame: Instant::now(),
         frame_interval: Duration::from_secs_f64(1.0 / 120.0),
         frames: 0,
-        fps: 0.0,
-        last_stats: FrameStats::default(),
         screenshots: 0,
         error: None,
     };
@@ -100,70 +107,88 @@ impl App {
         }
     }
 
-    /// Free flight: WASD along the view, Space/C up and down, Shift runs, arrows turn.
-    fn update_camera(&mut self, dt: f64) {
-        let k = |c| self.keys.contains(&c);
-        let speed = if k(KeyCode::ShiftLeft) || k(KeyCode::ShiftRight) { 640.0 } else { 320.0 };
-        let cam = &mut self.cfg.camera;
-        let turn = 120.0 * dt;
-        if k(KeyCode::ArrowLeft) {
-            cam.yaw += turn;
+    fn key(&mut self, code: KeyCode, down: bool, repeat: bool, event_loop: &ActiveEventLoop) {
+        let h = &mut self.game.held;
+        let slot = match code {
+            KeyCode::KeyW | KeyCode::ArrowUp => Some(&mut h.forward),
+            KeyCode::KeyS | KeyCode::ArrowDown => Some(&mut h.back),
+            KeyCode::KeyA => Some(&mut h.left),
+            KeyCode::KeyD => Some(&mut h.right),
+            KeyCode::Space => Some(&mut h.jump),
+            KeyCode::KeyC | KeyCode::ControlLeft | KeyCode::ControlRight => Some(&mut h.crouch),
+            KeyCode::ShiftLeft | KeyCode::ShiftRight => Some(&mut h.run),
+            _ => None,
+        };
+        if let Some(s) = slot {
+            *s = down;
+            return;
         }
-        if k(KeyCode::ArrowRight) {
-            cam.yaw -= turn;
+        if !down || repeat {
+            return;
         }
-        if k(KeyCode::PageUp) {
-            cam.pitch = (cam.pitch + turn).min(89.0);
+        let g = &mut self.game;
+        match code {
+            KeyCode::Escape => {
+                if g.paused {
+                    event_loop.exit();
+                } else {
+                    g.paused = true;
+                    g.held = Default::default();
+                    self.capture_mouse(false);
+                }
+            }
+            KeyCode::Enter if g.paused => {
+                g.paused = false;
+                self.capture_mouse(true);
+            }
+            KeyCode::Digit1 => g.set_method(Method::ZBuffer),
+            KeyCode::Digit2 => g.set_method(Method::FrontToBack),
+            KeyCode::Digit3 => g.set_method(Method::Raycast),
+            KeyCode::KeyN => g.toggle_noclip(),
+            KeyCode::F1 => g.show_help = !g.show_help,
+            KeyCode::F2 => {
+                g.options.cull.frustum = !g.options.cull.frustum;
+                let on = g.options.cull.frustum;
+                g.say(format!("frustum culling {}", if on { "on" } else { "off" }));
+            }
+            KeyCode::F3 => {
+                g.options.cull.backface = !g.options.cull.backface;
+                let on = g.options.cull.backface;
+                g.say(format!("back-face culling {}", if on { "on" } else { "off" }));
+            }
+            KeyCode::F4 => g.view = if g.view == View::Overdraw { View::Normal } else { View::Overdraw },
+            KeyCode::F5 => g.view = if g.view == View::Cells { View::Normal } else { View::Cells },
+            KeyCode::F12 => {
+                if let Err(e) = self.screenshot() {
+                    eprintln!("walk: {e:#}");
+                }
+            }
+            _ => {}
         }
-        if k(KeyCode::PageDown) {
-            cam.pitch = (cam.pitch - turn).max(-89.0);
-        }
-        let fwd = cam.forward();
-        let right = cam.right();
-        let mut mv = DVec3::ZERO;
-        if k(KeyCode::KeyW) || k(KeyCode::ArrowUp) {
-            mv += fwd;
-        }
-        if k(KeyCode::KeyS) || k(KeyCode::ArrowDown) {
-            mv -= fwd;
-        }
-        if k(KeyCode::KeyD) {
-            mv += right;
-        }
-        if k(KeyCode::KeyA) {
-            mv -= right;
-        }
-        if k(KeyCode::Space) {
-            mv += DVec3::Z;
-        }
-        if k(KeyCode::KeyC) || k(KeyCode::ControlLeft) {
-            mv -= DVec3::Z;
-        }
-        if let Some(d) = mv.try_normalize() {
-            cam.position += d * speed * dt;
-        }
-    }
-
-    fn draw_hud(&mut self) {
-        let s = &self.last_stats;
-        let p = self.cfg.camera.position;
-        let text = format!(
-            "{:>4.0} fps {:>5.2} ms | {} | leaf {} | faces {} | {:.0} {:.0} {:.0}",
-            self.fps, s.time_ms, s.method, s.camera_leaf, s.faces_drawn, p.x, p.y, p.z
-        );
-        let w = sightline::render::overlay::text_width(&text, 1) + 8;
-        shade_rect(&mut self.fb, 0, 0, w, 14);
-        draw_text(&mut self.fb, 4, 3, 1, 0x00FF_FFFF, &text);
     }
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
         let now = Instant::now();
-        let dt = now.duration_since(self.last).as_secs_f64().min(0.1);
+        let dt = now.duration_since(self.last).as_secs_f64().min(0.25);
         self.last = now;
         if dt > 0.0 {
-            self.fps = if self.fps == 0.0 { 1.0 / dt } else { self.fps * 0.95 + 0.05 / dt };
+            self.game.fps = if self.game.fps == 0.0 { 1.0 / dt } else { self.game.fps * 0.95 + 0.05 / dt };
         }
-        self.update_camera(dt);
+        // Fixed ticks for the time that passed (none while paused).
+        let tick = 1.0 / self.game.tick_rate;
+        if !self.game.paused {
+            self.accumulator += dt;
+            while self.accumulator >= tick {
+                if let Some(s) = &mut self.script {
+                    if s.done(&self.game) {
+                        break;
+                    }
+                    s.apply(&mut self.game);
+                }
+                self.game.tick();
+                self.accumulator -= tick;
+            }
+        }
         let Some(gfx) = &mut self.gfx else { return Ok(()) };
         let size = gfx.window.inner_size();
         let (w, h) = (size.width.max(1) as usize, size.height.max(1) as usize);
@@ -176,16 +201,20 @@ impl App {
                 NonZeroU32::new(h as u32).unwrap_or(NonZeroU32::MIN),
             )
             .map_err(|e| anyhow!("cannot size the window surface: {e}"))?;
-        self.last_stats = self.renderer.render(&self.cfg.scene, &self.cfg.camera, &self.cfg.options, &mut self.fb);
-        self.draw_hud();
-        let gfx = self.gfx.as_mut().expect("checked above");
+        let alpha = if self.game.paused { 1.0 } else { self.accumulator / tick };
+        self.game.render(&mut self.fb, alpha);
+        let gfx = self.gfx.as_mut().ok_or_else(|| anyhow!("the window went away"))?;
         let mut buffer = gfx.surface.buffer_mut().map_err(|e| anyhow!("cannot get the window buffer: {e}"))?;
         buffer.copy_from_slice(&self.fb.color);
         buffer.present().map_err(|e| anyhow!("cannot present the frame: {e}"))?;
         self.frames += 1;
-        if self.cfg.frames.is_some_and(|n| self.frames >= n) {
-            if let Some(path) = self.cfg.screenshot.clone() {
+        let script_done = self.script.as_ref().is_some_and(|s| s.done(&self.game));
+        if script_done || self.max_frames.is_some_and(|n| self.frames >= n) {
+            if let Some(path) = self.screenshot.clone() {
                 self.fb.save_png(&path).with_context(|| format!("saving the screenshot {}", path.display()))?;
+            }
+            if self.script.is_some() {
+                println!("{}", self.game.summary(self.frames));
             }
             event_loop.exit();
         }
@@ -193,11 +222,16 @@ impl App {
     }
 
     fn screenshot(&mut self) -> Result<()> {
-        self.screenshots += 1;
-        let path = PathBuf::from(format!("walk-{:03}.png", self.screenshots));
-        self.fb.save_png(&path).with_context(|| format!("saving {}", path.display()))?;
-        eprintln!("walk: saved {}", path.display());
-        Ok(())
+        loop {
+            self.screenshots += 1;
+            let path = PathBuf::from(format!("walk-{:03}.png", self.screenshots));
+            if !path.exists() {
+                self.fb.save_png(&path).with_context(|| format!("saving {}", path.display()))?;
+                eprintln!("walk: saved {}", path.display());
+                self.game.say(format!("saved {}", path.display()));
+                return Ok(());
+            }
+        }
     }
 }
 
@@ -207,8 +241,8 @@ impl ApplicationHandler for App {
             return;
         }
         let attrs = Window::default_attributes()
-            .with_title(self.cfg.title.clone())
-            .with_inner_size(PhysicalSize::new(self.cfg.size.0 as u32, self.cfg.size.1 as u32));
+            .with_title(self.title.clone())
+            .with_inner_size(PhysicalSize::new(self.size.0 as u32, self.size.1 as u32));
         let window = match event_loop.create_window(attrs) {
             Ok(w) => Rc::new(w),
             Err(e) => return self.fail(event_loop, anyhow!("cannot create a window: {e}")),
@@ -220,7 +254,7 @@ impl ApplicationHandler for App {
             Err(e) => return self.fail(event_loop, anyhow!("cannot create a drawing surface for the window: {e}")),
         };
         let hz = window.current_monitor().and_then(|m| m.refresh_rate_millihertz()).map(|m| f64::from(m) / 1000.0);
-        let cap = if self.cfg.fps_cap > 0.0 { self.cfg.fps_cap } else { hz.filter(|&h| h >= 30.0).unwrap_or(120.0) };
+        let cap = if self.fps_cap > 0.0 { self.fps_cap } else { hz.filter(|&h| h >= 30.0).unwrap_or(120.0) };
         self.frame_interval = Duration::from_secs_f64(1.0 / cap);
         self.gfx = Some(Gfx { window, surface });
         self.capture_mouse(true);
@@ -233,31 +267,17 @@ impl ApplicationHandler for App {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Focused(false) => {
                 self.capture_mouse(false);
-                self.keys.clear();
+                self.game.held = Default::default();
             }
             WindowEvent::MouseInput { state: ElementState::Pressed, button: MouseButton::Left, .. } => {
+                self.game.paused = false;
                 if !self.captured {
                     self.capture_mouse(true);
                 }
             }
             WindowEvent::KeyboardInput { event, .. } => {
-                let PhysicalKey::Code(code) = event.physical_key else { return };
-                if event.state == ElementState::Pressed {
-                    self.keys.insert(code);
-                    match code {
-                        KeyCode::Escape => event_loop.exit(),
-                        KeyCode::Digit1 => self.cfg.options.method = Method::ZBuffer,
-                        KeyCode::Digit2 => self.cfg.options.method = Method::FrontToBack,
-                        KeyCode::Digit3 => self.cfg.options.method = Method::Raycast,
-                        KeyCode::F12 if !event.repeat => {
-                            if let Err(e) = self.screenshot() {
-                                eprintln!("walk: {e:#}");
-                            }
-                        }
-                        _ => {}
-                    }
-                } else {
-                    self.keys.remove(&code);
+                if let PhysicalKey::Code(code) = event.physical_key {
+                    self.key(code, event.state == ElementState::Pressed, event.repeat, event_loop);
                 }
             }
             WindowEvent::RedrawRequested => {
@@ -271,10 +291,8 @@ impl ApplicationHandler for App {
 
     fn device_event(&mut self, _event_loop: &ActiveEventLoop, _id: DeviceId, event: DeviceEvent) {
         if let DeviceEvent::MouseMotion { delta } = event {
-            if self.captured {
-                let cam = &mut self.cfg.camera;
-                cam.yaw -= delta.0 * 0.15;
-                cam.pitch = (cam.pitch - delta.1 * 0.15).clamp(-89.0, 89.0);
+            if self.captured && !self.game.paused {
+                self.game.turn(-delta.0 * 0.15, -delta.1 * 0.15);
             }
         }
     }

@@ -1,21 +1,24 @@
-//! walk: the walkthrough window. With no argument it opens the embedded default map.
-//! Controls: mouse look, WASD move, Space/C up and down, Shift run, 1–3 method, F12 screenshot,
-//! Esc quits.
+//! walk: the walkthrough. With no argument it opens the embedded default map. Collision is on;
+//! F1 lists the controls (also in the README). `--script` replays timed inputs; `--headless`
+//! runs without a window and prints a JSON summary.
 
 #[path = "../common.rs"]
 mod common;
 
 mod app;
+mod game;
+mod script;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{anyhow, bail, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
 use sightline::compile::CompileOptions;
 use sightline::level::Level;
 use sightline::render::{Camera, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::source::wad::import::Doors;
 
 /// The map `walk` opens when given none (built into the binary).
 const DEFAULT_MAP: &str = include_str!("../../maps/courtyard.ron");
@@ -29,16 +32,22 @@ struct Cli {
     /// The map to use from a WAD (E1M1, MAP01, ...).
     #[arg(long)]
     map: Option<String>,
-    /// Run this many frames, then exit (with --screenshot, save the last one).
+    /// Run this many frames (headless: ticks), then exit (with --screenshot, save the last one).
     #[arg(long)]
     frames: Option<u64>,
-    /// Where --frames saves the last frame (PNG).
+    /// Where to save the last frame (PNG).
     #[arg(long)]
     screenshot: Option<PathBuf>,
+    /// Replay timed inputs from a RON file (docs/walk-script.md); prints a JSON summary at the end.
+    #[arg(long)]
+    script: Option<PathBuf>,
+    /// No window: simulate and render offscreen, then print one JSON line.
+    #[arg(long)]
+    headless: bool,
     /// zbuffer | front-to-back | raycast
     #[arg(long, default_value = "front-to-back")]
     method: String,
-    /// Initial window size.
+    /// Window (or headless frame) size.
     #[arg(long, default_value = "960x600")]
     size: String,
     /// Horizontal field of view, degrees.
@@ -47,6 +56,15 @@ struct Cli {
     /// Frame rate cap (frames per second); 0 = the display's refresh rate, or 120 if unknown.
     #[arg(long, default_value_t = 0.0)]
     fps_cap: f64,
+    /// Simulation ticks per second (a script's own tick_rate wins).
+    #[arg(long, default_value_t = 120.0)]
+    tick_rate: f64,
+    /// Start with noclip (fly through walls).
+    #[arg(long)]
+    noclip: bool,
+    /// Draw a WAD's doors shut, as in the map.
+    #[arg(long)]
+    closed_doors: bool,
 }
 
 fn main() -> ExitCode {
@@ -56,20 +74,26 @@ fn main() -> ExitCode {
             anyhow!("unknown method {:?} (choose from: {})", cli.method, Method::ALL.map(|m| m.name()).join(", "))
         })?;
         let size = common::parse_size(&cli.size)?;
+        if !(cli.tick_rate.is_finite() && (10.0..=1000.0).contains(&cli.tick_rate)) {
+            bail!("--tick-rate {} must be between 10 and 1000", cli.tick_rate);
+        }
+        let script = cli.script.as_deref().map(script::WalkScript::load).transpose()?;
         let (level, name) = load(&cli)?;
-        let camera =
-            Camera { position: level.player_start.eye, yaw: level.player_start.yaw, pitch: 0.0, hfov: cli.fov };
         let scene = Scene::new(level);
         let options = RenderOptions { method, ..RenderOptions::default() };
+        let tick_rate = script.as_ref().map_or(cli.tick_rate, |s| s.tick_rate);
+        let game = game::Game::new(scene, options, cli.fov, tick_rate, cli.noclip);
 
+        if cli.headless {
+            return headless(game, script, &cli, size);
+        }
         if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
-            no_display_fallback(&scene, &camera, &name);
-            bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set, so no window can open (try `xvfb-run cargo run --release` for a virtual one)");
+            no_display_fallback(&game.scene, &game.camera(1.0), &name);
+            bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set, so no window can open (try `xvfb-run cargo run --release` for a virtual one, or --headless)");
         }
         app::run(app::Config {
-            scene,
-            camera,
-            options,
+            game,
+            script,
             title: format!("sightline walk — {name}"),
             size,
             frames: cli.frames,
@@ -80,7 +104,10 @@ fn main() -> ExitCode {
 }
 
 fn load(cli: &Cli) -> Result<(Level, String)> {
-    let options = CompileOptions::default();
+    let options = CompileOptions {
+        doors: if cli.closed_doors { Doors::AsDrawn } else { Doors::Open },
+        ..CompileOptions::default()
+    };
     match &cli.input {
         Some(path) => {
             let (level, _) = common::load_level(path, cli.map.as_deref(), &options)?;
@@ -97,6 +124,31 @@ fn load(cli: &Cli) -> Result<(Level, String)> {
             Ok((level, DEFAULT_MAP_NAME.to_string()))
         }
     }
+}
+
+/// Simulate without a window: each tick is simulated and rendered offscreen; the summary goes to stdout.
+fn headless(mut game: game::Game, script: Option<script::WalkScript>, cli: &Cli, size: (usize, usize)) -> Result<()> {
+    let ticks = match (&script, cli.frames) {
+        (Some(s), _) => s.ticks(),
+        (None, Some(n)) => n,
+        (None, None) => bail!("--headless needs --script FILE or --frames N"),
+    };
+    let mut player = script.map(script::Player::new);
+    let mut fb = Framebuffer::new(size.0, size.1);
+    let mut frames = 0u64;
+    for _ in 0..ticks {
+        if let Some(p) = &mut player {
+            p.apply(&mut game);
+        }
+        game.tick();
+        game.render(&mut fb, 1.0);
+        frames += 1;
+    }
+    if let Some(path) = &cli.screenshot {
+        fb.save_png(path).with_context(|| format!("saving {}", path.display()))?;
+    }
+    println!("{}", game.summary(frames));
+    Ok(())
 }
 
 /// Without a display, show the start view in the terminal (24-bit colour half blocks) so the

@@ -29,6 +29,8 @@ pub use nodes2d::NodeOptions;
 #[derive(Clone, Debug, Default)]
 pub struct CompileOptions {
     pub nodes: NodeOptions,
+    /// How a WAD's doors are drawn when its map is read.
+    pub doors: crate::source::wad::import::Doors,
 }
 
 /// Everything a compile reports: per-stage statistics, the level's counts, warnings.

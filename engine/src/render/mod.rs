@@ -10,6 +10,7 @@
 
 pub mod camera;
 pub mod cameras;
+pub mod debug;
 pub mod framebuffer;
 mod methods;
 pub mod overlay;

@@ -159,15 +159,20 @@ pub fn is_wad(path: &Path) -> bool {
         && (&magic == b"IWAD" || &magic == b"PWAD")
 }
 
-/// Read a map source: a native RON map, or map `map` of a WAD.
+/// Read a map source: a native RON map, or map `map` of a WAD (doors drawn open).
 pub fn load_map(path: &Path, map: Option<&str>) -> Result<Loaded, SourceError> {
+    load_map_with(path, map, wad::import::Doors::Open)
+}
+
+/// [`load_map`] with a choice of how a WAD's doors are drawn.
+pub fn load_map_with(path: &Path, map: Option<&str>, doors: wad::import::Doors) -> Result<Loaded, SourceError> {
     if is_wad(path) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("wad")) {
         let wad = wad::Wad::open(path)?;
         let Some(name) = map else {
             return Err(SourceError::WadNeedsMap { path: path.to_path_buf(), maps: wad.map_names() });
         };
         let dm = wad.read_map(name)?;
-        let (m, w) = wad::import::import(&wad, &dm)?;
+        let (m, w) = wad::import::import_with(&wad, &dm, doors)?;
         return Ok((Source::Map2D(m), w));
     }
     load_file(path)

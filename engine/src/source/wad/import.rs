@@ -36,10 +36,44 @@ pub fn thing_class(doom_type: u16) -> (ThingKind, f64, f64) {
     }
 }
 
+/// How doors are imported.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Doors {
+    /// Open, as a player opens them (the ceiling at the lowest neighbouring ceiling − 4): our
+    /// levels are static, and shut doors would wall off most of a map.
+    #[default]
+    Open,
+    /// As drawn (shut doors are solid).
+    AsDrawn,
+}
+
+/// Doom linedef specials that open a door: on the door's own line (its back sector is the door)...
+const MANUAL_DOORS: [i16; 10] = [1, 26, 27, 28, 31, 32, 33, 34, 117, 118];
+/// ...and by tag (every sector with the line's tag).
+const TAGGED_DOORS: [i16; 22] =
+    [2, 4, 29, 46, 61, 63, 86, 90, 99, 103, 105, 108, 109, 111, 112, 114, 115, 133, 134, 135, 136, 137];
+
 /// Convert a map read from `wad` into a [`Map2D`], with the repairs it needed as warnings.
 /// Material colours are the average colours of the WAD's textures and flats where it has them.
+/// Doors are drawn open.
 pub fn import(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<Warning>), WadError> {
-    let (mut m, _, warnings) = import_geometry(wad, map)?;
+    import_with(wad, map, Doors::Open)
+}
+
+/// [`import`] with a choice of how doors are drawn.
+pub fn import_with(wad: &Wad, map: &DoomMap, doors: Doors) -> Result<(Map2D, Vec<Warning>), WadError> {
+    let (mut m, _, mut warnings) = import_geometry(wad, map)?;
+    if doors == Doors::Open {
+        let opened = open_doors(map, &mut m);
+        if opened > 0 {
+            warnings.push(Warning {
+                location: Location::file(&wad.path).element(map.name.clone()),
+                message: format!(
+                    "{opened} door sector(s) drawn open (static geometry; --closed-doors keeps them shut)"
+                ),
+            });
+        }
+    }
     let mut names: BTreeSet<String> = BTreeSet::new();
     for l in &m.lines {
         for s in std::iter::once(&l.front).chain(l.back.as_ref()) {
@@ -211,6 +245,40 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<(u32, boo
     }
     let _ = dropped;
     Ok((m, origin, warnings))
+}
+
+/// Raise every shut door's ceiling to 4 below the lowest ceiling around it; returns how many.
+fn open_doors(map: &DoomMap, m: &mut Map2D) -> usize {
+    let mut door = vec![false; m.sectors.len()];
+    for l in &map.linedefs {
+        if MANUAL_DOORS.contains(&l.special) && l.left != NO_SIDE {
+            door[map.sidedefs[l.left as usize].sector as usize] = true;
+        }
+        if TAGGED_DOORS.contains(&l.special) && l.tag != 0 {
+            for (i, s) in map.sectors.iter().enumerate() {
+                if s.tag == l.tag {
+                    door[i] = true;
+                }
+            }
+        }
+    }
+    // Neighbours through two-sided lines.
+    let mut lowest = vec![f64::INFINITY; m.sectors.len()];
+    for l in &m.lines {
+        if let Some(b) = &l.back {
+            let (f, k) = (l.front.sector as usize, b.sector as usize);
+            lowest[f] = lowest[f].min(m.sectors[k].ceiling);
+            lowest[k] = lowest[k].min(m.sectors[f].ceiling);
+        }
+    }
+    let mut opened = 0;
+    for (i, s) in m.sectors.iter_mut().enumerate() {
+        if door[i] && s.ceiling - s.floor < 8.0 && lowest[i].is_finite() && lowest[i] - 4.0 > s.floor {
+            s.ceiling = lowest[i] - 4.0;
+            opened += 1;
+        }
+    }
+    opened
 }
 
 /// Read and import one map of a WAD file.

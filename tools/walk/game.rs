@@ -1,0 +1,260 @@
+//! What `walk` simulates and draws, with or without a window: the player (engine movement and
+//! collision), fixed-tick time, view settings and the HUD.
+
+use sightline::collide::{BspTracer, MoveInput, Player, PlayerConfig};
+use sightline::glam::DVec3;
+use sightline::render::overlay::{draw_text, shade_rect, text_width};
+use sightline::render::{debug, Camera, FrameStats, Framebuffer, Method, RenderOptions, Renderer, Scene};
+
+/// Controls held down (keyboard or script).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Held {
+    pub forward: bool,
+    pub back: bool,
+    pub left: bool,
+    pub right: bool,
+    pub jump: bool,
+    pub crouch: bool,
+    pub run: bool,
+}
+
+impl Held {
+    fn input(&self) -> MoveInput {
+        let axis = |a: bool, b: bool| f64::from(i8::from(a) - i8::from(b));
+        MoveInput {
+            forward: axis(self.forward, self.back),
+            side: axis(self.right, self.left),
+            up: self.jump,
+            down: self.crouch,
+            run: self.run,
+            speed_scale: 1.0,
+        }
+    }
+}
+
+/// A debug view drawn over the frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    Normal,
+    Overdraw,
+    Cells,
+}
+
+pub struct Game {
+    pub scene: Scene,
+    pub cfg: PlayerConfig,
+    pub player: Player,
+    prev_position: DVec3,
+    pub held: Held,
+    pub options: RenderOptions,
+    pub view: View,
+    pub fov: f64,
+    pub tick_rate: f64,
+    pub ticks: u64,
+    pub show_help: bool,
+    pub paused: bool,
+    renderer: Renderer,
+    pub last_stats: FrameStats,
+    pub fps: f64,
+    /// Render times of every frame drawn, for the headless summary.
+    pub frame_ms: Vec<f64>,
+    pub message: Option<(String, u64)>,
+}
+
+impl Game {
+    /// Place the player at the level's start (moved out of solid if needed, with a warning).
+    pub fn new(scene: Scene, options: RenderOptions, fov: f64, tick_rate: f64, noclip: bool) -> Game {
+        let cfg = PlayerConfig::for_family(scene.level.family);
+        let ps = scene.level.player_start;
+        let feet = ps.eye - DVec3::Z * cfg.eye_height;
+        let (mut player, moved) = {
+            let mut tracer = BspTracer::new(&scene.level);
+            Player::spawn(&mut tracer, &cfg, feet, ps.yaw)
+        };
+        if moved > 1.0 {
+            eprintln!(
+                "walk: warning: the player start ({:.0}, {:.0}, {:.0}) is inside solid; moved {moved:.0} units to ({:.0}, {:.0}, {:.0})",
+                feet.x, feet.y, feet.z, player.position.x, player.position.y, player.position.z
+            );
+        }
+        player.noclip = noclip;
+        Game {
+            prev_position: player.position,
+            scene,
+            cfg,
+            player,
+            held: Held::default(),
+            options,
+            view: View::Normal,
+            fov,
+            tick_rate,
+            ticks: 0,
+            show_help: false,
+            paused: false,
+            renderer: Renderer::new(),
+            last_stats: FrameStats::default(),
+            fps: 0.0,
+            frame_ms: Vec::new(),
+            message: None,
+        }
+    }
+
+    /// One fixed simulation tick.
+    pub fn tick(&mut self) {
+        self.prev_position = self.player.position;
+        let input = self.held.input();
+        let mut tracer = BspTracer::new(&self.scene.level);
+        self.player.tick(&mut tracer, &self.cfg, &input, 1.0 / self.tick_rate);
+        self.ticks += 1;
+    }
+
+    pub fn turn(&mut self, yaw: f64, pitch: f64) {
+        self.player.yaw = (self.player.yaw + yaw).rem_euclid(360.0);
+        self.player.pitch = (self.player.pitch + pitch).clamp(-89.0, 89.0);
+    }
+
+    pub fn say(&mut self, text: impl Into<String>) {
+        self.message = Some((text.into(), self.ticks + self.tick_rate as u64 * 2));
+    }
+
+    pub fn toggle_noclip(&mut self) {
+        self.player.noclip = !self.player.noclip;
+        if !self.player.noclip {
+            // Leaving noclip inside a wall: step out to the nearest free space.
+            let mut tracer = BspTracer::new(&self.scene.level);
+            let (p, moved) = Player::spawn(&mut tracer, &self.cfg, self.player.position, self.player.yaw);
+            if moved > 1.0 {
+                self.player.position = p.position;
+            }
+        }
+        self.say(if self.player.noclip { "noclip on" } else { "noclip off" });
+    }
+
+    /// The camera, between the last two ticks (`alpha` 0..1) so motion is smooth at any frame rate.
+    #[must_use]
+    pub fn camera(&self, alpha: f64) -> Camera {
+        let feet = self.prev_position.lerp(self.player.position, alpha.clamp(0.0, 1.0));
+        let eye = feet + (self.player.eye(&self.cfg) - self.player.position);
+        Camera { position: eye, yaw: self.player.yaw, pitch: self.player.pitch, hfov: self.fov }
+    }
+
+    /// Draw the frame with the HUD (and the help or pause overlay).
+    pub fn render(&mut self, fb: &mut Framebuffer, alpha: f64) {
+        let cam = self.camera(alpha);
+        let mut options = self.options;
+        options.count_writes = self.view == View::Overdraw;
+        options.write_ids = true;
+        self.last_stats = self.renderer.render(&self.scene, &cam, &options, fb);
+        self.frame_ms.push(self.last_stats.time_ms);
+        match self.view {
+            View::Overdraw => debug::overdraw_heat(fb),
+            View::Cells => debug::cell_view(&self.scene, fb),
+            View::Normal => {}
+        }
+        self.draw_hud(fb, &cam);
+    }
+
+    fn draw_hud(&mut self, fb: &mut Framebuffer, cam: &Camera) {
+        let s = &self.last_stats;
+        let p = cam.position;
+        let mut flags = Vec::new();
+        if self.player.noclip {
+            flags.push("noclip");
+        }
+        if !self.options.cull.frustum {
+            flags.push("no frustum");
+        }
+        if !self.options.cull.backface {
+            flags.push("no backface");
+        }
+        match self.view {
+            View::Overdraw => flags.push("overdraw"),
+            View::Cells => flags.push("cells"),
+            View::Normal => {}
+        }
+        let line = format!(
+            "{:>4.0} fps {:>5.2} ms | {} | leaf {} | faces {} | {:.0} {:.0} {:.0}{}{} | F1 help",
+            self.fps,
+            s.time_ms,
+            s.method,
+            s.camera_leaf,
+            s.faces_drawn,
+            p.x,
+            p.y,
+            p.z,
+            if flags.is_empty() { "" } else { " | " },
+            flags.join(", ")
+        );
+        shade_rect(fb, 0, 0, text_width(&line, 1) + 8, 14);
+        draw_text(fb, 4, 3, 1, 0x00FF_FFFF, &line);
+        if let Some((m, until)) = &self.message {
+            if self.ticks <= *until {
+                let w = text_width(m, 1) + 8;
+                let y = fb.height.saturating_sub(24);
+                shade_rect(fb, 0, y, w, y + 14);
+                draw_text(fb, 4, y + 3, 1, 0x00FF_FF80, m);
+            }
+        }
+        if self.show_help || self.paused {
+            let lines: Vec<&str> =
+                if self.paused { vec!["Paused.", "", "Esc: quit    click or Enter: resume"] } else { HELP.to_vec() };
+            let w = lines.iter().map(|l| text_width(l, 1)).max().unwrap_or(0) + 24;
+            let h = lines.len() * 12 + 20;
+            let (x0, y0) = (fb.width.saturating_sub(w) / 2, fb.height.saturating_sub(h) / 2);
+            shade_rect(fb, x0, y0, x0 + w, y0 + h);
+            shade_rect(fb, x0, y0, x0 + w, y0 + h);
+            for (k, l) in lines.iter().enumerate() {
+                draw_text(fb, x0 + 12, y0 + 10 + k * 12, 1, 0x00FF_FFFF, l);
+            }
+        }
+    }
+
+    /// The summary printed at the end of scripted and headless runs.
+    #[must_use]
+    pub fn summary(&self, frames: u64) -> serde_json::Value {
+        let p = self.player.position;
+        let mean =
+            if self.frame_ms.is_empty() { 0.0 } else { self.frame_ms.iter().sum::<f64>() / self.frame_ms.len() as f64 };
+        let eye = self.player.eye(&self.cfg);
+        serde_json::json!({
+            "position": [p.x, p.y, p.z],
+            "eye": [eye.x, eye.y, eye.z],
+            "yaw": self.player.yaw,
+            "pitch": self.player.pitch,
+            "leaf": self.scene.level.point_leaf(eye),
+            "on_ground": self.player.on_ground,
+            "noclip": self.player.noclip,
+            "ticks": self.ticks,
+            "frames": frames,
+            "mean_frame_ms": mean,
+        })
+    }
+
+    /// Switch method by number key (1-based), announcing it.
+    pub fn set_method(&mut self, m: Method) {
+        self.options.method = m;
+        self.say(format!("method: {}", m.name()));
+    }
+}
+
+pub const HELP: [&str; 19] = [
+    "sightline walk",
+    "",
+    "mouse              look (click to capture)",
+    "W A S D, arrows    move, turn",
+    "Space              jump (fly up with noclip)",
+    "C, Ctrl            crouch (fly down with noclip)",
+    "Shift              run",
+    "Page Up / Down     look up / down",
+    "N                  noclip on / off",
+    "1 2 3              zbuffer, front-to-back, raycast",
+    "F2                 frustum culling on / off",
+    "F3                 back-face culling on / off",
+    "F4                 overdraw heat map",
+    "F5                 cells (leaves) view",
+    "F12                screenshot (walk-NNN.png)",
+    "F1                 this help",
+    "Esc                pause menu (Esc again quits)",
+    "",
+    "Collision is on; noclip flies through walls.",
+];

@@ -1,0 +1,144 @@
+//! Scripted input for `walk --script FILE.ron`: timed events in simulation time, so a replay
+//! gives the same result at any frame rate, with or without a window. Format: `docs/walk-script.md`.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use serde::Deserialize;
+
+use super::game::Game;
+use sightline::render::Method;
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum Control {
+    Forward,
+    Back,
+    Left,
+    Right,
+    Jump,
+    Crouch,
+    Run,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+pub enum Action {
+    Press(Control),
+    Release(Control),
+    /// Turn by degrees (yaw left-positive, pitch up-positive).
+    Turn {
+        yaw: f64,
+        pitch: f64,
+    },
+    Noclip,
+    /// `zbuffer`, `front-to-back` or `raycast`.
+    Method(String),
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Event {
+    /// Seconds of simulation time.
+    pub at: f64,
+    #[serde(rename = "do")]
+    pub action: Action,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WalkScript {
+    /// Simulation ticks per second.
+    #[serde(default = "default_tick_rate")]
+    pub tick_rate: f64,
+    /// Seconds of simulation; the run ends after it.
+    pub duration: f64,
+    pub events: Vec<Event>,
+}
+
+fn default_tick_rate() -> f64 {
+    120.0
+}
+
+impl WalkScript {
+    pub fn load(path: &Path) -> Result<WalkScript> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let s: WalkScript = ron::Options::default().from_str(&text).map_err(|e| {
+            anyhow::anyhow!("{}:{}:{}: {}", path.display(), e.span.start.line, e.span.start.col, e.code)
+        })?;
+        if !(s.tick_rate.is_finite() && (10.0..=1000.0).contains(&s.tick_rate)) {
+            bail!("{}: tick_rate {} must be between 10 and 1000", path.display(), s.tick_rate);
+        }
+        if !(s.duration.is_finite() && s.duration >= 0.0 && s.duration <= 3600.0) {
+            bail!("{}: duration {} must be between 0 and 3600 seconds", path.display(), s.duration);
+        }
+        for (i, e) in s.events.iter().enumerate() {
+            if !e.at.is_finite() || e.at < 0.0 {
+                bail!("{}: events[{i}]: time {} is not a non-negative number", path.display(), e.at);
+            }
+            if let Action::Method(m) = &e.action {
+                if Method::parse(m.as_str()).is_none() {
+                    bail!("{}: events[{i}]: unknown method {m:?}", path.display());
+                }
+            }
+        }
+        Ok(s)
+    }
+
+    /// Total ticks the script runs for.
+    #[must_use]
+    pub fn ticks(&self) -> u64 {
+        (self.duration * self.tick_rate).round() as u64
+    }
+}
+
+/// Plays a script into a game, tick by tick.
+pub struct Player {
+    script: WalkScript,
+    next: usize,
+}
+
+impl Player {
+    #[must_use]
+    pub fn new(mut script: WalkScript) -> Player {
+        script.events.sort_by(|a, b| a.at.total_cmp(&b.at));
+        Player { script, next: 0 }
+    }
+
+    #[must_use]
+    pub fn done(&self, game: &Game) -> bool {
+        game.ticks >= self.script.ticks()
+    }
+
+    /// Apply every event due at the game's current tick.
+    pub fn apply(&mut self, game: &mut Game) {
+        let now = game.ticks as f64 / game.tick_rate;
+        while let Some(e) = self.script.events.get(self.next) {
+            if e.at > now + 1e-9 {
+                break;
+            }
+            self.next += 1;
+            let h = &mut game.held;
+            match &e.action {
+                Action::Press(c) | Action::Release(c) => {
+                    let down = matches!(e.action, Action::Press(_));
+                    let slot = match c {
+                        Control::Forward => &mut h.forward,
+                        Control::Back => &mut h.back,
+                        Control::Left => &mut h.left,
+                        Control::Right => &mut h.right,
+                        Control::Jump => &mut h.jump,
+                        Control::Crouch => &mut h.crouch,
+                        Control::Run => &mut h.run,
+                    };
+                    *slot = down;
+                }
+                Action::Turn { yaw, pitch } => game.turn(*yaw, *pitch),
+                Action::Noclip => game.toggle_noclip(),
+                Action::Method(m) => {
+                    if let Some(m) = Method::parse(m.as_str()) {
+                        game.set_method(m);
+                    }
+                }
+            }
+        }
+    }
+}
