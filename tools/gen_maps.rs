@@ -1,8 +1,10 @@
-//! Rewrite the generated maps in `maps/` from their descriptions in `maps/gen.rs`.
-//! Run: `cargo run --example gen-maps`.
+//! Rewrite the generated maps in `maps/` from their descriptions in `maps/gen.rs` (2D) and
+//! `maps/gen3d.rs` (3D brush maps). Run: `cargo run --example gen-maps`.
 
 #[path = "../maps/gen.rs"]
 mod gen;
+#[path = "../maps/gen3d.rs"]
+mod gen3d;
 
 fn main() -> anyhow::Result<()> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps");
@@ -16,6 +18,11 @@ fn main() -> anyhow::Result<()> {
             map.lines.len(),
             map.sectors.len()
         );
+    }
+    for (name, map) in gen3d::all() {
+        let path = dir.join(name);
+        std::fs::write(&path, map.to_ron())?;
+        println!("{}: {} brushes, {} entities", path.display(), map.brushes.len(), map.entities.len());
     }
     Ok(())
 }

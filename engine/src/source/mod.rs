@@ -3,6 +3,8 @@
 
 pub mod builder;
 pub mod map2d;
+pub mod map3d;
+pub mod quake;
 pub mod ron_locate;
 pub mod wad;
 
@@ -16,6 +18,7 @@ pub use map2d::Map2D;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Source {
     Map2D(Map2D),
+    Map3D(map3d::Map3D),
 }
 
 impl Source {
@@ -23,6 +26,7 @@ impl Source {
     pub fn name(&self) -> &str {
         match self {
             Source::Map2D(m) => &m.name,
+            Source::Map3D(m) => &m.name,
         }
     }
 }
@@ -138,12 +142,16 @@ pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
             let (m, w) = Map2D::from_ron(text, path)?;
             Ok((Source::Map2D(m), w))
         }
+        Some("Map3D") => {
+            let (m, w) = map3d::from_ron(text, path)?;
+            Ok((Source::Map3D(m), w))
+        }
         other => {
             let (line, col) = first_token_position(text);
             Err(SourceError::Invalid {
                 location: Location::file(path).at(line, col),
                 kind: Invalid::UnknownFormat(format!(
-                    "expected the file to start with `Map2D(`, found {}",
+                    "expected the file to start with `Map2D(` or `Map3D(`, found {}",
                     other.map_or("something else".to_string(), |s| format!("`{s}`"))
                 )),
             })
@@ -178,9 +186,15 @@ pub fn load_map_with(path: &Path, map: Option<&str>, doors: wad::import::Doors) 
     load_file(path)
 }
 
-/// Read a native map source file.
+/// Read a map source file: native RON (2D or 3D) or a Quake `.map`.
 pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
     let bytes = std::fs::read(path).map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("map")) {
+        // Quake maps are often Latin-1: read bytes as characters.
+        let text: String = bytes.iter().map(|&b| b as char).collect();
+        let (m, w) = quake::parse(&text, path)?;
+        return Ok((Source::Map3D(m), w));
+    }
     let text = String::from_utf8(bytes).map_err(|e| SourceError::Invalid {
         location: Location::file(path),
         kind: Invalid::Syntax(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),

@@ -1,0 +1,372 @@
+//! 3D brush maps: the common model (convex brushes as planes, a material per side, contents,
+//! detail; entities with their key/values) and the native RON format (`Map3D`). Quake `.map`
+//! files are read into the same model by [`super::quake`]. Format reference: `docs/map3d-format.md`.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::ron_locate::RonIndex;
+use super::{Invalid, SourceError};
+use crate::diag::{Location, Warning};
+use crate::geom::Plane;
+
+pub const MAP3D_VERSION: u32 = 1;
+/// Coordinates beyond this are refused (as for 2D maps).
+pub const MAX_COORDINATE: f64 = 1.0e9;
+
+/// What a brush is made of.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum BrushContents {
+    #[default]
+    Solid,
+    /// Solid and drawn as sky.
+    Sky,
+    /// Non-solid volumes.
+    Water,
+    Slime,
+    Lava,
+    /// Blocks movement, not drawn.
+    Clip,
+}
+
+impl BrushContents {
+    #[must_use]
+    pub fn is_liquid(self) -> bool {
+        matches!(self, BrushContents::Water | BrushContents::Slime | BrushContents::Lava)
+    }
+}
+
+/// One side of a brush: its plane (normal pointing out of the brush) and material.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SideDef {
+    pub plane: Plane,
+    pub material: String,
+    /// False for `skip`-like sides that are never drawn.
+    pub visible: bool,
+}
+
+/// A convex brush: the intersection of the back sides of its side planes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrushDef {
+    pub sides: Vec<SideDef>,
+    pub contents: BrushContents,
+    /// Detail brushes do not split the visibility (cluster) tree.
+    pub detail: bool,
+    /// Solid and sky brushes that seal the map against the void (structural and `func_detail`
+    /// brushes do; brush entities such as doors, separate models in Quake, do not).
+    pub seals: bool,
+    /// Entity the brush came from (0 = the world).
+    pub entity: usize,
+    /// Where it was defined.
+    pub location: Location,
+}
+
+/// An entity: its class, origin (for point entities) and every key/value as written.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Entity {
+    pub classname: String,
+    pub origin: Option<DVec3>,
+    pub angle: f64,
+    pub keys: BTreeMap<String, String>,
+    pub location: Location,
+}
+
+/// A brush map of any source format.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Map3D {
+    pub name: String,
+    pub brushes: Vec<BrushDef>,
+    pub entities: Vec<Entity>,
+    /// Colours given to material names (others get one derived from the name).
+    pub colours: BTreeMap<String, [u8; 3]>,
+}
+
+impl Map3D {
+    /// The first `info_player_start` (or, failing that, a deathmatch start).
+    #[must_use]
+    pub fn player_start(&self) -> Option<&Entity> {
+        self.entities
+            .iter()
+            .find(|e| e.classname == "info_player_start" && e.origin.is_some())
+            .or_else(|| self.entities.iter().find(|e| e.classname.starts_with("info_player") && e.origin.is_some()))
+    }
+}
+
+// --- The native RON format ---------------------------------------------------------------------
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, rename = "Map3D")]
+pub struct RonMap3D {
+    pub version: u32,
+    #[serde(default)]
+    pub name: String,
+    /// Colours for material names, `"NAME": (r, g, b)`; other names get a colour from their name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub materials: BTreeMap<String, (u8, u8, u8)>,
+    pub brushes: Vec<RonBrush>,
+    #[serde(default)]
+    pub entities: Vec<RonEntity>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, rename = "Brush")]
+pub struct RonBrush {
+    #[serde(default, skip_serializing_if = "is_solid")]
+    pub contents: BrushContents,
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub detail: bool,
+    /// Whether the brush seals the map (default: yes).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub seals: bool,
+    /// An axis-aligned box; `sides` may add more planes (or give them all).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cuboid: Option<RonCuboid>,
+    /// Planes or point triples.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sides: Vec<RonSide>,
+}
+
+fn is_solid(c: &BrushContents) -> bool {
+    *c == BrushContents::Solid
+}
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+pub enum RonSide {
+    /// `normal · p = dist`, normal pointing out of the brush.
+    Plane { normal: (f64, f64, f64), dist: f64, material: String },
+    /// Three points on the plane, clockwise seen from outside the brush (Quake's order): the
+    /// normal is `(a − b) × (c − b)`.
+    Points { a: (f64, f64, f64), b: (f64, f64, f64), c: (f64, f64, f64), material: String },
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, rename = "Cuboid")]
+pub struct RonCuboid {
+    pub min: (f64, f64, f64),
+    pub max: (f64, f64, f64),
+    pub material: String,
+    /// Materials of the top (+Z) and bottom (−Z) faces, if they differ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub top: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bottom: Option<String>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, rename = "Entity")]
+pub struct RonEntity {
+    pub classname: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub origin: Option<(f64, f64, f64)>,
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub angle: f64,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub keys: BTreeMap<String, String>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn v3(t: (f64, f64, f64)) -> DVec3 {
+    DVec3::new(t.0, t.1, t.2)
+}
+
+/// The plane through three points, normal by Quake's rule: `(a − b) × (c − b)`.
+#[must_use]
+pub fn plane_from_points(a: DVec3, b: DVec3, c: DVec3) -> Option<Plane> {
+    let n = (a - b).cross(c - b);
+    let n = n.try_normalize()?;
+    Some(snap_plane(Plane::new(n, n.dot(b))))
+}
+
+/// Snap nearly axial normals to exact axes and near-integer distances to integers, so the same
+/// plane written by different brushes compares equal.
+#[must_use]
+pub fn snap_plane(p: Plane) -> Plane {
+    let mut n = p.normal;
+    for axis in 0..3 {
+        if (n[axis].abs() - 1.0).abs() < 1e-9 {
+            n = DVec3::ZERO;
+            n[axis] = p.normal[axis].signum();
+            break;
+        }
+    }
+    let n = n.normalize();
+    let mut d = if n == p.normal { p.dist } else { n.dot(p.normal * p.dist) };
+    if (d - d.round()).abs() < 1e-6 {
+        d = d.round();
+    }
+    Plane::new(n, d)
+}
+
+/// Is a material name a special one, and what does it mean?
+#[must_use]
+pub fn material_role(name: &str) -> MaterialRole {
+    let n = name.to_ascii_lowercase();
+    if n == "clip" {
+        MaterialRole::Clip
+    } else if n == "skip" || n.starts_with("hint") || n == "origin" || n == "trigger" {
+        MaterialRole::Invisible
+    } else if n.starts_with("sky") {
+        MaterialRole::Sky
+    } else if n.starts_with('*') {
+        if n.contains("lava") {
+            MaterialRole::Liquid(BrushContents::Lava)
+        } else if n.contains("slime") {
+            MaterialRole::Liquid(BrushContents::Slime)
+        } else {
+            MaterialRole::Liquid(BrushContents::Water)
+        }
+    } else {
+        MaterialRole::Normal
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MaterialRole {
+    Normal,
+    Invisible,
+    Clip,
+    Sky,
+    Liquid(BrushContents),
+}
+
+impl RonMap3D {
+    /// Convert to the common model. `locate(i)` gives the place of `brushes[i]`.
+    pub fn into_map(self, path: &Path, index: &RonIndex) -> Result<(Map3D, Vec<Warning>), SourceError> {
+        let locate = |field: &str, i: usize| {
+            let mut loc = Location::file(path).element(format!("{field}[{i}]"));
+            loc.line_col = index.element(field, i);
+            loc
+        };
+        let err = |loc: Location, kind: Invalid| Err(SourceError::Invalid { location: loc, kind });
+        if self.version != MAP3D_VERSION {
+            let mut loc = Location::file(path).element("version");
+            loc.line_col = index.field("version");
+            return err(loc, Invalid::UnsupportedVersion { found: self.version, supported: MAP3D_VERSION });
+        }
+        let finite = |v: f64| v.is_finite() && v.abs() <= MAX_COORDINATE;
+        let mut brushes = Vec::with_capacity(self.brushes.len());
+        for (i, b) in self.brushes.into_iter().enumerate() {
+            let loc = locate("brushes", i);
+            let mut sides = Vec::new();
+            if let Some(c) = &b.cuboid {
+                for v in [c.min.0, c.min.1, c.min.2, c.max.0, c.max.1, c.max.2] {
+                    if !finite(v) {
+                        return err(loc, Invalid::BadCoordinate { value: v, limit: MAX_COORDINATE });
+                    }
+                }
+                let (lo, hi) = (v3(c.min), v3(c.max));
+                for axis in 0..3 {
+                    for (sign, d) in [(1.0, hi[axis]), (-1.0, -lo[axis])] {
+                        let mut n = DVec3::ZERO;
+                        n[axis] = sign;
+                        let material = match (axis, sign > 0.0) {
+                            (2, true) => c.top.clone().unwrap_or_else(|| c.material.clone()),
+                            (2, false) => c.bottom.clone().unwrap_or_else(|| c.material.clone()),
+                            _ => c.material.clone(),
+                        };
+                        let visible = material_role(&material) != MaterialRole::Invisible;
+                        sides.push(SideDef { plane: Plane::new(n, d), material, visible });
+                    }
+                }
+            }
+            for (k, s) in b.sides.iter().enumerate() {
+                let (plane, material) = match s {
+                    RonSide::Plane { normal, dist, material } => {
+                        for v in [normal.0, normal.1, normal.2, *dist] {
+                            if !finite(v) {
+                                return err(loc, Invalid::BadCoordinate { value: v, limit: MAX_COORDINATE });
+                            }
+                        }
+                        let n = v3(*normal);
+                        let Some(u) = n.try_normalize() else {
+                            return err(loc.clone().element(format!("brushes[{i}].sides[{k}]")), Invalid::Syntax("the side's normal is zero".into()));
+                        };
+                        (snap_plane(Plane::new(u, *dist / n.length())), material.clone())
+                    }
+                    RonSide::Points { a, b, c, material } => {
+                        for v in [a.0, a.1, a.2, b.0, b.1, b.2, c.0, c.1, c.2] {
+                            if !finite(v) {
+                                return err(loc, Invalid::BadCoordinate { value: v, limit: MAX_COORDINATE });
+                            }
+                        }
+                        match plane_from_points(v3(*a), v3(*b), v3(*c)) {
+                            Some(p) => (p, material.clone()),
+                            None => {
+                                // Degenerate (collinear points): dropped by the brush check with a warning.
+                                (Plane::new(DVec3::ZERO, 0.0), material.clone())
+                            }
+                        }
+                    }
+                };
+                let visible = material_role(&material) != MaterialRole::Invisible;
+                sides.push(SideDef { plane, material, visible });
+            }
+            brushes.push(BrushDef { sides, contents: b.contents, detail: b.detail, seals: b.seals, entity: 0, location: loc });
+        }
+        let mut entities = Vec::with_capacity(self.entities.len() + 1);
+        entities.push(Entity { classname: "worldspawn".into(), location: Location::file(path), ..Entity::default() });
+        for (i, e) in self.entities.into_iter().enumerate() {
+            if let Some(o) = e.origin {
+                for v in [o.0, o.1, o.2] {
+                    if !finite(v) {
+                        return err(locate("entities", i), Invalid::BadCoordinate { value: v, limit: MAX_COORDINATE });
+                    }
+                }
+            }
+            entities.push(Entity {
+                classname: e.classname,
+                origin: e.origin.map(v3),
+                angle: e.angle,
+                keys: e.keys,
+                location: locate("entities", i),
+            });
+        }
+        let colours = self.materials.iter().map(|(k, &(r, g, b))| (k.clone(), [r, g, b])).collect();
+        let map = Map3D { name: self.name, brushes, entities, colours };
+        if map.player_start().is_none() {
+            let mut loc = Location::file(path).element("entities");
+            loc.line_col = index.field("entities");
+            return err(loc, Invalid::NoPlayerStart);
+        }
+        Ok((map, Vec::new()))
+    }
+}
+
+impl RonMap3D {
+    /// The map as RON text, as the generator writes it (`from_ron` reads it back).
+    #[must_use]
+    pub fn to_ron(&self) -> String {
+        let cfg = ron::ser::PrettyConfig::new()
+            .depth_limit(2)
+            .separate_tuple_members(false)
+            .enumerate_arrays(false)
+            .struct_names(true)
+            .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+        let body = ron::ser::to_string_pretty(self, cfg).unwrap_or_default();
+        format!("// Generated by maps/gen3d.rs (`cargo run --example gen-maps`); format: docs/map3d-format.md.\n{body}\n")
+    }
+}
+
+/// Parse a native 3D map.
+pub fn from_ron(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceError> {
+    let options = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let m: RonMap3D = options.from_str(text).map_err(|e| SourceError::syntax(path, &e))?;
+    let index = RonIndex::scan(text);
+    m.into_map(path, &index)
+}

@@ -1,0 +1,366 @@
+//! Quake `.map` files, standard and Valve 220 formats, read into the [`Map3D`] model.
+//!
+//! Entities: the world and `func_group` are structural; `func_detail` and `func_detail_wall`
+//! are detail (they seal, but do not split the visibility tree); other brush entities
+//! (`func_door`, `func_wall`, `func_plat`, `func_button`, ...) are merged into the world as
+//! detail brushes, static where the map places them (drawn and solid, but, being separate models
+//! in Quake, they do not seal the map); `trigger_*`,
+//! `func_illusionary` and `func_detail_illusionary` brushes are not kept. Special textures:
+//! `clip` (blocks, not drawn), `skip` (side not drawn), `hint*`/`origin` brushes (dropped),
+//! `sky*` (solid sky), `*` liquids (`*lava*`, `*slime*`, others water: non-solid volumes).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::map3d::{material_role, plane_from_points, BrushContents, BrushDef, Entity, Map3D, MaterialRole, SideDef};
+use super::{Invalid, SourceError};
+use crate::diag::{Location, Warning};
+
+struct Cursor<'a> {
+    s: &'a [u8],
+    pos: usize,
+    line: usize,
+    col: usize,
+    path: &'a Path,
+}
+
+impl Cursor<'_> {
+    fn here(&self) -> Location {
+        Location::file(self.path).at(self.line, self.col)
+    }
+
+    fn bump(&mut self) -> Option<u8> {
+        let c = *self.s.get(self.pos)?;
+        self.pos += 1;
+        if c == b'\n' {
+            self.line += 1;
+            self.col = 1;
+        } else {
+            self.col += 1;
+        }
+        Some(c)
+    }
+
+    fn skip_trivia(&mut self) {
+        loop {
+            match self.s.get(self.pos) {
+                Some(c) if c.is_ascii_whitespace() => {
+                    self.bump();
+                }
+                Some(b'/') if self.s.get(self.pos + 1) == Some(&b'/') => {
+                    while let Some(c) = self.bump() {
+                        if c == b'\n' {
+                            break;
+                        }
+                    }
+                }
+                _ => return,
+            }
+        }
+    }
+
+    fn peek(&mut self) -> Option<u8> {
+        self.skip_trivia();
+        self.s.get(self.pos).copied()
+    }
+
+    fn err(&self, element: &str, what: impl Into<String>) -> SourceError {
+        let mut loc = self.here();
+        if !element.is_empty() {
+            loc = loc.element(element.to_string());
+        }
+        SourceError::Invalid { location: loc, kind: Invalid::Syntax(what.into()) }
+    }
+
+    fn expect(&mut self, c: u8, element: &str) -> Result<(), SourceError> {
+        match self.peek() {
+            Some(x) if x == c => {
+                self.bump();
+                Ok(())
+            }
+            Some(x) => Err(self.err(element, format!("expected '{}', found '{}'", c as char, x as char))),
+            None => Err(self.err(element, format!("expected '{}', found the end of the file", c as char))),
+        }
+    }
+
+    /// A whitespace-delimited word (texture names may hold any printable character).
+    fn word(&mut self, element: &str) -> Result<String, SourceError> {
+        self.skip_trivia();
+        let start = self.pos;
+        while let Some(&c) = self.s.get(self.pos) {
+            if c.is_ascii_whitespace() {
+                break;
+            }
+            self.bump();
+        }
+        if start == self.pos {
+            return Err(self.err(element, "expected a word, found the end of the file"));
+        }
+        Ok(String::from_utf8_lossy(&self.s[start..self.pos]).into_owned())
+    }
+
+    fn quoted(&mut self, element: &str) -> Result<String, SourceError> {
+        self.expect(b'"', element)?;
+        let start = self.pos;
+        loop {
+            match self.bump() {
+                Some(b'"') => break,
+                Some(b'\n') | None => return Err(self.err(element, "unterminated string")),
+                _ => {}
+            }
+        }
+        Ok(String::from_utf8_lossy(&self.s[start..self.pos - 1]).into_owned())
+    }
+
+    fn number(&mut self, element: &str) -> Result<f64, SourceError> {
+        let loc = {
+            self.skip_trivia();
+            (self.line, self.col)
+        };
+        let w = self.word(element)?;
+        let v: f64 = w.parse().map_err(|_| {
+            SourceError::Invalid {
+                location: Location::file(self.path).at(loc.0, loc.1).element(element.to_string()),
+                kind: Invalid::Syntax(format!("expected a number, found {w:?}")),
+            }
+        })?;
+        if !v.is_finite() || v.abs() > super::map3d::MAX_COORDINATE {
+            return Err(SourceError::Invalid {
+                location: Location::file(self.path).at(loc.0, loc.1).element(element.to_string()),
+                kind: Invalid::BadCoordinate { value: v, limit: super::map3d::MAX_COORDINATE },
+            });
+        }
+        Ok(v)
+    }
+
+    fn point(&mut self, element: &str) -> Result<DVec3, SourceError> {
+        self.expect(b'(', element)?;
+        let p = DVec3::new(self.number(element)?, self.number(element)?, self.number(element)?);
+        self.expect(b')', element)?;
+        Ok(p)
+    }
+}
+
+/// How an entity's brushes are kept: `Some((detail, seals))`, or `None` if they are not.
+fn entity_role(classname: &str) -> Option<(bool, bool)> {
+    match classname {
+        "worldspawn" | "func_group" => Some((false, true)),
+        "func_detail" | "func_detail_wall" => Some((true, true)),
+        "func_illusionary" | "func_detail_illusionary" => None,
+        c if c.starts_with("trigger_") => None,
+        _ => Some((true, false)),
+    }
+}
+
+/// Read a Quake `.map`.
+pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceError> {
+    let mut c = Cursor { s: text.as_bytes(), pos: 0, line: 1, col: 1, path };
+    let mut map = Map3D { name: path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned()), ..Map3D::default() };
+    let mut warnings = Vec::new();
+    let mut dropped = BTreeMap::<&'static str, usize>::new();
+    let mut e = 0usize;
+    while c.peek().is_some() {
+        let ent_loc = c.here().element(format!("entity {e}"));
+        let ename = format!("entity {e}");
+        c.expect(b'{', &ename)?;
+        let mut keys = BTreeMap::new();
+        let mut raw_brushes: Vec<(Location, Vec<(DVec3, DVec3, DVec3, String, Location)>)> = Vec::new();
+        loop {
+            match c.peek() {
+                Some(b'}') => {
+                    c.bump();
+                    break;
+                }
+                Some(b'"') => {
+                    let k = c.quoted(&ename)?;
+                    let v = c.quoted(&ename)?;
+                    keys.insert(k, v);
+                }
+                Some(b'{') => {
+                    let b = raw_brushes.len();
+                    let bname = format!("entity {e} brush {b}");
+                    let bloc = c.here().element(bname.clone());
+                    c.bump();
+                    if c.peek().is_some_and(|x| x.is_ascii_alphabetic()) {
+                        let w = c.word(&bname)?;
+                        return Err(c.err(&bname, format!("{w} (patches, Quake 3 brush formats) are not supported")));
+                    }
+                    let mut faces = Vec::new();
+                    loop {
+                        match c.peek() {
+                            Some(b'}') => {
+                                c.bump();
+                                break;
+                            }
+                            Some(b'(') => {
+                                let floc = c.here().element(format!("{bname} side {}", faces.len()));
+                                let p0 = c.point(&bname)?;
+                                let p1 = c.point(&bname)?;
+                                let p2 = c.point(&bname)?;
+                                let tex = c.word(&bname)?;
+                                // Texture axes and scales (standard: 5 numbers; Valve 220: two
+                                // bracketed axes and 3 numbers; some editors add more): not used.
+                                loop {
+                                    match c.peek() {
+                                        Some(b'[') => {
+                                            c.bump();
+                                            for _ in 0..4 {
+                                                c.number(&bname)?;
+                                            }
+                                            c.expect(b']', &bname)?;
+                                        }
+                                        Some(x) if x == b'-' || x == b'+' || x == b'.' || x.is_ascii_digit() => {
+                                            c.number(&bname)?;
+                                        }
+                                        _ => break,
+                                    }
+                                }
+                                faces.push((p0, p1, p2, tex, floc));
+                            }
+                            Some(x) => return Err(c.err(&bname, format!("expected a brush side '(' or '}}', found '{}'", x as char))),
+                            None => return Err(c.err(&bname, "the file ends inside a brush")),
+                        }
+                    }
+                    raw_brushes.push((bloc, faces));
+                }
+                Some(x) => return Err(c.err(&ename, format!("expected a key, a brush or '}}', found '{}'", x as char))),
+                None => return Err(c.err(&ename, "the file ends inside an entity")),
+            }
+        }
+        let classname = keys.get("classname").cloned().unwrap_or_default();
+        if e == 0 && classname != "worldspawn" {
+            return Err(SourceError::Invalid { location: ent_loc, kind: Invalid::Syntax(format!("the first entity must be worldspawn, not {classname:?}")) });
+        }
+        let origin = match keys.get("origin") {
+            Some(o) => {
+                let v: Vec<f64> = o.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+                if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                    return Err(SourceError::Invalid { location: ent_loc, kind: Invalid::Syntax(format!("bad origin {o:?}")) });
+                }
+                Some(DVec3::new(v[0], v[1], v[2]))
+            }
+            None => None,
+        };
+        let angle = keys.get("angle").and_then(|a| a.trim().parse::<f64>().ok()).unwrap_or(0.0);
+        if let Some((detail, seals)) = entity_role(&classname) {
+            for (bloc, faces) in raw_brushes {
+                let mut sides = Vec::with_capacity(faces.len());
+                let mut roles = Vec::with_capacity(faces.len());
+                for (p0, p1, p2, tex, floc) in faces {
+                    let Some(plane) = plane_from_points(p0, p1, p2) else {
+                        warnings.push(Warning { location: floc, message: "degenerate side (its three points are collinear); dropped".into() });
+                        continue;
+                    };
+                    let role = material_role(&tex);
+                    roles.push(role);
+                    sides.push(SideDef { plane, visible: !matches!(role, MaterialRole::Invisible | MaterialRole::Clip), material: tex });
+                }
+                if sides.iter().any(|s| {
+                    let n = s.material.to_ascii_lowercase();
+                    n.starts_with("hint") || n == "origin" || n == "trigger"
+                }) {
+                    *dropped.entry("hint, origin or trigger").or_default() += 1;
+                    continue;
+                }
+                let contents = if let Some(MaterialRole::Liquid(l)) = roles.iter().find(|r| matches!(r, MaterialRole::Liquid(_))) {
+                    *l
+                } else if roles.iter().all(|r| *r == MaterialRole::Clip) {
+                    BrushContents::Clip
+                } else if roles.iter().any(|r| *r == MaterialRole::Sky) {
+                    BrushContents::Sky
+                } else {
+                    BrushContents::Solid
+                };
+                map.brushes.push(BrushDef { sides, contents, detail, seals, entity: e, location: bloc });
+            }
+        } else if !raw_brushes.is_empty() {
+            *dropped.entry("trigger and illusionary").or_default() += raw_brushes.len();
+        }
+        if e == 0 {
+            if let Some(m) = keys.get("message") {
+                map.name = m.clone();
+            }
+        }
+        map.entities.push(Entity { classname, origin, angle, keys, location: ent_loc });
+        e += 1;
+    }
+    for (what, n) in dropped {
+        warnings.push(Warning { location: Location::file(path), message: format!("{n} {what} brush(es) not kept (see docs/map3d-format.md)") });
+    }
+    if map.player_start().is_none() {
+        return Err(SourceError::Invalid { location: Location::file(path).element("entities"), kind: Invalid::NoPlayerStart });
+    }
+    Ok((map, warnings))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ROOM: &str = r#"
+// a box room
+{
+"classname" "worldspawn"
+"message" "test room"
+{
+( -64 -64 -16 ) ( -64 -63 -16 ) ( -64 -64 -15 ) FLOOR 0 0 0 1 1
+( -64 -64 -16 ) ( -64 -64 -15 ) ( -63 -64 -16 ) FLOOR 0 0 0 1 1
+( -64 -64 -16 ) ( -63 -64 -16 ) ( -64 -63 -16 ) FLOOR 0 0 0 1 1
+( 64 64 0 ) ( 64 65 0 ) ( 65 64 0 ) FLOOR 0 0 0 1 1
+( 64 64 0 ) ( 65 64 0 ) ( 64 64 1 ) FLOOR 0 0 0 1 1
+( 64 64 0 ) ( 64 64 1 ) ( 64 65 0 ) FLOOR 0 0 0 1 1
+}
+}
+{
+"classname" "info_player_start"
+"origin" "0 0 24"
+}
+"#;
+
+    #[test]
+    fn standard_format_planes_face_out_of_the_brush() {
+        let (m, w) = parse(ROOM, Path::new("room.map")).unwrap();
+        assert!(w.is_empty(), "{w:?}");
+        assert_eq!(m.name, "test room");
+        assert_eq!(m.brushes.len(), 1);
+        let b = &m.brushes[0];
+        assert_eq!(b.sides.len(), 6);
+        // The centre of the box is behind every side.
+        let centre = DVec3::new(0.0, 0.0, -8.0);
+        for s in &b.sides {
+            assert!(s.plane.distance(centre) < 0.0, "{:?} faces inwards", s.plane);
+        }
+        assert_eq!(m.player_start().unwrap().origin, Some(DVec3::new(0.0, 0.0, 24.0)));
+    }
+
+    #[test]
+    fn valve_220_axes_are_read() {
+        let text = ROOM.replace("FLOOR 0 0 0 1 1", "FLOOR [ 1 0 0 0 ] [ 0 -1 0 0 ] 0 1 1").replace("\"message\"", "\"mapversion\" \"220\"\n\"message\"");
+        let (m, _) = parse(&text, Path::new("room.map")).unwrap();
+        assert_eq!(m.brushes[0].sides.len(), 6);
+    }
+
+    #[test]
+    fn errors_name_line_column_entity_and_brush() {
+        let text = ROOM.replace("( 64 64 0 ) ( 64 65 0 ) ( 65 64 0 )", "( 64 64 0 ) ( 64 six 0 ) ( 65 64 0 )");
+        let e = parse(&text, Path::new("room.map")).unwrap_err().to_string();
+        // "six" starts at column 18 of line 10 (the leading newline of the text is line 1).
+        assert!(e.starts_with("room.map:10:18: entity 0 brush 0"), "{e}");
+        assert!(e.contains("expected a number"), "{e}");
+    }
+
+    #[test]
+    fn special_textures_set_contents() {
+        let water = ROOM.replace("FLOOR", "*water1");
+        let (m, _) = parse(&water, Path::new("w.map")).unwrap();
+        assert_eq!(m.brushes[0].contents, BrushContents::Water);
+        let clip = ROOM.replace("FLOOR", "clip");
+        let (m, _) = parse(&clip, Path::new("c.map")).unwrap();
+        assert_eq!(m.brushes[0].contents, BrushContents::Clip);
+        let sky = ROOM.replacen("FLOOR", "sky4", 1);
+        let (m, _) = parse(&sky, Path::new("s.map")).unwrap();
+        assert_eq!(m.brushes[0].contents, BrushContents::Sky);
+    }
+}
