@@ -4,6 +4,7 @@
 //! - [`compile`]: the compiler stages (node builder, subsectors, extrusion, T-junctions).
 //! - [`level`]: the compiled level and its file format.
 //! - [`render`]: camera, rasterizer, visibility methods, the ray-cast reference.
+//! - [`vis`]: the potentially-visible set (portal flood and portal flow), on any level.
 //! - [`geom`]: planes, windings, the epsilon policy; also the world conventions
 //!   (right-handed, Z up, map units, yaw 0 = +X counterclockwise).
 //!
@@ -19,6 +20,7 @@ pub mod level;
 pub mod render;
 pub mod rng;
 pub mod source;
+pub mod vis;
 
 use std::path::Path;
 

@@ -26,7 +26,7 @@ const CORPUS: &[(&str, &str)] = &[
 ];
 
 const LEVELS: &[(&str, &str)] = &[
-    ("truncated.lvl", "truncated.lvl: truncated: section NODE"),
+    ("truncated.lvl", "truncated.lvl: truncated: section FACE"),
     ("corrupted.lvl", "corrupted.lvl: corrupted: checksum"),
     ("bad-magic.lvl", "bad-magic.lvl: not a sightline level"),
     ("future-version.lvl", "future-version.lvl: unsupported level version 99"),

@@ -51,9 +51,13 @@ fn sector_areas(map: &sightline::source::Map2D) -> f64 {
 
 #[test]
 fn subsectors_are_convex_and_tile_the_sectors_exactly() {
+    let mut checked = 0;
     for path in map_files() {
         let name = path.display().to_string();
-        let Ok((Source::Map2D(map), _)) = load_file(&path) else { panic!("{name} is not a 2D map") };
+        let (source, _) = load_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        // Subsectors are the 2D node builder's output; brush maps have none.
+        let Source::Map2D(map) = source else { continue };
+        checked += 1;
         let mut bsp = build_nodes(&map, &NodeOptions::default());
         let (polys, stats) = build_subsectors(&mut bsp);
         assert_eq!(stats.segs_lost, 0, "{name}");
@@ -87,6 +91,7 @@ fn subsectors_are_convex_and_tile_the_sectors_exactly() {
         let expect = sector_areas(&map);
         assert!((area - expect).abs() <= 1e-6 * expect, "{name}: subsectors cover {area}, sectors {expect}");
     }
+    assert!(checked >= 4, "only {checked} 2D maps checked");
 }
 
 #[test]

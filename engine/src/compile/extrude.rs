@@ -85,6 +85,7 @@ pub fn extrude(
                 sector,
                 first_brush: 0,
                 brush_count: 0,
+                cluster: u32::MAX,
             });
             stats.cells += 1;
         } else if polys[s as usize].vertices.len() >= 3 {
@@ -343,6 +344,7 @@ impl LevelBuilder {
             sector: u32::MAX,
             first_brush: 0,
             brush_count: 0,
+            cluster: u32::MAX,
         });
         ChildRef::leaf(idx)
     }

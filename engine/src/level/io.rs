@@ -18,7 +18,7 @@ use super::{
 use crate::geom::{Aabb, Plane};
 
 pub const MAGIC: &[u8; 4] = b"SLVL";
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 const HEADER_LEN: usize = 20;
 
 /// Why a level file could not be loaded (or saved).
@@ -143,6 +143,7 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
         o.u32(l.first_portal);
         o.u32(l.portal_count);
         o.u32(l.sector);
+        o.u32(l.cluster);
         o.aabb(&l.bounds);
     }
     sections.push((*b"LEAF", std::mem::take(&mut o.buf)));
@@ -223,6 +224,18 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
         o.u16(t.doom_type);
     }
     sections.push((*b"THNG", std::mem::take(&mut o.buf)));
+
+    if let Some(pvs) = &level.pvs {
+        o.u8(pvs.mode as u8);
+        o.u32(pvs.clusters);
+        o.u32(pvs.offsets.len() as u32);
+        for &x in &pvs.offsets {
+            o.u32(x);
+        }
+        o.u32(pvs.data.len() as u32);
+        o.buf.extend_from_slice(&pvs.data);
+        sections.push((*b"PVS_", std::mem::take(&mut o.buf)));
+    }
 
     // Directory, then payloads; the checksum covers everything after the header.
     let dir_len = sections.len() * 20;
@@ -439,7 +452,7 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
         .collect::<Result<Vec<_>, LoadError>>()?;
 
     let mut s = section("LEAF")?;
-    let n = s.count(69)?;
+    let n = s.count(73)?;
     let leaves = (0..n)
         .map(|i| {
             let c = s.u8()?;
@@ -455,6 +468,7 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
                 first_portal: s.u32()?,
                 portal_count: s.u32()?,
                 sector: s.u32()?,
+                cluster: s.u32()?,
                 bounds: s.aabb()?,
                 first_brush: 0,
                 brush_count: 0,
@@ -557,7 +571,27 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     let rest = (s.data.len() - s.pos) / 4;
     let leaf_brushes = (0..rest).map(|_| s.u32()).collect::<Result<Vec<_>, _>>()?;
 
+    // The PVS is optional: a level compiled with `--vis none` has none.
+    let pvs = if dir.iter().any(|d| &d.0 == b"PVS_") {
+        let mut s = section("PVS_")?;
+        let mode = s.u8()?;
+        let mode = crate::vis::VisMode::from_u8(mode).ok_or_else(|| LoadError::BadValue {
+            what: "PVS",
+            index: 0,
+            reason: format!("unknown vis mode {mode}"),
+        })?;
+        let clusters = s.u32()?;
+        let n = s.count(4)?;
+        let offsets = (0..n).map(|_| s.u32()).collect::<Result<Vec<_>, _>>()?;
+        let n = s.count(1)?;
+        let data = s.take(n)?.to_vec();
+        Some(crate::vis::Pvs { mode, clusters, offsets, data })
+    } else {
+        None
+    };
+
     let level = Level {
+        pvs,
         brushes,
         brush_planes,
         leaf_brushes,
@@ -736,6 +770,17 @@ pub fn validate(level: &Level) -> Result<(), LoadError> {
         if (p.normal.length() - 1.0).abs() > 1e-6 {
             return bad("brush plane", i, "normal is not unit length");
         }
+    }
+    if let Some(pvs) = &level.pvs {
+        let clusters = crate::vis::cluster_count(level);
+        if pvs.clusters as usize != clusters {
+            return Err(LoadError::BadValue {
+                what: "PVS",
+                index: 0,
+                reason: format!("has {} clusters, the leaves have {clusters}", pvs.clusters),
+            });
+        }
+        pvs.check().map_err(|reason| LoadError::BadValue { what: "PVS", index: 0, reason })?;
     }
     Ok(())
 }

@@ -129,6 +129,10 @@ pub struct Leaf {
     /// Range in [`Level::leaf_brushes`]: the collision brushes touching this leaf.
     pub first_brush: u32,
     pub brush_count: u32,
+    /// The visibility cluster of an open leaf (`u32::MAX` for solid leaves): leaves of one
+    /// cluster share a PVS row. 2D maps: one cluster per open leaf; brush maps: the structural
+    /// leaf the detail brushes split it from.
+    pub cluster: u32,
 }
 
 /// A convex collision solid: the intersection of the back sides of its planes (faces and bevels).
@@ -266,6 +270,8 @@ pub struct Level {
     pub brushes: Vec<Brush>,
     pub brush_planes: Vec<Plane>,
     pub leaf_brushes: Vec<u32>,
+    /// The potentially-visible set over clusters (`None`: not computed, everything visible).
+    pub pvs: Option<crate::vis::Pvs>,
 }
 
 impl Level {
@@ -334,6 +340,21 @@ impl Level {
             }
         }
         (max, if count == 0 { 0.0 } else { sum as f64 / count as f64 })
+    }
+
+    /// Whether cluster `to` may be visible from cluster `from` (true without a PVS).
+    #[must_use]
+    pub fn cluster_visible(&self, from: u32, to: u32) -> bool {
+        match &self.pvs {
+            None => true,
+            Some(p) => p.row(from).contains(to as usize),
+        }
+    }
+
+    /// Number of visibility clusters.
+    #[must_use]
+    pub fn cluster_count(&self) -> usize {
+        crate::vis::cluster_count(self)
     }
 
     /// Number of empty (open) leaves.

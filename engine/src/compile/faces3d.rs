@@ -1,0 +1,127 @@
+//! Stage: faces from portals. Wherever an open leaf (empty or liquid) touches a closed one
+//! (solid, sky, or outside), the portal between them is a face on the open side, carrying the
+//! material of the brush side lying on it — the watertight skin of the map, with every hidden
+//! face (inside other brushes, against outside) gone by construction. Liquid surfaces are faces
+//! on both sides (seen from the air and from within). `skip` sides make no face. Entry point:
+//! [`make_faces`].
+
+use std::time::Instant;
+
+use super::brushes::CBrush;
+use super::bsp3d::Tree;
+use super::portals3d::{Elem, Portals};
+use crate::geom::{Plane, Winding};
+use crate::level::Contents;
+
+/// A face to add to the level: in `leaf` (tree index), facing into it.
+pub struct NewFace {
+    pub leaf: u32,
+    pub plane: Plane,
+    pub winding: Winding,
+    pub material: u32,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaceStats {
+    pub faces: usize,
+    pub skipped: usize,
+    pub time_ms: f64,
+}
+
+/// Open leaves rank by how much they hide: 0 empty, 1 water, 2 slime, 3 lava; closed leaves are `None`.
+fn open_rank(c: Contents) -> Option<u8> {
+    match c {
+        Contents::Empty => Some(0),
+        Contents::Water => Some(1),
+        Contents::Slime => Some(2),
+        Contents::Lava => Some(3),
+        _ => None,
+    }
+}
+
+/// The material and visibility of the brush side on plane `want` (pointing out of the brush)
+/// among the brushes `list`.
+fn side_material(brushes: &[CBrush], list: &[u32], want: u32) -> Option<(u32, bool)> {
+    list.iter().find_map(|&b| brushes[b as usize].sides.iter().find(|s| s.original && s.plane == want).map(|s| (s.material, s.visible)))
+}
+
+/// The brush sides that border open space: `(brush, plane)` for every brush side lying on a
+/// portal between an open leaf and a more closed one (skip sides included: they still bound the
+/// open space).
+#[must_use]
+pub fn exposed_sides(tree: &Tree, portals: &Portals, brushes: &[CBrush], contents: &[Contents]) -> std::collections::HashSet<(u32, u32)> {
+    let mut out = std::collections::HashSet::new();
+    let mut mark = |list: &[u32], want: u32| {
+        for &b in list {
+            if brushes[b as usize].sides.iter().any(|s| s.original && s.plane == want) {
+                out.insert((b, want));
+            }
+        }
+    };
+    for p in &portals.portals {
+        let [Elem::Leaf(a), Elem::Leaf(b)] = p.sides else { continue };
+        if p.plane_id == u32::MAX {
+            continue;
+        }
+        for (k, (x, y)) in [(a, b), (b, a)].into_iter().enumerate() {
+            let Some(rx) = open_rank(contents[x as usize]) else { continue };
+            let into_x = if k == 0 { p.plane_id } else { p.plane_id ^ 1 };
+            match open_rank(contents[y as usize]) {
+                None => mark(&tree.leaves[y as usize].brushes, into_x),
+                Some(ry) if ry > rx => mark(&tree.leaves[y as usize].brushes, into_x),
+                Some(ry) if ry < rx => mark(&tree.leaves[x as usize].brushes, into_x ^ 1),
+                Some(_) => {}
+            }
+        }
+    }
+    out
+}
+
+/// Faces of every portal between an open leaf and a more closed one. `contents[l]` is each tree
+/// leaf's contents after the outside fill.
+#[must_use]
+pub fn make_faces(tree: &Tree, portals: &Portals, brushes: &[CBrush], contents: &[Contents]) -> (Vec<NewFace>, FaceStats) {
+    let t0 = Instant::now();
+    let mut out = Vec::new();
+    let mut stats = FaceStats::default();
+    for p in &portals.portals {
+        let [Elem::Leaf(a), Elem::Leaf(b)] = p.sides else { continue };
+        if p.plane_id == u32::MAX {
+            continue;
+        }
+        for (k, (x, y)) in [(a, b), (b, a)].into_iter().enumerate() {
+            let (cx, cy) = (contents[x as usize], contents[y as usize]);
+            let Some(rx) = open_rank(cx) else { continue };
+            // The plane facing into x; the side of a brush in y seen from x points the same way.
+            let into_x = if k == 0 { p.plane_id } else { p.plane_id ^ 1 };
+            let found = match open_rank(cy) {
+                None => side_material(brushes, &tree.leaves[y as usize].brushes, into_x),
+                Some(ry) if ry > rx => side_material(brushes, &tree.leaves[y as usize].brushes, into_x),
+                // From inside a liquid, its surface: the liquid brush's own side, which points out
+                // of x into y.
+                Some(ry) if ry < rx => side_material(brushes, &tree.leaves[x as usize].brushes, into_x ^ 1),
+                Some(_) => continue,
+            };
+            let (material, visible) = match found {
+                Some(m) => m,
+                None => {
+                    // No side lies on the portal (a rounding sliver): take any side of the brush.
+                    let list = if open_rank(cy).is_none_or(|ry| ry > rx) { &tree.leaves[y as usize].brushes } else { &tree.leaves[x as usize].brushes };
+                    match list.first().and_then(|&bi| brushes[bi as usize].sides.iter().find(|s| s.visible)) {
+                        Some(s) => (s.material, true),
+                        None => continue,
+                    }
+                }
+            };
+            if !visible {
+                stats.skipped += 1;
+                continue;
+            }
+            let (plane, winding) = if k == 0 { (p.plane, p.winding.clone()) } else { (p.plane.flipped(), p.winding.reversed()) };
+            out.push(NewFace { leaf: x, plane, winding, material });
+        }
+    }
+    stats.faces = out.len();
+    stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    (out, stats)
+}

@@ -1,0 +1,160 @@
+//! Stage: the outside flood fill. From outside the world box, flood through portals into every
+//! leaf that is not sealed (sealing solid or sky). If the flood reaches a leaf holding an
+//! entity, the map leaks: the compile stops with the entity, the leak's coordinates and a
+//! pointfile (the path from the entity to the void through portal centres, as Quake tools write
+//! `NAME.pts`). Otherwise every leaf reached is outside and becomes solid. Entry point: [`flood`].
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use glam::DVec3;
+
+use super::brushes::PlaneSet;
+use super::bsp3d::Tree;
+use super::portals3d::{Elem, Portals};
+use crate::source::map3d::Map3D;
+
+/// A leak: which entity, where the map opens to the void, and the path out.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Leak {
+    pub entity: usize,
+    pub classname: String,
+    pub origin: DVec3,
+    /// Where the path leaves the brushes' bounds: the hole to look for.
+    pub opening: DVec3,
+    /// From the entity (inside) to a point beyond the world box (outside).
+    pub path: Vec<DVec3>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OutsideStats {
+    pub outside_leaves: usize,
+    pub time_ms: f64,
+}
+
+/// Flood from outside; `Err` on a leak. On success returns which leaves are outside.
+pub fn flood(tree: &Tree, planes: &PlaneSet, portals: &Portals, map: &Map3D) -> (Result<Vec<bool>, Leak>, OutsideStats) {
+    let t0 = Instant::now();
+    let n = tree.leaves.len();
+    let mut outside = vec![false; n];
+    // How each leaf was first reached (for the path back).
+    let mut via: Vec<Option<u32>> = vec![None; n];
+    let mut queue = VecDeque::new();
+    let passable = |l: u32| !tree.leaves[l as usize].sealing;
+    for (pid, p) in portals.portals.iter().enumerate() {
+        if let [Elem::Leaf(l), Elem::Outside] | [Elem::Outside, Elem::Leaf(l)] = p.sides {
+            if passable(l) && !outside[l as usize] {
+                outside[l as usize] = true;
+                via[l as usize] = Some(pid as u32);
+                queue.push_back(l);
+            }
+        }
+    }
+    while let Some(l) = queue.pop_front() {
+        for &pid in &portals.leaf_portals[l as usize] {
+            let p = &portals.portals[pid as usize];
+            let other = if p.sides[0] == Elem::Leaf(l) { p.sides[1] } else { p.sides[0] };
+            let Elem::Leaf(o) = other else { continue };
+            if passable(o) && !outside[o as usize] {
+                outside[o as usize] = true;
+                via[o as usize] = Some(pid);
+                queue.push_back(o);
+            }
+        }
+    }
+    // Any entity in a reached leaf? The player start first, then the rest in map order.
+    let mut order: Vec<usize> = (1..map.entities.len()).filter(|&i| map.entities[i].origin.is_some()).collect();
+    order.sort_by_key(|&i| !map.entities[i].classname.starts_with("info_player_start"));
+    for i in order {
+        let e = &map.entities[i];
+        let Some(o) = e.origin else { continue };
+        let leaf = tree.point_leaf(planes, o);
+        if !outside[leaf as usize] {
+            continue;
+        }
+        // Walk back from the entity's leaf to the outside.
+        let mut path = vec![o];
+        let mut l = leaf;
+        let mut opening = o;
+        for _ in 0..n {
+            let Some(pid) = via[l as usize] else { break };
+            let p = &portals.portals[pid as usize];
+            let c = p.winding.center();
+            path.push(c);
+            let other = if p.sides[0] == Elem::Leaf(l) { p.sides[1] } else { p.sides[0] };
+            match other {
+                Elem::Leaf(o2) => l = o2,
+                _ => {
+                    opening = c;
+                    // One step beyond the world box, so the last point is outside.
+                    let dir = (c - portals.world.center()).normalize_or_zero();
+                    path.push(c + dir * 64.0);
+                    break;
+                }
+            }
+        }
+        // Where the map opens: the last point of the path still within the brushes' bounds
+        // (the hole, not the world box the path ends at).
+        let inner = tree.bounds.expanded(1.0);
+        if let Some(&p) = path.iter().rev().find(|p| inner.contains(**p)) {
+            opening = p;
+        }
+        let stats = OutsideStats { outside_leaves: 0, time_ms: t0.elapsed().as_secs_f64() * 1e3 };
+        return (Err(Leak { entity: i, classname: e.classname.clone(), origin: o, opening, path }), stats);
+    }
+    let stats = OutsideStats { outside_leaves: outside.iter().filter(|&&x| x).count(), time_ms: t0.elapsed().as_secs_f64() * 1e3 };
+    (Ok(outside), stats)
+}
+
+/// The pointfile text: one point per line, as Quake tools write `NAME.pts`.
+#[must_use]
+pub fn pointfile(leak: &Leak) -> String {
+    let mut s = String::new();
+    for p in &leak.path {
+        s.push_str(&format!("{} {} {}\n", p.x, p.y, p.z));
+    }
+    s
+}
+
+/// Read a pointfile (`x y z` per line). Errors name the line.
+pub fn parse_pointfile(text: &str) -> Result<Vec<DVec3>, String> {
+    let mut pts = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(str::parse::<f64>)
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("line {}: {e}", i + 1))?;
+        if v.len() != 3 || v.iter().any(|x| !x.is_finite() || x.abs() > 1e7) {
+            return Err(format!("line {}: expected three finite coordinates, got {line:?}", i + 1));
+        }
+        pts.push(DVec3::new(v[0], v[1], v[2]));
+    }
+    if pts.len() < 2 {
+        return Err("a pointfile needs at least two points".into());
+    }
+    Ok(pts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pointfiles_read_back_and_bad_ones_name_the_line() {
+        let leak = Leak {
+            entity: 1,
+            classname: "info_player_start".into(),
+            origin: DVec3::ZERO,
+            opening: DVec3::X,
+            path: vec![DVec3::ZERO, DVec3::new(1.5, -2.0, 3.25)],
+        };
+        assert_eq!(parse_pointfile(&pointfile(&leak)).unwrap(), leak.path);
+        assert!(parse_pointfile("0 0 0\n1 2\n").unwrap_err().starts_with("line 2"));
+        assert!(parse_pointfile("0 0 0\n1 x 2\n").unwrap_err().starts_with("line 2"));
+        assert!(parse_pointfile("0 0 0\n").is_err());
+    }
+}
