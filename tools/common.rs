@@ -69,3 +69,48 @@ pub fn parse_camera(s: &str, level: &Level, fov: f64) -> Result<Camera> {
     }
     Ok(Camera { position: sightline::glam::DVec3::new(v[0], v[1], v[2]), yaw: v[3], pitch: v[4], hfov: fov })
 }
+
+/// Progress of a long stage on stderr: a bar on a terminal, a plain line every 10% otherwise
+/// (logs and CI). Safe to update from worker threads.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    label: String,
+    last_decile: std::sync::atomic::AtomicUsize,
+    start: std::time::Instant,
+}
+
+impl Progress {
+    pub fn new(label: &str) -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let b = indicatif::ProgressBar::new(0);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+            );
+            b.set_prefix(label.to_string());
+            b
+        });
+        Self { bar, label: label.to_string(), last_decile: 0.into(), start: std::time::Instant::now() }
+    }
+
+    pub fn update(&self, done: usize, total: usize) {
+        if let Some(b) = &self.bar {
+            b.set_length(total as u64);
+            b.set_position(done as u64);
+            return;
+        }
+        let decile = if total == 0 { 10 } else { done * 10 / total };
+        let prev = self.last_decile.fetch_max(decile, std::sync::atomic::Ordering::Relaxed);
+        if decile > prev {
+            eprintln!("{}: {:>3}% ({done}/{total}) {:.1} s", self.label, decile * 10, self.start.elapsed().as_secs_f64());
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -13,6 +13,7 @@ use serde_json::json;
 use sightline::compile::{CompileOptions, CompileReport, NodeOptions};
 use sightline::source::wad::import::Doors;
 use sightline::source::{self, Source};
+use sightline::vis::VisMode;
 
 #[derive(Parser)]
 #[command(name = "mapc", version, about = "sightline map compiler: map source -> BSP/portal level (.lvl)")]
@@ -73,6 +74,16 @@ enum Command {
         /// Draw a WAD's doors shut, as in the map, instead of open.
         #[arg(long)]
         closed_doors: bool,
+        /// The PVS: `full` (portal flow, tight), `fast` (portal flood, loose, quick) or `none`.
+        #[arg(long, default_value = "full", value_parser = parse_vis)]
+        vis: VisMode,
+        /// Worker threads for the PVS (default: one per core). The output does not depend on it.
+        #[arg(short, long)]
+        threads: Option<usize>,
+        /// On a leak, warn, write NAME.pts and go on (nothing is filled outside, so the level is
+        /// bigger and its PVS looser): view the leak with `walk LEVEL` (it finds NAME.pts).
+        #[arg(long)]
+        allow_leak: bool,
         #[command(flatten)]
         nodes: NodeArgs,
     },
@@ -108,22 +119,29 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     common::run("mapc", || match cli.command {
-        Command::Build { input, output, map, all, json, closed_doors, nodes } => {
+        Command::Build { input, output, map, all, json, closed_doors, vis, threads, allow_leak, nodes } => {
             let doors = if closed_doors { Doors::AsDrawn } else { Doors::Open };
-            let options = CompileOptions { nodes: nodes.options(), doors };
-            if all {
-                build_all(&input, output, json, &options)
-            } else {
-                let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
-                let (source, warnings) = source::load_map_with(&input, map.as_deref(), doors)?;
-                build_one(&input, &source, warnings, &output, json, &options)
-            }
+            let options = CompileOptions { nodes: nodes.options(), doors, vis, allow_leak };
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
+            pool.install(|| {
+                if all {
+                    build_all(&input, output, json, &options)
+                } else {
+                    let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
+                    let (source, warnings) = source::load_map_with(&input, map.as_deref(), doors)?;
+                    build_one(&input, &source, warnings, &output, json, &options)
+                }
+            })
         }
         Command::ExportWad { input, output, map, all: _, json, jobs, nodes } => {
             export_wad(&input, &output, map.as_deref(), json, jobs, &nodes.options())
         }
         Command::Info { level, json } => info(&level, json),
     })
+}
+
+fn parse_vis(s: &str) -> std::result::Result<VisMode, String> {
+    VisMode::parse(s).ok_or_else(|| format!("{s:?} is not one of none, fast, full"))
 }
 
 fn default_output(input: &Path, map: Option<&str>) -> PathBuf {
@@ -172,7 +190,31 @@ fn build_one(
     json: bool,
     options: &CompileOptions,
 ) -> Result<()> {
-    let (level, report) = sightline::compile::compile(source, input, options, warnings)?;
+    // The PVS runs here rather than inside the compile, so that it can show its progress.
+    let no_vis = CompileOptions { vis: VisMode::None, ..options.clone() };
+    let (mut level, mut report) = match sightline::compile::compile(source, input, &no_vis, warnings) {
+        Ok(r) => r,
+        Err(e @ sightline::compile::CompileError::Leak { .. }) => {
+            // As Quake tools do: write the path from the entity to the void for the editor (and
+            // `walk --pointfile`), and no level.
+            let sightline::compile::CompileError::Leak { pointfile, .. } = &e else { unreachable!() };
+            let pts = output.with_extension("pts");
+            sightline::level::io::write_atomic(&pts, pointfile.as_bytes())?;
+            eprintln!("error: {e}");
+            bail!("leak path written to {} (no level written)", pts.display());
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if let Some(pointfile) = &report.leak_pointfile {
+        let pts = output.with_extension("pts");
+        sightline::level::io::write_atomic(&pts, pointfile.as_bytes())?;
+        eprintln!("mapc: warning: the map leaks; leak path written to {}", pts.display());
+    }
+    if options.vis != VisMode::None {
+        let progress = common::Progress::new(&format!("vis {}", options.vis.name()));
+        sightline::compile::run_vis(&mut level, &mut report, options.vis, &|d, t| progress.update(d, t));
+        progress.finish();
+    }
     for w in &report.warning_list {
         eprintln!("{w}");
     }
@@ -200,6 +242,19 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
         "  level         {:>8} nodes {:>8} leaves {:>8} faces {:>6} portals  {} vertices, {} T-junctions fixed",
         r.level_nodes, r.level_leaves, r.faces, r.portals, r.vertices, r.tjunctions_fixed
     );
+    if let Some(v) = &r.vis {
+        println!(
+            "  vis {:<9} {:>8} clusters {:>7} portals  visible per cluster {:.1} (flood {:.1}), {} bytes ({} raw), {} threads",
+            v.mode,
+            v.clusters,
+            v.portals,
+            v.mean_visible,
+            v.mean_visible_fast,
+            v.compressed_bytes,
+            v.uncompressed_bytes,
+            v.threads
+        );
+    }
     let stages: Vec<String> = r.stages_ms.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
     println!("  time          {:.1} ms ({})", r.time_ms, stages.join(", "));
     if r.warnings > 0 {

@@ -48,6 +48,26 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Hold a level's PVS to ground truth: seeded random rays (every leaf a ray enters must be
+    /// in the PVS of the ray's origin) and the tightness at sampled cameras (faces a sphere of
+    /// rays sees, over faces the PVS admits). Map sources are compiled with `--vis`.
+    Pvs {
+        level: PathBuf,
+        #[arg(long)]
+        map: Option<String>,
+        /// The PVS to compute for a map source: fast or full (a .lvl keeps its own).
+        #[arg(long, default_value = "full")]
+        vis: String,
+        #[arg(long, default_value_t = 10_000)]
+        rays: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Cameras for the tightness measure (0: skip it).
+        #[arg(long, default_value_t = 32)]
+        cameras: usize,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -80,6 +100,42 @@ fn main() -> ExitCode {
                     stats.pixels_written,
                     stats.nodes_visited
                 );
+            }
+            Ok(())
+        }
+        Command::Pvs { level, map, vis, rays, seed, cameras, json } => {
+            let mode = sightline::vis::VisMode::parse(&vis).ok_or_else(|| anyhow!("--vis {vis:?}: fast or full"))?;
+            let options = CompileOptions { vis: mode, ..CompileOptions::default() };
+            let (lvl, _) = common::load_level(&level, map.as_deref(), &options)?;
+            let Some(pvs) = &lvl.pvs else {
+                return Err(anyhow!("{}: the level has no PVS (compiled with --vis none)", level.display()));
+            };
+            let mode = pvs.mode.name();
+            let check = sightline::vis::check::check_rays(&lvl, rays, seed);
+            let tight = (cameras > 0).then(|| sightline::vis::check::tightness(&lvl, cameras, seed, 256, 128));
+            if json {
+                println!("{}", serde_json::json!({ "level": level.display().to_string(), "mode": mode, "clusters": lvl.cluster_count(), "rays": check, "tightness": tight }));
+            } else {
+                println!(
+                    "{} ({mode} PVS, {} clusters): {} rays entered {} leaves, {} misses",
+                    level.display(),
+                    lvl.cluster_count(),
+                    check.rays,
+                    check.leaves_entered,
+                    check.misses
+                );
+                for m in &check.examples {
+                    println!("  miss: from {:?} dir {:?}: cluster {} -> leaf {} (cluster {})", m.origin, m.dir, m.from, m.leaf, m.to);
+                }
+                if let Some(t) = tight {
+                    println!(
+                        "  tightness: {:.3} ({:.0} faces seen of {:.0} admitted, {} cameras x {} rays)",
+                        t.ratio, t.mean_faces_seen, t.mean_faces_admitted, t.cameras, t.rays_per_camera
+                    );
+                }
+            }
+            if check.misses > 0 {
+                return Err(anyhow!("the PVS is not conservative: {} misses", check.misses));
             }
             Ok(())
         }

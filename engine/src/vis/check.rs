@@ -1,0 +1,215 @@
+//! Holding a PVS to ground truth: seeded random rays (conservativeness) and ray-cast spheres
+//! (tightness).
+
+use glam::DVec3;
+use serde::Serialize;
+
+use crate::level::{ChildRef, Level};
+use crate::render::raycast::first_hit;
+use crate::rng::Rng;
+
+/// The open leaves a ray from `origin` along `dir` passes through, in order, up to `t_max` or
+/// the first solid leaf. Leaves are pushed to `out` (cleared first).
+pub fn leaves_along(level: &Level, origin: DVec3, dir: DVec3, t_max: f64, out: &mut Vec<u32>) {
+    out.clear();
+    let mut stack: Vec<(ChildRef, f64, f64)> = vec![(level.root, 0.0, t_max)];
+    while let Some((c, t0, t1)) = stack.pop() {
+        if c.is_leaf() {
+            if !level.leaves[c.index() as usize].contents.is_open() {
+                return;
+            }
+            out.push(c.index());
+            continue;
+        }
+        let node = &level.nodes[c.index() as usize];
+        let plane = &level.planes[node.plane as usize];
+        let s = plane.distance(origin);
+        let dn = plane.normal.dot(dir);
+        let d0 = s + dn * t0;
+        let d1 = s + dn * t1;
+        let [front, back] = node.children;
+        if d0 >= 0.0 && d1 >= 0.0 {
+            stack.push((front, t0, t1));
+        } else if d0 < 0.0 && d1 < 0.0 {
+            stack.push((back, t0, t1));
+        } else {
+            let tm = (-s / dn).clamp(t0, t1);
+            let (near, far) = if d0 >= 0.0 { (front, back) } else { (back, front) };
+            stack.push((far, tm, t1));
+            stack.push((near, t0, tm));
+        }
+    }
+}
+
+/// One PVS miss: a ray from `origin` in cluster `from` reached `leaf` in cluster `to`, which the
+/// PVS marks invisible.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Miss {
+    pub origin: [f64; 3],
+    pub dir: [f64; 3],
+    pub from: u32,
+    pub to: u32,
+    pub leaf: u32,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RayCheck {
+    pub rays: usize,
+    /// Leaves entered by all rays (before they hit a face or solid).
+    pub leaves_entered: usize,
+    pub misses: usize,
+    /// The first few misses.
+    pub examples: Vec<Miss>,
+}
+
+/// Cast `rays` seeded random rays from random points in open leaves; every open leaf a ray
+/// enters before it hits a face or solid must be in the PVS of the origin's cluster.
+#[must_use]
+pub fn check_rays(level: &Level, rays: usize, seed: u64) -> RayCheck {
+    let mut out = RayCheck { rays, ..RayCheck::default() };
+    let Some(pvs) = &level.pvs else { return out };
+    let origins = random_points(level, rays.div_ceil(4).max(1), seed);
+    if origins.is_empty() {
+        return out;
+    }
+    let mut rng = Rng::new(seed ^ 0x9e37_79b9_7f4a_7c15);
+    let mut stack = Vec::new();
+    let mut leaves = Vec::new();
+    let mut row = Vec::new();
+    let span = level.bounds.size().length() * 2.0 + 1.0;
+    for i in 0..rays {
+        let origin = origins[i % origins.len()];
+        let dir = random_direction(&mut rng);
+        let from_leaf = level.point_leaf(origin);
+        let from = level.leaves[from_leaf as usize].cluster;
+        if from == u32::MAX {
+            continue;
+        }
+        // Stop at the first face hit (2D levels have floors and walls inside their leaves).
+        let t_hit = first_hit(level, origin, dir, 0.0, span, dir, f64::NEG_INFINITY, &mut stack).map_or(span, |h| h.1);
+        leaves_along(level, origin, dir, t_hit, &mut leaves);
+        pvs.row_into(from, &mut row);
+        for &l in &leaves {
+            out.leaves_entered += 1;
+            let to = level.leaves[l as usize].cluster;
+            if to == u32::MAX || row.get(to as usize / 8).is_some_and(|b| b >> (to % 8) & 1 != 0) {
+                continue;
+            }
+            out.misses += 1;
+            if out.examples.len() < 8 {
+                out.examples.push(Miss { origin: origin.to_array(), dir: dir.to_array(), from, to, leaf: l });
+            }
+        }
+    }
+    out
+}
+
+/// `n` seeded random points of open leaves (leaves chosen by volume, points uniform in the leaf),
+/// right up to the walls.
+#[must_use]
+pub fn random_points(level: &Level, n: usize, seed: u64) -> Vec<DVec3> {
+    let mut rng = Rng::new(seed);
+    let open: Vec<(u32, f64)> = level
+        .leaves
+        .iter()
+        .enumerate()
+        .filter(|(i, l)| *i != 0 && l.contents.is_open() && !l.bounds.is_empty())
+        .map(|(i, l)| (i as u32, l.bounds.size().x * l.bounds.size().y * l.bounds.size().z))
+        .filter(|&(_, v)| v > 0.0)
+        .collect();
+    let total: f64 = open.iter().map(|x| x.1).sum();
+    let mut out = Vec::with_capacity(n);
+    if open.is_empty() {
+        return out;
+    }
+    let mut attempts = 0usize;
+    while out.len() < n && attempts < n * 1000 {
+        attempts += 1;
+        let pick = rng.unit() * total;
+        let mut acc = 0.0;
+        let mut leaf = open[open.len() - 1].0;
+        for &(i, v) in &open {
+            acc += v;
+            if pick < acc {
+                leaf = i;
+                break;
+            }
+        }
+        let b = level.leaves[leaf as usize].bounds;
+        let p = DVec3::new(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y), rng.range(b.min.z, b.max.z));
+        if level.point_leaf(p) == leaf {
+            out.push(p);
+        }
+    }
+    out
+}
+
+fn random_direction(rng: &mut Rng) -> DVec3 {
+    loop {
+        let v = DVec3::new(rng.unit() * 2.0 - 1.0, rng.unit() * 2.0 - 1.0, rng.unit() * 2.0 - 1.0);
+        let l = v.length_squared();
+        if l > 1e-6 && l <= 1.0 {
+            return v / l.sqrt();
+        }
+    }
+}
+
+/// Tightness at sampled camera points: the faces a dense sphere of rays actually hits, over the
+/// faces of the leaves whose clusters the PVS admits. 1.0 would be a perfect PVS; ray sampling
+/// misses tiny faces, so the figure slightly understates tightness (the same way for every PVS).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Tightness {
+    pub cameras: usize,
+    pub rays_per_camera: usize,
+    pub mean_faces_admitted: f64,
+    pub mean_faces_seen: f64,
+    /// Mean over cameras of seen / admitted.
+    pub ratio: f64,
+}
+
+/// Measure [`Tightness`] of the level's PVS (or of no PVS: every face admitted) at `cameras`
+/// seeded points with a `w`×`h` latitude-longitude sphere of rays each.
+#[must_use]
+pub fn tightness(level: &Level, cameras: usize, seed: u64, w: usize, h: usize) -> Tightness {
+    let cams = crate::render::cameras::random_cameras(level, cameras, seed);
+    let mut t = Tightness { cameras: cams.len(), rays_per_camera: w * h, ..Tightness::default() };
+    let mut stack = Vec::new();
+    let span = level.bounds.size().length() * 2.0 + 1.0;
+    let mut seen = vec![false; level.faces.len()];
+    for cam in &cams {
+        let o = cam.position;
+        seen.fill(false);
+        let mut n_seen = 0usize;
+        for j in 0..h {
+            // Equal-area rows: z uniform in (-1, 1).
+            let z = 1.0 - 2.0 * (j as f64 + 0.5) / h as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            for i in 0..w {
+                let a = std::f64::consts::TAU * (i as f64 + 0.5) / w as f64;
+                let dir = DVec3::new(r * a.cos(), r * a.sin(), z);
+                if let Some((f, _)) = first_hit(level, o, dir, 0.0, span, dir, f64::NEG_INFINITY, &mut stack) {
+                    if !seen[f as usize] {
+                        seen[f as usize] = true;
+                        n_seen += 1;
+                    }
+                }
+            }
+        }
+        let from = level.leaves[level.point_leaf(o) as usize].cluster;
+        let row = level.pvs.as_ref().filter(|_| from != u32::MAX).map(|p| p.row(from));
+        let admitted: usize = level
+            .leaves
+            .iter()
+            .filter(|l| l.contents.is_open() && row.as_ref().is_none_or(|r| l.cluster != u32::MAX && r.contains(l.cluster as usize)))
+            .map(|l| l.face_count as usize)
+            .sum();
+        t.mean_faces_admitted += admitted as f64;
+        t.mean_faces_seen += n_seen as f64;
+        t.ratio += if admitted == 0 { 1.0 } else { n_seen as f64 / admitted as f64 };
+    }
+    let n = cams.len().max(1) as f64;
+    t.mean_faces_admitted /= n;
+    t.mean_faces_seen /= n;
+    t.ratio /= n;
+    t
+}

@@ -1,0 +1,415 @@
+//! The potentially-visible set (PVS): for every visibility cluster, which clusters a line of
+//! sight from anywhere inside it can reach. It works on the common level (clusters and the portal
+//! polygons between them), so 2D and 3D maps get their PVS from the same code.
+//!
+//! Two modes, both **conservative** (a cluster a ray from inside the source cluster can reach is
+//! never dropped):
+//! - [`VisMode::Fast`]: the portal flood of Quake's "base vis". From each portal, flood through
+//!   every portal that lies (partly) in front of it and has the source (partly) behind it.
+//! - [`VisMode::Full`]: portal flow. Lines of sight through a portal sequence source → pass →
+//!   target are bounded by the *separating planes* of each pair (planes through an edge of one
+//!   polygon and a vertex of the other with the two on opposite sides: the anti-penumbra), so
+//!   each step clips the target to them, and the source to the planes of the pass and target.
+//!
+//! Epsilon policy: every clip keeps what lies within [`VIS_EPSILON`] of the kept side, so
+//! rounding widens the PVS, never narrows it.
+//!
+//! Determinism: each portal's flow is independent; full vis prunes with the results of portals
+//! finished in *earlier waves* only (portals are sorted by how much they might see and cut into
+//! fixed waves), so the bytes are the same whatever the thread count. Entry point: [`compute`].
+
+mod bits;
+pub mod check;
+mod flow;
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub use bits::BitSet;
+
+use crate::geom::Plane;
+use crate::level::Level;
+
+/// Distance (map units) within which vis clipping keeps a point on the kept side.
+pub const VIS_EPSILON: f64 = 1.0 / 128.0;
+
+/// "Some part strictly in front": the strict tests that drop measure-zero passages (a portal
+/// lying in the plane of the one before it) use this much smaller margin, so that only grazing
+/// lines are lost, never a line of positive measure.
+pub const FOLLOW_EPSILON: f64 = 1.0e-6;
+
+/// How the PVS is computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+pub enum VisMode {
+    /// Every cluster sees every cluster (no vis run).
+    None = 0,
+    /// Portal flood with plane tests: conservative and loose, seconds on any map.
+    #[default]
+    Fast = 1,
+    /// Portal flow with separating-plane clipping: conservative and tight.
+    Full = 2,
+}
+
+impl VisMode {
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            VisMode::None => "none",
+            VisMode::Fast => "fast",
+            VisMode::Full => "full",
+        }
+    }
+
+    #[must_use]
+    pub fn parse(s: &str) -> Option<Self> {
+        [VisMode::None, VisMode::Fast, VisMode::Full].into_iter().find(|m| m.name() == s)
+    }
+
+    #[must_use]
+    pub fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => VisMode::None,
+            1 => VisMode::Fast,
+            2 => VisMode::Full,
+            _ => return None,
+        })
+    }
+}
+
+/// The compressed PVS stored in a level: one row of cluster bits per cluster, each row
+/// run-length coded (a zero byte is followed by the count of zero bytes it stands for, as in
+/// Quake's visdata); identical rows are stored once.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pvs {
+    pub mode: VisMode,
+    pub clusters: u32,
+    /// Start of each cluster's row in `data`.
+    pub offsets: Vec<u32>,
+    pub data: Vec<u8>,
+}
+
+impl Pvs {
+    #[must_use]
+    pub fn row_bytes(&self) -> usize {
+        (self.clusters as usize).div_ceil(8)
+    }
+
+    /// Decompress cluster `c`'s row into `out` (`row_bytes()` bytes). Returns false if the stored
+    /// row is malformed (it runs past the data or the row).
+    pub fn row_into(&self, c: u32, out: &mut Vec<u8>) -> bool {
+        let n = self.row_bytes();
+        out.clear();
+        let Some(&start) = self.offsets.get(c as usize) else { return false };
+        let mut i = start as usize;
+        while out.len() < n {
+            let Some(&b) = self.data.get(i) else { return false };
+            i += 1;
+            if b == 0 {
+                let Some(&run) = self.data.get(i) else { return false };
+                i += 1;
+                if run == 0 || out.len() + run as usize > n {
+                    return false;
+                }
+                out.resize(out.len() + run as usize, 0);
+            } else {
+                out.push(b);
+            }
+        }
+        true
+    }
+
+    /// The decompressed row of cluster `c` as a bit set.
+    #[must_use]
+    pub fn row(&self, c: u32) -> BitSet {
+        let mut bytes = Vec::new();
+        let mut set = BitSet::new(self.clusters as usize);
+        if self.row_into(c, &mut bytes) {
+            set.set_from_bytes(&bytes);
+        }
+        set
+    }
+
+    /// Compress rows of cluster bits.
+    #[must_use]
+    pub fn from_rows(mode: VisMode, rows: &[BitSet]) -> Self {
+        let clusters = rows.len() as u32;
+        let mut data = Vec::new();
+        let mut offsets = Vec::with_capacity(rows.len());
+        let mut seen: std::collections::HashMap<Vec<u8>, u32> = std::collections::HashMap::new();
+        for r in rows {
+            let bytes = r.to_bytes();
+            if let Some(&o) = seen.get(&bytes) {
+                offsets.push(o);
+                continue;
+            }
+            let o = data.len() as u32;
+            compress_row(&bytes, &mut data);
+            seen.insert(bytes, o);
+            offsets.push(o);
+        }
+        Self { mode, clusters, offsets, data }
+    }
+
+    /// Every row valid (the loader checks this).
+    pub fn check(&self) -> Result<(), String> {
+        if self.offsets.len() != self.clusters as usize {
+            return Err(format!("{} rows for {} clusters", self.offsets.len(), self.clusters));
+        }
+        let mut buf = Vec::new();
+        for c in 0..self.clusters {
+            if !self.row_into(c, &mut buf) {
+                return Err(format!("row {c} is malformed"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn compress_row(bytes: &[u8], out: &mut Vec<u8>) {
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] != 0 {
+            out.push(bytes[i]);
+            i += 1;
+            continue;
+        }
+        let mut run = 0usize;
+        while i < bytes.len() && bytes[i] == 0 && run < 255 {
+            run += 1;
+            i += 1;
+        }
+        out.push(0);
+        out.push(run as u8);
+    }
+}
+
+/// A one-way portal between clusters: its polygon, and its plane facing into `to`.
+#[derive(Clone, Debug)]
+pub struct VisPortal {
+    pub points: Vec<DVec3>,
+    pub plane: Plane,
+    pub from: u32,
+    pub to: u32,
+    pub centre: DVec3,
+    pub radius: f64,
+}
+
+/// The cluster graph vis works on.
+#[derive(Clone, Debug, Default)]
+pub struct Graph {
+    pub clusters: usize,
+    pub portals: Vec<VisPortal>,
+    /// Portals leaving each cluster.
+    pub leaving: Vec<Vec<u32>>,
+    /// Portals entering each cluster.
+    pub entering: Vec<Vec<u32>>,
+}
+
+impl Graph {
+    /// The cluster graph of a level: every level portal between two clusters, in both directions.
+    /// Portals inside a cluster are ignored (a cluster is convex: it sees all of itself).
+    #[must_use]
+    pub fn from_level(level: &Level) -> Self {
+        let clusters = cluster_count(level);
+        // Detail leaves cut the face two clusters share into fragments; a path per fragment would
+        // multiply the flow's work. Two clusters are convex and share one face at most, so the
+        // fragments are gathered per cluster pair and replaced by their convex hull: the
+        // structural portal, as Quake 2's vis sees it (detail never blocks vis).
+        let mut groups: std::collections::BTreeMap<(u32, u32), (Plane, Vec<DVec3>)> = std::collections::BTreeMap::new();
+        for p in &level.portals {
+            let (a, b) = (level.leaves[p.leaves[0] as usize].cluster, level.leaves[p.leaves[1] as usize].cluster);
+            if a == b || a == u32::MAX || b == u32::MAX {
+                continue;
+            }
+            // Key with the plane facing into the key's first cluster.
+            let plane = level.planes[p.plane as usize];
+            let (key, plane) = if a < b { ((a, b), plane) } else { ((b, a), plane.flipped()) };
+            let g = groups.entry(key).or_insert_with(|| (plane, Vec::new()));
+            g.1.extend(level.portal_points(p));
+        }
+        let mut portals = Vec::new();
+        let mut leaving = vec![Vec::new(); clusters];
+        let mut entering = vec![Vec::new(); clusters];
+        for ((a, b), (plane, pts)) in groups {
+            let pts = convex_hull_on_plane(&plane, &pts);
+            if pts.len() < 3 {
+                continue;
+            }
+            let centre = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+            let radius = pts.iter().map(|q| q.distance(centre)).fold(0.0, f64::max);
+            // `plane` faces into `a`: that direction goes from b into a.
+            let mut rev = pts.clone();
+            rev.reverse();
+            for (points, plane, from, to) in [(pts, plane, b, a), (rev, plane.flipped(), a, b)] {
+                leaving[from as usize].push(portals.len() as u32);
+                entering[to as usize].push(portals.len() as u32);
+                portals.push(VisPortal { points, plane, from, to, centre, radius });
+            }
+        }
+        Self { clusters, portals, leaving, entering }
+    }
+}
+
+/// The convex hull of points lying on `plane`, counterclockwise seen from its front, as a subset
+/// of the input points (no vertex is moved; collinear vertices are dropped).
+fn convex_hull_on_plane(plane: &Plane, pts: &[DVec3]) -> Vec<DVec3> {
+    let n = plane.normal;
+    let u = n.any_orthonormal_vector();
+    let v = n.cross(u);
+    let mut idx: Vec<(f64, f64, usize)> = pts.iter().enumerate().map(|(i, p)| (p.dot(u), p.dot(v), i)).collect();
+    idx.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    idx.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9 && (a.1 - b.1).abs() < 1e-9);
+    if idx.len() < 3 {
+        return Vec::new();
+    }
+    let cross = |o: (f64, f64, usize), a: (f64, f64, usize), b: (f64, f64, usize)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64, usize)> = Vec::with_capacity(idx.len() * 2);
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64, usize)>> =
+            if pass == 0 { Box::new(idx.iter()) } else { Box::new(idx.iter().rev()) };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 1e-9 {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    // (u, v, n) is right-handed, so counterclockwise in (u, v) is counterclockwise seen from the front.
+    hull.into_iter().map(|h| pts[h.2]).collect()
+}
+
+/// Number of clusters of a level (one past the largest cluster id of an open leaf).
+#[must_use]
+pub fn cluster_count(level: &Level) -> usize {
+    level.leaves.iter().filter(|l| l.cluster != u32::MAX).map(|l| l.cluster as usize + 1).max().unwrap_or(0)
+}
+
+/// What a vis run did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct VisStats {
+    pub mode: &'static str,
+    pub clusters: usize,
+    /// One-way portals between clusters.
+    pub portals: usize,
+    /// Mean clusters visible per cluster after the flood (`fast`) and after the flow (`full`).
+    pub mean_visible_fast: f64,
+    pub mean_visible: f64,
+    /// Recursive flow steps (full vis).
+    pub flow_steps: u64,
+    pub compressed_bytes: usize,
+    pub uncompressed_bytes: usize,
+    pub time_ms: f64,
+    pub threads: usize,
+}
+
+/// Progress of a long run: `(done, total)` work units, called from worker threads.
+pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
+
+/// Compute the PVS of a level in the current rayon pool. `progress` sees portals done.
+#[must_use]
+pub fn compute(level: &Level, mode: VisMode, progress: Progress) -> (Pvs, VisStats) {
+    let t0 = Instant::now();
+    let graph = Graph::from_level(level);
+    let nc = graph.clusters;
+    let mut stats = VisStats {
+        mode: mode.name(),
+        clusters: nc,
+        portals: graph.portals.len(),
+        threads: rayon::current_num_threads(),
+        ..VisStats::default()
+    };
+    let rows: Vec<BitSet> = if mode == VisMode::None {
+        (0..nc).map(|_| BitSet::full(nc)).collect()
+    } else {
+        let total = graph.portals.len() * if mode == VisMode::Full { 3 } else { 1 };
+        let done = AtomicUsize::new(0);
+        let tick = || {
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(d, total);
+        };
+        let might: Vec<BitSet> = (0..graph.portals.len())
+            .into_par_iter()
+            .map(|p| {
+                let r = flood(&graph, p as u32);
+                tick();
+                r
+            })
+            .collect();
+        let fast_rows = cluster_rows(&graph, &might);
+        stats.mean_visible_fast = mean_count(&fast_rows);
+        if mode == VisMode::Fast {
+            fast_rows
+        } else {
+            let (vis, steps) = flow::full(&graph, &might, &tick);
+            stats.flow_steps = steps;
+            cluster_rows(&graph, &vis)
+        }
+    };
+    stats.mean_visible = mean_count(&rows);
+    let pvs = Pvs::from_rows(mode, &rows);
+    stats.compressed_bytes = pvs.data.len() + pvs.offsets.len() * 4;
+    stats.uncompressed_bytes = pvs.row_bytes() * nc;
+    stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    (pvs, stats)
+}
+
+fn mean_count(rows: &[BitSet]) -> f64 {
+    if rows.is_empty() {
+        0.0
+    } else {
+        rows.iter().map(BitSet::count).sum::<usize>() as f64 / rows.len() as f64
+    }
+}
+
+/// A cluster sees itself, its neighbours and whatever its portals see.
+fn cluster_rows(graph: &Graph, portal_vis: &[BitSet]) -> Vec<BitSet> {
+    (0..graph.clusters)
+        .into_par_iter()
+        .map(|c| {
+            let mut row = BitSet::new(graph.clusters);
+            row.insert(c);
+            for &p in &graph.leaving[c] {
+                row.insert(graph.portals[p as usize].to as usize);
+                row.union_with(&portal_vis[p as usize]);
+            }
+            row
+        })
+        .collect()
+}
+
+/// Can a line of sight pass through portal `p` and then portal `q`? Some of `q` must lie in
+/// front of `p`'s plane and some of `p` behind `q`'s plane.
+#[must_use]
+pub fn may_follow(p: &VisPortal, q: &VisPortal) -> bool {
+    q.points.iter().any(|&x| p.plane.distance(x) > FOLLOW_EPSILON)
+        && p.points.iter().any(|&x| q.plane.distance(x) < -FOLLOW_EPSILON)
+}
+
+/// Base vis: the clusters reachable from portal `p` through portals that may follow it.
+fn flood(graph: &Graph, p: u32) -> BitSet {
+    let src = &graph.portals[p as usize];
+    let mut seen = BitSet::new(graph.clusters);
+    let mut stack = vec![src.to];
+    seen.insert(src.to as usize);
+    while let Some(c) = stack.pop() {
+        for &q in &graph.leaving[c as usize] {
+            let qp = &graph.portals[q as usize];
+            if seen.contains(qp.to as usize) {
+                continue;
+            }
+            if may_follow(src, qp) {
+                seen.insert(qp.to as usize);
+                stack.push(qp.to);
+            }
+        }
+    }
+    seen
+}
