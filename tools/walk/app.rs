@@ -158,6 +158,8 @@ impl App {
             }
             KeyCode::F4 => g.view = if g.view == View::Overdraw { View::Normal } else { View::Overdraw },
             KeyCode::F5 => g.view = if g.view == View::Cells { View::Normal } else { View::Cells },
+            KeyCode::F6 => g.toggle_pvs_view(),
+            KeyCode::F7 => g.toggle_pointfile(),
             KeyCode::F12 => {
                 if let Err(e) = self.screenshot() {
                     eprintln!("walk: {e:#}");

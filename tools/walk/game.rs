@@ -38,6 +38,8 @@ pub enum View {
     Normal,
     Overdraw,
     Cells,
+    /// Faces tinted by the PVS of the cluster the view was switched on in.
+    Pvs(u32),
 }
 
 pub struct Game {
@@ -59,6 +61,9 @@ pub struct Game {
     /// Render times of every frame drawn, for the headless summary.
     pub frame_ms: Vec<f64>,
     pub message: Option<(String, u64)>,
+    /// A leak's path (a pointfile), drawn over the frame while `show_pointfile` is on.
+    pub pointfile: Option<Vec<DVec3>>,
+    pub show_pointfile: bool,
 }
 
 impl Game {
@@ -96,6 +101,8 @@ impl Game {
             fps: 0.0,
             frame_ms: Vec::new(),
             message: None,
+            pointfile: None,
+            show_pointfile: false,
         }
     }
 
@@ -149,7 +156,12 @@ impl Game {
         match self.view {
             View::Overdraw => debug::overdraw_heat(fb),
             View::Cells => debug::cell_view(&self.scene, fb),
+            View::Pvs(cluster) => debug::pvs_view(&self.scene, fb, cluster),
             View::Normal => {}
+        }
+        if let (true, Some(points)) = (self.show_pointfile, &self.pointfile) {
+            let view = sightline::render::View::new(&cam, fb.width, fb.height, options.near);
+            debug::polyline(fb, &view, points, 0x00FF_2020);
         }
         self.draw_hud(fb, &cam);
     }
@@ -170,7 +182,11 @@ impl Game {
         match self.view {
             View::Overdraw => flags.push("overdraw"),
             View::Cells => flags.push("cells"),
+            View::Pvs(_) => flags.push("pvs"),
             View::Normal => {}
+        }
+        if self.show_pointfile && self.pointfile.is_some() {
+            flags.push("leak path");
         }
         let line = format!(
             "{:>4.0} fps {:>5.2} ms | {} | leaf {} | faces {} | {:.0} {:.0} {:.0}{}{} | F1 help",
@@ -230,6 +246,34 @@ impl Game {
         })
     }
 
+    /// F6: the PVS view of the cluster the camera is in (again: off).
+    pub fn toggle_pvs_view(&mut self) {
+        if let View::Pvs(_) = self.view {
+            self.view = View::Normal;
+            return;
+        }
+        let level = &self.scene.level;
+        let leaf = level.point_leaf(self.camera(1.0).position) as usize;
+        match (level.pvs.is_some(), level.leaves.get(leaf).map(|l| l.cluster)) {
+            (false, _) => self.say("this level has no PVS (compile it with mapc build --vis fast|full)"),
+            (true, Some(c)) if c != u32::MAX => {
+                self.view = View::Pvs(c);
+                self.say(format!("PVS of cluster {c}: green in it, red not"));
+            }
+            _ => self.say("the camera is not in an open leaf"),
+        }
+    }
+
+    /// F7: the leak path on / off.
+    pub fn toggle_pointfile(&mut self) {
+        if self.pointfile.is_none() {
+            self.say("no pointfile (a leaking map compiled with --allow-leak writes NAME.pts)");
+            return;
+        }
+        self.show_pointfile = !self.show_pointfile;
+        self.say(if self.show_pointfile { "leak path on" } else { "leak path off" });
+    }
+
     /// Switch method by number key (1-based), announcing it.
     pub fn set_method(&mut self, m: Method) {
         self.options.method = m;
@@ -237,7 +281,7 @@ impl Game {
     }
 }
 
-pub const HELP: [&str; 19] = [
+pub const HELP: [&str; 21] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
@@ -252,6 +296,8 @@ pub const HELP: [&str; 19] = [
     "F3                 back-face culling on / off",
     "F4                 overdraw heat map",
     "F5                 cells (leaves) view",
+    "F6                 PVS of the current cluster (green in, red out)",
+    "F7                 leak path (pointfile) on / off",
     "F12                screenshot (walk-NNN.png)",
     "F1                 this help",
     "Esc                pause menu (Esc again quits)",

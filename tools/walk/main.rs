@@ -65,6 +65,10 @@ struct Cli {
     /// Draw a WAD's doors shut, as in the map.
     #[arg(long)]
     closed_doors: bool,
+    /// A leak's pointfile to draw (F7). Default: INPUT.pts when it exists, or the leak found
+    /// when compiling a leaking map in memory.
+    #[arg(long)]
+    pointfile: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -78,11 +82,13 @@ fn main() -> ExitCode {
             bail!("--tick-rate {} must be between 10 and 1000", cli.tick_rate);
         }
         let script = cli.script.as_deref().map(script::WalkScript::load).transpose()?;
-        let (level, name) = load(&cli)?;
+        let (level, name, leak) = load(&cli)?;
         let scene = Scene::new(level);
         let options = RenderOptions { method, ..RenderOptions::default() };
         let tick_rate = script.as_ref().map_or(cli.tick_rate, |s| s.tick_rate);
-        let game = game::Game::new(scene, options, cli.fov, tick_rate, cli.noclip);
+        let mut game = game::Game::new(scene, options, cli.fov, tick_rate, cli.noclip);
+        game.pointfile = pointfile(&cli, leak)?;
+        game.show_pointfile = game.pointfile.is_some();
 
         if cli.headless {
             return headless(game, script, &cli, size);
@@ -103,27 +109,49 @@ fn main() -> ExitCode {
     })
 }
 
-fn load(cli: &Cli) -> Result<(Level, String)> {
+/// The level, its display name, and the pointfile of a leak the in-memory compile went past.
+fn load(cli: &Cli) -> Result<(Level, String, Option<String>)> {
     let options = CompileOptions {
         doors: if cli.closed_doors { Doors::AsDrawn } else { Doors::Open },
+        // A leaking map is still shown, with its leak path drawn, as in Quake's engines.
+        allow_leak: true,
         ..CompileOptions::default()
     };
     match &cli.input {
         Some(path) => {
-            let (level, _) = common::load_level(path, cli.map.as_deref(), &options)?;
+            let (level, report) = common::load_level(path, cli.map.as_deref(), &options)?;
             let name = match &cli.map {
                 Some(m) => format!("{} {m}", path.display()),
                 None => path.display().to_string(),
             };
-            Ok((level, name))
+            Ok((level, name, report.and_then(|r| r.leak_pointfile)))
         }
         None => {
             let path = std::path::Path::new(DEFAULT_MAP_NAME);
             let (source, warnings) = sightline::source::load_ron(DEFAULT_MAP, path)?;
             let (level, _) = sightline::compile::compile(&source, path, &options, warnings)?;
-            Ok((level, DEFAULT_MAP_NAME.to_string()))
+            Ok((level, DEFAULT_MAP_NAME.to_string(), None))
         }
     }
+}
+
+/// `--pointfile`, else INPUT.pts next to the input, else the in-memory compile's leak.
+fn pointfile(cli: &Cli, leak: Option<String>) -> Result<Option<Vec<sightline::glam::DVec3>>> {
+    let path = cli.pointfile.clone().or_else(|| {
+        let p = cli.input.as_ref()?.with_extension("pts");
+        (cli.map.is_none() && p.is_file()).then_some(p)
+    });
+    let (text, from) = match (path, leak) {
+        (Some(p), _) => {
+            let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+            (text, p.display().to_string())
+        }
+        (None, Some(text)) => (text, "the compile".to_string()),
+        (None, None) => return Ok(None),
+    };
+    let points = sightline::compile::outside::parse_pointfile(&text).map_err(|e| anyhow!("{from}: {e}"))?;
+    eprintln!("walk: leak path from {from} ({} points; F7 toggles it)", points.len());
+    Ok(Some(points))
 }
 
 /// Simulate without a window: each tick is simulated and rendered offscreen; the summary goes to stdout.
