@@ -85,9 +85,11 @@ impl Progress {
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = indicatif::ProgressBar::new(0);
             b.set_style(
-                indicatif::ProgressStyle::with_template("{prefix:>10} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                    .progress_chars("=> "),
+                indicatif::ProgressStyle::with_template(
+                    "{prefix:>10} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
             );
             b.set_prefix(label.to_string());
             b
@@ -104,7 +106,12 @@ impl Progress {
         let decile = if total == 0 { 10 } else { done * 10 / total };
         let prev = self.last_decile.fetch_max(decile, std::sync::atomic::Ordering::Relaxed);
         if decile > prev {
-            eprintln!("{}: {:>3}% ({done}/{total}) {:.1} s", self.label, decile * 10, self.start.elapsed().as_secs_f64());
+            eprintln!(
+                "{}: {:>3}% ({done}/{total}) {:.1} s",
+                self.label,
+                decile * 10,
+                self.start.elapsed().as_secs_f64()
+            );
         }
     }
 

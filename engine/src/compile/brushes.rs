@@ -42,7 +42,9 @@ impl PlaneSet {
                         if let Some(list) = self.lookup.get(&Self::key(&p, [dx, dy, dz], dd)) {
                             for &id in list {
                                 let q = &self.planes[id as usize];
-                                if (q.normal - p.normal).length() < NORMAL_EPSILON && (q.dist - p.dist).abs() < DIST_EPSILON {
+                                if (q.normal - p.normal).length() < NORMAL_EPSILON
+                                    && (q.dist - p.dist).abs() < DIST_EPSILON
+                                {
                                     return id;
                                 }
                             }
@@ -122,7 +124,13 @@ impl CBrush {
         }
         if plane.is_axial() {
             // For an axial plane the box test is exact: the brush reaches its bounds.
-            return if d - r >= -PLANE_EPSILON { Side::Front } else if d + r <= PLANE_EPSILON { Side::Back } else { Side::Spanning };
+            return if d - r >= -PLANE_EPSILON {
+                Side::Front
+            } else if d + r <= PLANE_EPSILON {
+                Side::Back
+            } else {
+                Side::Spanning
+            };
         }
         let (mut f, mut b) = (false, false);
         for s in &self.sides {
@@ -173,7 +181,15 @@ impl CBrush {
             if let Some(cw) = &cap {
                 // The front part's cap faces back (out of the front part), and vice versa.
                 let w = if k == 0 { cw.reversed() } else { cw.clone() };
-                part.sides.push(CSide { plane: cap_plane, winding: w, material: 0, visible: false, tested: true, original: false, exposed: false });
+                part.sides.push(CSide {
+                    plane: cap_plane,
+                    winding: w,
+                    material: 0,
+                    visible: false,
+                    tested: true,
+                    original: false,
+                    exposed: false,
+                });
             }
             if part.sides.len() >= 4 {
                 part.update_bounds();
@@ -225,7 +241,12 @@ impl MaterialTable for super::LevelBuilder {
 }
 
 /// Windings for every brush; repairs as the module says. Clip brushes are kept (for collision).
-pub fn make_brushes(map: &Map3D, planes: &mut PlaneSet, materials: &mut dyn MaterialTable, warnings: &mut Vec<crate::diag::Warning>) -> (Vec<CBrush>, BrushStats) {
+pub fn make_brushes(
+    map: &Map3D,
+    planes: &mut PlaneSet,
+    materials: &mut dyn MaterialTable,
+    warnings: &mut Vec<crate::diag::Warning>,
+) -> (Vec<CBrush>, BrushStats) {
     let t0 = Instant::now();
     let mut stats = BrushStats { brushes_in: map.brushes.len(), ..BrushStats::default() };
     let mut out = Vec::with_capacity(map.brushes.len());
@@ -246,7 +267,11 @@ pub fn make_brushes(map: &Map3D, planes: &mut PlaneSet, materials: &mut dyn Mate
                 continue;
             }
             if ids.iter().any(|&(j, _)| j == id ^ 1) {
-                warn(warnings, &b.location, format!("side {si} is the reverse of another side: the brush is empty; dropped"));
+                warn(
+                    warnings,
+                    &b.location,
+                    format!("side {si} is the reverse of another side: the brush is empty; dropped"),
+                );
                 ids.clear();
                 break;
             }
@@ -254,7 +279,11 @@ pub fn make_brushes(map: &Map3D, planes: &mut PlaneSet, materials: &mut dyn Mate
         }
         if ids.len() < 4 {
             if !ids.is_empty() || b.sides.len() < 4 {
-                warn(warnings, &b.location, format!("has {} usable plane(s), fewer than the 4 a closed brush needs; dropped", ids.len()));
+                warn(
+                    warnings,
+                    &b.location,
+                    format!("has {} usable plane(s), fewer than the 4 a closed brush needs; dropped", ids.len()),
+                );
             }
             stats.dropped += 1;
             continue;
@@ -267,7 +296,8 @@ pub fn make_brushes(map: &Map3D, planes: &mut PlaneSet, materials: &mut dyn Mate
             seals: b.seals,
             original: out.len() as u32,
         };
-        let centre = ids.iter().fold(DVec3::ZERO, |acc, &(id, _)| acc + planes.get(id).normal * planes.get(id).dist) / ids.len() as f64;
+        let centre = ids.iter().fold(DVec3::ZERO, |acc, &(id, _)| acc + planes.get(id).normal * planes.get(id).dist)
+            / ids.len() as f64;
         for &(id, si) in &ids {
             let plane = *planes.get(id);
             let mut w = Some(centred_base(&plane, WORLD_LIMIT * 2.0, centre));
@@ -281,7 +311,15 @@ pub fn make_brushes(map: &Map3D, planes: &mut PlaneSet, materials: &mut dyn Mate
             let Some(w) = w.filter(|w| w.area() > PLANE_EPSILON) else { continue };
             let side = &b.sides[si];
             let material = materials.material(&side.material);
-            brush.sides.push(CSide { plane: id, winding: w, material, visible: side.visible, tested: false, original: true, exposed: true });
+            brush.sides.push(CSide {
+                plane: id,
+                winding: w,
+                material,
+                visible: side.visible,
+                tested: false,
+                original: true,
+                exposed: true,
+            });
         }
         brush.update_bounds();
         if brush.sides.len() < 4 || !volume_ok(&brush) {
@@ -289,7 +327,9 @@ pub fn make_brushes(map: &Map3D, planes: &mut PlaneSet, materials: &mut dyn Mate
             stats.dropped += 1;
             continue;
         }
-        if brush.bounds.min.abs().max_element() > WORLD_LIMIT * 0.5 || brush.bounds.max.abs().max_element() > WORLD_LIMIT * 0.5 {
+        if brush.bounds.min.abs().max_element() > WORLD_LIMIT * 0.5
+            || brush.bounds.max.abs().max_element() > WORLD_LIMIT * 0.5
+        {
             warn(warnings, &b.location, "is not closed (it reaches beyond ±5e7); dropped".into());
             stats.dropped += 1;
             continue;

@@ -42,14 +42,21 @@ fn open_rank(c: Contents) -> Option<u8> {
 /// The material and visibility of the brush side on plane `want` (pointing out of the brush)
 /// among the brushes `list`.
 fn side_material(brushes: &[CBrush], list: &[u32], want: u32) -> Option<(u32, bool)> {
-    list.iter().find_map(|&b| brushes[b as usize].sides.iter().find(|s| s.original && s.plane == want).map(|s| (s.material, s.visible)))
+    list.iter().find_map(|&b| {
+        brushes[b as usize].sides.iter().find(|s| s.original && s.plane == want).map(|s| (s.material, s.visible))
+    })
 }
 
 /// The brush sides that border open space: `(brush, plane)` for every brush side lying on a
 /// portal between an open leaf and a more closed one (skip sides included: they still bound the
 /// open space).
 #[must_use]
-pub fn exposed_sides(tree: &Tree, portals: &Portals, brushes: &[CBrush], contents: &[Contents]) -> std::collections::HashSet<(u32, u32)> {
+pub fn exposed_sides(
+    tree: &Tree,
+    portals: &Portals,
+    brushes: &[CBrush],
+    contents: &[Contents],
+) -> std::collections::HashSet<(u32, u32)> {
     let mut out = std::collections::HashSet::new();
     let mut mark = |list: &[u32], want: u32| {
         for &b in list {
@@ -80,7 +87,12 @@ pub fn exposed_sides(tree: &Tree, portals: &Portals, brushes: &[CBrush], content
 /// Faces of every portal between an open leaf and a more closed one. `contents[l]` is each tree
 /// leaf's contents after the outside fill.
 #[must_use]
-pub fn make_faces(tree: &Tree, portals: &Portals, brushes: &[CBrush], contents: &[Contents]) -> (Vec<NewFace>, FaceStats) {
+pub fn make_faces(
+    tree: &Tree,
+    portals: &Portals,
+    brushes: &[CBrush],
+    contents: &[Contents],
+) -> (Vec<NewFace>, FaceStats) {
     let t0 = Instant::now();
     let mut out = Vec::new();
     let mut stats = FaceStats::default();
@@ -106,7 +118,11 @@ pub fn make_faces(tree: &Tree, portals: &Portals, brushes: &[CBrush], contents: 
                 Some(m) => m,
                 None => {
                     // No side lies on the portal (a rounding sliver): take any side of the brush.
-                    let list = if open_rank(cy).is_none_or(|ry| ry > rx) { &tree.leaves[y as usize].brushes } else { &tree.leaves[x as usize].brushes };
+                    let list = if open_rank(cy).is_none_or(|ry| ry > rx) {
+                        &tree.leaves[y as usize].brushes
+                    } else {
+                        &tree.leaves[x as usize].brushes
+                    };
                     match list.first().and_then(|&bi| brushes[bi as usize].sides.iter().find(|s| s.visible)) {
                         Some(s) => (s.material, true),
                         None => continue,
@@ -117,7 +133,8 @@ pub fn make_faces(tree: &Tree, portals: &Portals, brushes: &[CBrush], contents: 
                 stats.skipped += 1;
                 continue;
             }
-            let (plane, winding) = if k == 0 { (p.plane, p.winding.clone()) } else { (p.plane.flipped(), p.winding.reversed()) };
+            let (plane, winding) =
+                if k == 0 { (p.plane, p.winding.clone()) } else { (p.plane.flipped(), p.winding.reversed()) };
             out.push(NewFace { leaf: x, plane, winding, material });
         }
     }

@@ -9,9 +9,9 @@ pub mod bsp3d;
 pub mod collision;
 pub mod extrude;
 pub mod faces3d;
+pub mod nodes2d;
 pub mod outside;
 pub mod portals3d;
-pub mod nodes2d;
 pub mod subsectors;
 pub mod tjunc;
 
@@ -116,7 +116,12 @@ pub fn compile(
 }
 
 /// The PVS stage: compute the level's PVS and record its statistics in the report.
-pub fn run_vis(level: &mut Level, report: &mut CompileReport, mode: crate::vis::VisMode, progress: crate::vis::Progress) {
+pub fn run_vis(
+    level: &mut Level,
+    report: &mut CompileReport,
+    mode: crate::vis::VisMode,
+    progress: crate::vis::Progress,
+) {
     let (pvs, stats) = crate::vis::compute(level, mode, progress);
     level.pvs = Some(pvs);
     report.stages_ms.insert("vis".into(), stats.time_ms);
@@ -349,7 +354,8 @@ impl LevelBuilder {
     /// A vertex at `p`, shared with any earlier one within the epsilon.
     pub fn vertex3(&mut self, p: DVec3) -> u32 {
         let key = |q: DVec3| ((q.x * 8.0).floor() as i64, (q.y * 8.0).floor() as i64, (q.z * 8.0).floor() as i64);
-        let (lo, hi) = (key(p - DVec3::splat(crate::geom::PLANE_EPSILON)), key(p + DVec3::splat(crate::geom::PLANE_EPSILON)));
+        let (lo, hi) =
+            (key(p - DVec3::splat(crate::geom::PLANE_EPSILON)), key(p + DVec3::splat(crate::geom::PLANE_EPSILON)));
         for x in lo.0..=hi.0 {
             for y in lo.1..=hi.1 {
                 for z in lo.2..=hi.2 {
@@ -478,7 +484,10 @@ fn compile_3d(
     let (brushes, bstats) = brushes::make_brushes(map, &mut planes, &mut lb, warnings);
     report.stages_ms.insert("brushes".into(), bstats.time_ms);
     if brushes.iter().all(|b| b.contents == BrushContents::Clip || b.contents.is_liquid()) {
-        return Err(CompileError::Failed { file: file.display().to_string(), message: "the map has no solid brushes".into() });
+        return Err(CompileError::Failed {
+            file: file.display().to_string(),
+            message: "the map has no solid brushes".into(),
+        });
     }
     let (tree, tstats) = bsp3d::build_tree(&brushes, &planes);
     report.stages_ms.insert("bsp".into(), tstats.time_ms);
@@ -619,7 +628,12 @@ fn compile_3d(
         let first = lb.portal_vertices.len() as u32;
         lb.portal_vertices.extend_from_slice(&verts);
         let id = lb.portals.len() as u32;
-        lb.portals.push(Portal { leaves: [a + 1, b + 1], plane, first_vertex: first, vertex_count: verts.len() as u32 });
+        lb.portals.push(Portal {
+            leaves: [a + 1, b + 1],
+            plane,
+            first_vertex: first,
+            vertex_count: verts.len() as u32,
+        });
         per_leaf[a as usize + 1].push(id);
         per_leaf[b as usize + 1].push(id);
     }
@@ -641,7 +655,11 @@ fn compile_3d(
     for i in (0..lb.nodes.len()).rev() {
         let mut b = Aabb::EMPTY;
         for c in lb.nodes[i].children {
-            b = b.union(&if c.is_leaf() { lb.leaves[c.index() as usize].bounds } else { lb.nodes[c.index() as usize].bounds });
+            b = b.union(&if c.is_leaf() {
+                lb.leaves[c.index() as usize].bounds
+            } else {
+                lb.nodes[c.index() as usize].bounds
+            });
         }
         lb.nodes[i].bounds = b;
     }
@@ -658,7 +676,8 @@ fn compile_3d(
         if b.contents.is_liquid() {
             continue;
         }
-        let poly = collision::Polytope { faces: b.sides.iter().map(|s| (*planes.get(s.plane), s.winding.clone())).collect() };
+        let poly =
+            collision::Polytope { faces: b.sides.iter().map(|s| (*planes.get(s.plane), s.winding.clone())).collect() };
         let (bp, _) = collision::brush_planes(&poly);
         let id = lb.brushes.len() as u32;
         let first = lb.brush_planes.len() as u32;
@@ -710,7 +729,14 @@ fn compile_3d(
         } else {
             crate::source::map2d::ThingKind::Decoration
         };
-        lb.things.push(Thing { kind: kind as u8, position: o - DVec3::Z * 24.0, angle: e.angle, radius: 16.0, height: 56.0, doom_type: 0 });
+        lb.things.push(Thing {
+            kind: kind as u8,
+            position: o - DVec3::Z * 24.0,
+            angle: e.angle,
+            radius: 16.0,
+            height: 56.0,
+            doom_type: 0,
+        });
     }
     if let Some(ps) = map.player_start() {
         let o = ps.origin.unwrap_or_default();

@@ -33,7 +33,12 @@ pub struct OutsideStats {
 }
 
 /// Flood from outside; `Err` on a leak. On success returns which leaves are outside.
-pub fn flood(tree: &Tree, planes: &PlaneSet, portals: &Portals, map: &Map3D) -> (Result<Vec<bool>, Leak>, OutsideStats) {
+pub fn flood(
+    tree: &Tree,
+    planes: &PlaneSet,
+    portals: &Portals,
+    map: &Map3D,
+) -> (Result<Vec<bool>, Leak>, OutsideStats) {
     let t0 = Instant::now();
     let n = tree.leaves.len();
     let mut outside = vec![false; n];
@@ -102,7 +107,10 @@ pub fn flood(tree: &Tree, planes: &PlaneSet, portals: &Portals, map: &Map3D) -> 
         let stats = OutsideStats { outside_leaves: 0, time_ms: t0.elapsed().as_secs_f64() * 1e3 };
         return (Err(Leak { entity: i, classname: e.classname.clone(), origin: o, opening, path }), stats);
     }
-    let stats = OutsideStats { outside_leaves: outside.iter().filter(|&&x| x).count(), time_ms: t0.elapsed().as_secs_f64() * 1e3 };
+    let stats = OutsideStats {
+        outside_leaves: outside.iter().filter(|&&x| x).count(),
+        time_ms: t0.elapsed().as_secs_f64() * 1e3,
+    };
     (Ok(outside), stats)
 }
 

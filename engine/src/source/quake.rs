@@ -120,11 +120,9 @@ impl Cursor<'_> {
             (self.line, self.col)
         };
         let w = self.word(element)?;
-        let v: f64 = w.parse().map_err(|_| {
-            SourceError::Invalid {
-                location: Location::file(self.path).at(loc.0, loc.1).element(element.to_string()),
-                kind: Invalid::Syntax(format!("expected a number, found {w:?}")),
-            }
+        let v: f64 = w.parse().map_err(|_| SourceError::Invalid {
+            location: Location::file(self.path).at(loc.0, loc.1).element(element.to_string()),
+            kind: Invalid::Syntax(format!("expected a number, found {w:?}")),
         })?;
         if !v.is_finite() || v.abs() > super::map3d::MAX_COORDINATE {
             return Err(SourceError::Invalid {
@@ -157,7 +155,10 @@ fn entity_role(classname: &str) -> Option<(bool, bool)> {
 /// Read a Quake `.map`.
 pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceError> {
     let mut c = Cursor { s: text.as_bytes(), pos: 0, line: 1, col: 1, path };
-    let mut map = Map3D { name: path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned()), ..Map3D::default() };
+    let mut map = Map3D {
+        name: path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+        ..Map3D::default()
+    };
     let mut warnings = Vec::new();
     let mut dropped = BTreeMap::<&'static str, usize>::new();
     let mut e = 0usize;
@@ -219,7 +220,11 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                                 }
                                 faces.push((p0, p1, p2, tex, floc));
                             }
-                            Some(x) => return Err(c.err(&bname, format!("expected a brush side '(' or '}}', found '{}'", x as char))),
+                            Some(x) => {
+                                return Err(
+                                    c.err(&bname, format!("expected a brush side '(' or '}}', found '{}'", x as char))
+                                )
+                            }
                             None => return Err(c.err(&bname, "the file ends inside a brush")),
                         }
                     }
@@ -231,13 +236,19 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         }
         let classname = keys.get("classname").cloned().unwrap_or_default();
         if e == 0 && classname != "worldspawn" {
-            return Err(SourceError::Invalid { location: ent_loc, kind: Invalid::Syntax(format!("the first entity must be worldspawn, not {classname:?}")) });
+            return Err(SourceError::Invalid {
+                location: ent_loc,
+                kind: Invalid::Syntax(format!("the first entity must be worldspawn, not {classname:?}")),
+            });
         }
         let origin = match keys.get("origin") {
             Some(o) => {
                 let v: Vec<f64> = o.split_whitespace().filter_map(|t| t.parse().ok()).collect();
                 if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
-                    return Err(SourceError::Invalid { location: ent_loc, kind: Invalid::Syntax(format!("bad origin {o:?}")) });
+                    return Err(SourceError::Invalid {
+                        location: ent_loc,
+                        kind: Invalid::Syntax(format!("bad origin {o:?}")),
+                    });
                 }
                 Some(DVec3::new(v[0], v[1], v[2]))
             }
@@ -250,12 +261,19 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                 let mut roles = Vec::with_capacity(faces.len());
                 for (p0, p1, p2, tex, floc) in faces {
                     let Some(plane) = plane_from_points(p0, p1, p2) else {
-                        warnings.push(Warning { location: floc, message: "degenerate side (its three points are collinear); dropped".into() });
+                        warnings.push(Warning {
+                            location: floc,
+                            message: "degenerate side (its three points are collinear); dropped".into(),
+                        });
                         continue;
                     };
                     let role = material_role(&tex);
                     roles.push(role);
-                    sides.push(SideDef { plane, visible: !matches!(role, MaterialRole::Invisible | MaterialRole::Clip), material: tex });
+                    sides.push(SideDef {
+                        plane,
+                        visible: !matches!(role, MaterialRole::Invisible | MaterialRole::Clip),
+                        material: tex,
+                    });
                 }
                 if sides.iter().any(|s| {
                     let n = s.material.to_ascii_lowercase();
@@ -264,7 +282,9 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                     *dropped.entry("hint, origin or trigger").or_default() += 1;
                     continue;
                 }
-                let contents = if let Some(MaterialRole::Liquid(l)) = roles.iter().find(|r| matches!(r, MaterialRole::Liquid(_))) {
+                let contents = if let Some(MaterialRole::Liquid(l)) =
+                    roles.iter().find(|r| matches!(r, MaterialRole::Liquid(_)))
+                {
                     *l
                 } else if roles.iter().all(|r| *r == MaterialRole::Clip) {
                     BrushContents::Clip
@@ -287,10 +307,16 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         e += 1;
     }
     for (what, n) in dropped {
-        warnings.push(Warning { location: Location::file(path), message: format!("{n} {what} brush(es) not kept (see docs/map3d-format.md)") });
+        warnings.push(Warning {
+            location: Location::file(path),
+            message: format!("{n} {what} brush(es) not kept (see docs/map3d-format.md)"),
+        });
     }
     if map.player_start().is_none() {
-        return Err(SourceError::Invalid { location: Location::file(path).element("entities"), kind: Invalid::NoPlayerStart });
+        return Err(SourceError::Invalid {
+            location: Location::file(path).element("entities"),
+            kind: Invalid::NoPlayerStart,
+        });
     }
     Ok((map, warnings))
 }
@@ -337,7 +363,9 @@ mod tests {
 
     #[test]
     fn valve_220_axes_are_read() {
-        let text = ROOM.replace("FLOOR 0 0 0 1 1", "FLOOR [ 1 0 0 0 ] [ 0 -1 0 0 ] 0 1 1").replace("\"message\"", "\"mapversion\" \"220\"\n\"message\"");
+        let text = ROOM
+            .replace("FLOOR 0 0 0 1 1", "FLOOR [ 1 0 0 0 ] [ 0 -1 0 0 ] 0 1 1")
+            .replace("\"message\"", "\"mapversion\" \"220\"\n\"message\"");
         let (m, _) = parse(&text, Path::new("room.map")).unwrap();
         assert_eq!(m.brushes[0].sides.len(), 6);
     }

@@ -200,7 +200,10 @@ pub fn tightness(level: &Level, cameras: usize, seed: u64, w: usize, h: usize) -
         let admitted: usize = level
             .leaves
             .iter()
-            .filter(|l| l.contents.is_open() && row.as_ref().is_none_or(|r| l.cluster != u32::MAX && r.contains(l.cluster as usize)))
+            .filter(|l| {
+                l.contents.is_open()
+                    && row.as_ref().is_none_or(|r| l.cluster != u32::MAX && r.contains(l.cluster as usize))
+            })
             .map(|l| l.face_count as usize)
             .sum();
         t.mean_faces_admitted += admitted as f64;

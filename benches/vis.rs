@@ -1,0 +1,189 @@
+//! PVS benchmark: the shared Quake maps through BSP + portals, then the fast and the full PVS,
+//! one table with ericw-tools' figures (quoted from the 3D-levels issue) as the anchor.
+//!
+//!     cargo bench --bench vis -- [--maps DIR] [--only a,b] [--quick] [--threads N] [--out FILE.md]
+//!
+//! Per map: brushes; BSP + portals time (the whole compile without vis: brushes, both tree
+//! builds, portals, outside fill, faces, collision); fast and full PVS time; clusters; one-way
+//! portals; mean visible clusters (fast, full); tightness (faces a ray-cast sphere sees / faces the
+//! PVS admits, mean over seeded cameras — a figure any PVS can be given); compressed PVS bytes.
+//! ericw-tools is not packaged, so its times are quoted, not re-measured: ratios against them
+//! compare runs on different days, and say so. `--quick` leaves out lqdm13 and lq_e4m4 (about
+//! five minutes of full vis each here).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use sightline::compile::{compile, run_vis, CompileOptions};
+use sightline::source::{load_file, Source};
+use sightline::vis::check::tightness;
+use sightline::vis::VisMode;
+
+/// ericw-tools on the issue's machine, 2 threads: (map, brushes, qbsp s, vis full s).
+const ANCHORS: [(&str, &str, Option<f64>, Option<(f64, f64)>); 5] = [
+    ("id_e1m1", "1,257", Some(2.40), Some((3.95, 3.95))),
+    ("id_e3m5", "2,012", Some(4.29), Some((8.67, 8.67))),
+    ("lq_lqdm13", "246", None, Some((21.0, 21.0))),
+    ("lq_e4m4", "3,977", Some(19.2), Some((213.0, 312.0))),
+    ("ew_retrojam1_ericw", "", None, Some((45.0, 45.0))),
+];
+
+struct Args {
+    maps: Option<PathBuf>,
+    only: Vec<String>,
+    quick: bool,
+    threads: usize,
+    out: Option<PathBuf>,
+}
+
+fn args() -> Args {
+    let mut a = Args { maps: None, only: Vec::new(), quick: false, threads: 2, out: None };
+    let mut it = std::env::args().skip(1);
+    while let Some(s) = it.next() {
+        match s.as_str() {
+            "--maps" => a.maps = it.next().map(PathBuf::from),
+            "--only" => a.only = it.next().unwrap_or_default().split(',').map(str::to_string).collect(),
+            "--quick" => a.quick = true,
+            "--threads" => a.threads = it.next().and_then(|t| t.parse().ok()).expect("--threads N"),
+            "--out" => a.out = it.next().map(PathBuf::from),
+            "--bench" => {}
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    a
+}
+
+fn maps_dir(given: Option<PathBuf>) -> PathBuf {
+    let candidates: Vec<PathBuf> = given
+        .into_iter()
+        .chain(std::env::var_os("SIGHTLINE_QUAKE_MAPS").map(PathBuf::from))
+        .chain(std::env::current_dir().unwrap().ancestors().skip(1).take(3).map(|a| a.join("shared/quake3d/maps")))
+        .collect();
+    candidates
+        .iter()
+        .find(|d| d.join("SHA256SUMS").is_file())
+        .cloned()
+        .unwrap_or_else(|| panic!("no shared Quake maps in {candidates:?}: pass --maps DIR"))
+}
+
+fn main() {
+    let a = args();
+    let dir = maps_dir(a.maps.clone());
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "map"))
+        .collect();
+    paths.sort();
+    let stem = |p: &PathBuf| p.file_stem().unwrap().to_string_lossy().into_owned();
+    paths.retain(|p| a.only.is_empty() || a.only.iter().any(|o| stem(p).contains(o.as_str())));
+    if a.quick {
+        paths.retain(|p| !["lq_lqdm13", "lq_e4m4"].contains(&stem(p).as_str()));
+    }
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads).build().unwrap();
+    let mut table = String::new();
+    let _ = writeln!(
+        table,
+        "| map | brushes | BSP+portals ms | qbsp s (anchor) | ratio | vis fast s | vis full s | ericw vis s (anchor) | ratio | clusters | portals | visible fast | visible full | tightness fast | tightness full | PVS bytes |"
+    );
+    let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let (mut sum_bsp, mut sum_qbsp, mut sum_vis, mut sum_ericw) = (0.0, 0.0, 0.0, 0.0);
+    for path in &paths {
+        let name = stem(path);
+        eprintln!("{name} ...");
+        let (source, warnings) = load_file(path).unwrap_or_else(|e| panic!("{e}"));
+        let brushes = match &source {
+            Source::Map3D(m) => m.brushes.len(),
+            Source::Map2D(_) => 0,
+        };
+        let opts = CompileOptions { vis: VisMode::None, ..CompileOptions::default() };
+        let t = Instant::now();
+        let (level, mut report) =
+            pool.install(|| compile(&source, path, &opts, warnings)).unwrap_or_else(|e| panic!("{e}"));
+        let bsp_ms = t.elapsed().as_secs_f64() * 1e3;
+        let mut fast = level.clone();
+        let mut full = level;
+        let t = Instant::now();
+        pool.install(|| run_vis(&mut fast, &mut report, VisMode::Fast, &|_, _| {}));
+        let fast_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        pool.install(|| run_vis(&mut full, &mut report, VisMode::Full, &|_, _| {}));
+        let full_s = t.elapsed().as_secs_f64();
+        let v = report.vis.clone().unwrap();
+        let tf = tightness(&fast, 8, 11, 64, 32);
+        let tt = tightness(&full, 8, 11, 64, 32);
+        let anchor = ANCHORS.iter().find(|x| x.0 == name);
+        let qbsp = anchor.and_then(|x| x.2);
+        let ericw = anchor.and_then(|x| x.3);
+        let fmt_ratio = |ours: f64, theirs: Option<f64>| theirs.map_or("–".into(), |t| format!("{:.2}×", ours / t));
+        let ericw_txt =
+            ericw.map_or("–".into(), |(lo, hi)| if lo == hi { format!("{lo}") } else { format!("{lo}–{hi}") });
+        let ericw_ratio = ericw.map_or("–".into(), |(lo, hi)| {
+            if lo == hi {
+                format!("{:.2}×", full_s / lo)
+            } else {
+                format!("{:.2}–{:.2}×", full_s / hi, full_s / lo)
+            }
+        });
+        if let Some(q) = qbsp {
+            sum_bsp += bsp_ms / 1e3;
+            sum_qbsp += q;
+        }
+        if let Some((lo, hi)) = ericw {
+            sum_vis += full_s;
+            sum_ericw += (lo + hi) / 2.0;
+        }
+        let _ = writeln!(
+            table,
+            "| {name} | {brushes} | {bsp_ms:.0} | {} | {} | {fast_s:.2} | {full_s:.2} | {ericw_txt} | {ericw_ratio} | {} | {} | {:.1} | {:.1} | {:.3} | {:.3} | {} |",
+            qbsp.map_or("–".into(), |q| format!("{q}")),
+            fmt_ratio(bsp_ms / 1e3, qbsp),
+            v.clusters,
+            v.portals,
+            v.mean_visible_fast,
+            v.mean_visible,
+            tf.ratio,
+            tt.ratio,
+            v.compressed_bytes
+        );
+        eprintln!(
+            "{name}: bsp {bsp_ms:.0} ms, fast {fast_s:.2} s, full {full_s:.2} s, tightness {:.3} / {:.3}",
+            tf.ratio, tt.ratio
+        );
+    }
+    let mut doc = String::new();
+    let _ = writeln!(doc, "# PVS benchmark\n");
+    let _ = writeln!(
+        doc,
+        "`cargo bench --bench vis -- {}` on {} thread(s), {} map(s) from `{}`.\n",
+        std::env::args().skip(1).filter(|s| s != "--bench").collect::<Vec<_>>().join(" "),
+        a.threads,
+        paths.len(),
+        dir.display()
+    );
+    doc.push_str(&table);
+    let _ = writeln!(
+        doc,
+        "\nTotals over the maps with an anchor: BSP+portals {sum_bsp:.2} s vs qbsp {sum_qbsp:.2} s ({:.2}×); \
+         full vis {sum_vis:.1} s vs ericw vis {sum_ericw:.1} s ({:.2}×, ranges at their midpoint).\n",
+        if sum_qbsp > 0.0 { sum_bsp / sum_qbsp } else { 0.0 },
+        if sum_ericw > 0.0 { sum_vis / sum_ericw } else { 0.0 }
+    );
+    doc.push_str(
+        "Anchors: ericw-tools qbsp + vis with 2 threads, as quoted in the 3D-levels issue (not packaged, so not \
+         re-run here: the ratios compare different runs). Our BSP+portals column is the whole compile without vis \
+         (qbsp's figure likewise includes its CSG, faces and outside fill, but also writes a .bsp with lighting-ready \
+         faces). *visible*: mean clusters in a cluster's PVS. *tightness*: at 8 seeded cameras, the faces a \
+         64×32 sphere of rays sees over the faces of the leaves the PVS admits (1.0 = perfect; ray sampling \
+         misses tiny faces, so it slightly understates). Clusters differ from qbsp's leaves (our rebuilt tree \
+         has fewer, larger leaves), so cluster counts do not compare across compilers; tightness does.\n",
+    );
+    match &a.out {
+        Some(p) => {
+            std::fs::write(p, &doc).unwrap();
+            eprintln!("wrote {}", p.display());
+        }
+        None => print!("{doc}"),
+    }
+}

@@ -1,0 +1,412 @@
+//! 3D brush maps end to end: one inline `.map` per repair or refusal rule, our RON brush maps and
+//! the shared Quake maps compiled and checked by queries on the output (leaf contents at points,
+//! the face a ray meets), leaks with their pointfile, and the PVS held to random rays.
+
+use std::path::{Path, PathBuf};
+
+use sightline::compile::{compile, compile_file, CompileError, CompileOptions};
+use sightline::glam::DVec3;
+use sightline::level::{Contents, Level};
+use sightline::render::cameras::random_cameras;
+use sightline::render::raycast::first_hit;
+use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::source::{load_file, Source};
+use sightline::vis::VisMode;
+
+use super::helpers::{root, run, scratch};
+
+#[path = "../../maps/gen3d.rs"]
+mod gen3d;
+
+/// The shared Quake maps (`../shared/quake3d/maps`, or `SIGHTLINE_QUAKE_MAPS`). Missing maps
+/// fail the test with instructions, unless `SIGHTLINE_SKIP_QUAKE_MAPS=1` says to skip them: then
+/// the skip is printed and counted by the caller.
+pub(super) fn shared_maps() -> Option<Vec<PathBuf>> {
+    let candidates: Vec<PathBuf> = std::env::var_os("SIGHTLINE_QUAKE_MAPS")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain(root().ancestors().skip(1).take(3).map(|a| a.join("shared/quake3d/maps")))
+        .collect();
+    for dir in &candidates {
+        if dir.join("SHA256SUMS").is_file() {
+            let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+                .expect("readable")
+                .map(|e| e.expect("entry").path())
+                .filter(|p| p.extension().is_some_and(|e| e == "map"))
+                .collect();
+            v.sort();
+            assert_eq!(v.len(), 12, "{}: expected the 12 shared maps", dir.display());
+            return Some(v);
+        }
+    }
+    if std::env::var_os("SIGHTLINE_SKIP_QUAKE_MAPS").is_some_and(|v| v == "1") {
+        eprintln!("SKIPPED: the shared Quake maps are not here (looked in {candidates:?})");
+        return None;
+    }
+    panic!(
+        "the shared Quake maps are missing (looked in {candidates:?}): set SIGHTLINE_QUAKE_MAPS to the folder, \
+         or SIGHTLINE_SKIP_QUAKE_MAPS=1 to skip these checks"
+    );
+}
+
+fn opts(vis: VisMode) -> CompileOptions {
+    CompileOptions { vis, ..CompileOptions::default() }
+}
+
+/// Compile `.map` text held in memory.
+fn compile_text(text: &str, name: &str) -> Result<(Level, Vec<String>), CompileError> {
+    let path = Path::new(name);
+    let (m, w) = sightline::source::quake::parse(text, path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let (level, report) = compile(&Source::Map3D(m), path, &opts(VisMode::Fast), w)?;
+    Ok((level, report.warning_list.iter().map(ToString::to_string).collect()))
+}
+
+/// A box room (inside -64..64 × -64..64 × 0..128, walls 16 thick) in Quake's standard format;
+/// `extra` brushes are added to the world.
+fn room(extra: &str) -> String {
+    let mut s = String::from("{\n\"classname\" \"worldspawn\"\n");
+    for (min, max) in [
+        ([-80, -80, -16], [80, 80, 0]),
+        ([-80, -80, 128], [80, 80, 144]),
+        ([-80, -80, 0], [-64, 80, 128]),
+        ([64, -80, 0], [80, 80, 128]),
+        ([-64, -80, 0], [64, -64, 128]),
+        ([-64, 64, 0], [64, 80, 128]),
+    ] {
+        s.push_str(&cuboid(min, max, "WALL"));
+    }
+    s.push_str(extra);
+    s.push_str("}\n{\n\"classname\" \"info_player_start\"\n\"origin\" \"0 0 24\"\n}\n");
+    s
+}
+
+/// An axis-aligned brush in Quake's standard format: three points per side, ordered so that
+/// `(a − b) × (c − b)` points out of the brush (clockwise seen from outside).
+fn cuboid(min: [i32; 3], max: [i32; 3], tex: &str) -> String {
+    let [x0, y0, z0] = min;
+    let [x1, y1, z1] = max;
+    let side = |a: [i32; 3], b: [i32; 3], c: [i32; 3]| {
+        format!(
+            "( {} {} {} ) ( {} {} {} ) ( {} {} {} ) {tex} 0 0 0 1 1\n",
+            a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]
+        )
+    };
+    let mut s = String::from("{\n");
+    s += &side([x0, y0, z0], [x0, y0 + 1, z0], [x0, y0, z0 + 1]); // west
+    s += &side([x0, y0, z0], [x0, y0, z0 + 1], [x0 + 1, y0, z0]); // south
+    s += &side([x0, y0, z0], [x0 + 1, y0, z0], [x0, y0 + 1, z0]); // bottom
+    s += &side([x1, y1, z1], [x1, y1 + 1, z1], [x1 + 1, y1, z1]); // top
+    s += &side([x1, y1, z1], [x1 + 1, y1, z1], [x1, y1, z1 + 1]); // north
+    s += &side([x1, y1, z1], [x1, y1, z1 + 1], [x1, y1 + 1, z1]); // east
+    s + "}\n"
+}
+
+/// The contents of the leaf at a point.
+fn contents_at(level: &Level, p: DVec3) -> Contents {
+    level.leaves[level.point_leaf(p) as usize].contents
+}
+
+/// The material name of the first face a ray from `o` along `dir` meets, and the distance.
+fn face_along(level: &Level, o: DVec3, dir: DVec3) -> Option<(String, f64)> {
+    let mut stack = Vec::new();
+    first_hit(level, o, dir, 0.0, 1e6, dir, f64::NEG_INFINITY, &mut stack)
+        .map(|(f, t)| (level.materials[level.faces[f as usize].material as usize].name.clone(), t))
+}
+
+#[test]
+fn a_box_room_in_quake_format_compiles_and_answers_queries() {
+    let (level, warnings) = compile_text(&room(""), "room.map").unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(contents_at(&level, DVec3::new(0.0, 0.0, 64.0)), Contents::Empty);
+    assert_eq!(contents_at(&level, DVec3::new(-72.0, 0.0, 64.0)), Contents::Solid, "inside the west wall");
+    assert_eq!(contents_at(&level, DVec3::new(500.0, 0.0, 64.0)), Contents::Solid, "the outside is filled");
+    let (m, t) = face_along(&level, DVec3::new(0.0, 0.0, 64.0), DVec3::NEG_Z).expect("a floor below");
+    assert_eq!((m.as_str(), t), ("WALL", 64.0));
+    let (_, t) = face_along(&level, DVec3::new(0.0, 0.0, 64.0), DVec3::X).expect("a wall east");
+    assert_eq!(t, 64.0);
+    // Six walls seen from inside and nothing else: the skin is watertight and has no hidden faces.
+    let area: f64 =
+        level.faces.iter().map(|f| sightline::geom::Winding::new(level.face_points(f).collect()).area()).sum();
+    assert!((area - (2.0 * 128.0 * 128.0 + 4.0 * 128.0 * 128.0)).abs() < 1e-6, "skin area {area}");
+}
+
+#[test]
+fn duplicate_planes_are_dropped_with_a_warning() {
+    let mut block = cuboid([-16, -16, 0], [16, 16, 32], "BLOCK");
+    let first_side = block.lines().nth(1).unwrap().to_string();
+    block = block.replacen(&first_side, &format!("{first_side}\n{first_side}"), 1);
+    let (level, warnings) = compile_text(&room(&block), "dup.map").unwrap();
+    assert!(warnings.iter().any(|w| w.contains("repeats an earlier plane")), "{warnings:?}");
+    assert!(warnings.iter().all(|w| w.starts_with("dup.map:")), "warnings name the file: {warnings:?}");
+    assert_eq!(contents_at(&level, DVec3::new(0.0, 0.0, 16.0)), Contents::Solid, "the block is kept");
+}
+
+#[test]
+fn degenerate_sides_and_brushes_are_refused_clearly() {
+    // A side whose three points are collinear: dropped, and the brush (now 5 sides) stays open.
+    let block = cuboid([-16, -16, 0], [16, 16, 32], "BLOCK");
+    let first_side = block.lines().nth(1).unwrap().to_string();
+    let bad = block.replacen(&first_side, "( 0 0 0 ) ( 1 1 1 ) ( 2 2 2 ) BLOCK 0 0 0 1 1", 1);
+    let (level, warnings) = compile_text(&room(&bad), "degenerate.map").unwrap();
+    assert!(warnings.iter().any(|w| w.contains("degenerate side")), "{warnings:?}");
+    assert_eq!(contents_at(&level, DVec3::new(0.0, 0.0, 16.0)), Contents::Empty, "an unclosed brush is dropped");
+    // Fewer than four planes.
+    let three: String = block.lines().take(4).chain(["}"]).map(|l| format!("{l}\n")).collect();
+    let (_, warnings) = compile_text(&room(&three), "three.map").unwrap();
+    assert!(warnings.iter().any(|w| w.contains("fewer than the 4")), "{warnings:?}");
+    // An empty solid: x <= -16 and x >= 16 at once.
+    let empty = cuboid([16, -16, 0], [-16, 16, 32], "BLOCK");
+    let (_, warnings) = compile_text(&room(&empty), "empty.map").unwrap();
+    assert!(warnings.iter().any(|w| w.contains("no volume") || w.contains("empty")), "{warnings:?}");
+    // Errors carry line:column and the entity and brush.
+    let text = room(&block).replacen("BLOCK 0 0 0 1 1", "BLOCK 0 0 zero 1 1", 1);
+    let e = sightline::source::quake::parse(&text, Path::new("bad.map")).unwrap_err().to_string();
+    assert!(e.starts_with("bad.map:") && e.contains("entity 0 brush 6"), "{e}");
+}
+
+#[test]
+fn valve_220_maps_give_the_same_level_as_the_standard_format() {
+    let std_text = room(&cuboid([-16, -16, 0], [16, 16, 32], "BLOCK"));
+    let valve = std_text.replace(" 0 0 0 1 1", " [ 1 0 0 0 ] [ 0 -1 0 0 ] 0 1 1").replacen(
+        "\"classname\" \"worldspawn\"",
+        "\"classname\" \"worldspawn\"\n\"mapversion\" \"220\"",
+        1,
+    );
+    let (a, _) = compile_text(&std_text, "std.map").unwrap();
+    let (b, _) = compile_text(&valve, "valve.map").unwrap();
+    assert_eq!(a.faces.len(), b.faces.len());
+    assert_eq!(a.vertices, b.vertices);
+    // A Valve 220 axis without its brackets is an error with a position.
+    let broken = valve.replacen("[ 1 0 0 0 ]", "1 0 0 0 ]", 1);
+    assert!(sightline::source::quake::parse(&broken, Path::new("v.map")).is_err());
+}
+
+/// The room with a hole in its east wall: the wall brush is replaced by two with a gap.
+fn leaking_room() -> String {
+    room("").replacen(
+        &cuboid([64, -80, 0], [80, 80, 128], "WALL"),
+        &(cuboid([64, -80, 0], [80, -8, 128], "WALL") + &cuboid([64, 8, 0], [80, 80, 128], "WALL")),
+        1,
+    )
+}
+
+#[test]
+fn a_leak_stops_the_compile_with_its_coordinates_and_a_pointfile() {
+    let text = leaking_room();
+    assert!(text.matches("WALL").count() > room("").matches("WALL").count(), "the hole was cut");
+    match compile_text(&text, "leak.map") {
+        Err(CompileError::Leak { classname, origin, opening, pointfile, .. }) => {
+            assert_eq!(classname, "info_player_start");
+            assert_eq!(origin, DVec3::new(0.0, 0.0, 24.0));
+            assert!(opening.x >= 60.0 && opening.y.abs() <= 8.0, "the opening {opening} is at the hole");
+            let pts: Vec<DVec3> = pointfile
+                .lines()
+                .map(|l| {
+                    let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                    DVec3::new(v[0], v[1], v[2])
+                })
+                .collect();
+            assert!(pts.len() >= 2);
+            let inside = |p: DVec3| p.x.abs() < 64.0 && p.y.abs() < 64.0 && p.z > 0.0 && p.z < 128.0;
+            assert!(inside(pts[0]), "first point {} is inside", pts[0]);
+            let last = *pts.last().unwrap();
+            assert!(
+                last.x > 80.0 || last.y.abs() > 80.0 || last.z > 144.0 || last.z < -16.0,
+                "last point {last} is outside"
+            );
+        }
+        Err(e) => panic!("expected a leak, got {e}"),
+        Ok(_) => panic!("the leaking room compiled"),
+    }
+    // mapc: non-zero exit, the message names the coordinates, NAME.pts written, no level.
+    let dir = scratch("leak");
+    let map = dir.join("leak.map");
+    std::fs::write(&map, &text).unwrap();
+    let out = run("mapc", &["build", map.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("leak") && err.contains("(0, 0, 24)"), "{err}");
+    assert!(dir.join("leak.pts").is_file(), "no pointfile: {err}");
+    assert!(!dir.join("leak.lvl").exists(), "a level was written for a leaking map");
+    // --allow-leak goes on, as qbsp does: a warning, the pointfile, and a level walk can show.
+    std::fs::remove_file(dir.join("leak.pts")).unwrap();
+    let out = run("mapc", &["build", map.to_str().unwrap(), "--allow-leak", "--vis", "fast"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("warning") && err.contains("leak"), "{err}");
+    assert!(dir.join("leak.pts").is_file() && dir.join("leak.lvl").is_file(), "{err}");
+    let shot = dir.join("leak.png");
+    let lvl = dir.join("leak.lvl");
+    let out =
+        run("walk", &["--headless", "--frames", "2", "--screenshot", shot.to_str().unwrap(), lvl.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("leak.pts"), "walk did not pick up the pointfile");
+}
+
+#[test]
+fn our_brush_maps_compile_and_answer_queries() {
+    for (file, map) in gen3d::all() {
+        let path = root().join("maps").join(file);
+        let committed = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(committed, map.to_ron(), "{file} differs from maps/gen3d.rs: run `cargo run --example gen-maps`");
+    }
+    for (name, map, path) in gen3d::stress() {
+        let dir = root().join("maps/stress");
+        let committed = std::fs::read_to_string(dir.join(format!("{name}.ron"))).unwrap();
+        assert_eq!(
+            committed,
+            map.to_ron(),
+            "stress/{name}.ron differs from maps/gen3d.rs: run `cargo run --example gen-maps`"
+        );
+        let committed = std::fs::read_to_string(dir.join(format!("{name}.path.ron"))).unwrap();
+        let generated = gen3d::path_to_ron(&path, &format!("the camera path of {name}.ron"));
+        assert_eq!(committed, generated, "stress/{name}.path.ron differs from maps/gen3d.rs");
+        sightline::render::cameras::CameraPath::parse(&committed)
+            .unwrap_or_else(|e| panic!("stress/{name}.path.ron:{e}"));
+    }
+    let c = |name: &str| compile_file(&root().join("maps").join(name), &opts(VisMode::Full)).unwrap().0;
+    let b = c("box.ron");
+    assert_eq!(contents_at(&b, DVec3::new(256.0, 192.0, 100.0)), Contents::Empty);
+    assert_eq!(contents_at(&b, DVec3::new(32.0, 352.0, 24.0)), Contents::Solid, "the block given as points");
+    assert_eq!(contents_at(&b, DVec3::new(500.0, 150.0, 2.0)), Contents::Solid, "the ramp given as planes");
+    assert_eq!(face_along(&b, DVec3::new(256.0, 192.0, 100.0), DVec3::Z).unwrap(), ("CEILING".into(), 92.0));
+
+    let r = c("rooms.ron");
+    // The doorways join the three rooms: each room's ray east meets the next room's far wall.
+    let (m, t) = face_along(&r, DVec3::new(64.0, 192.0, 48.0), DVec3::X).unwrap();
+    assert_eq!((m.as_str(), t), ("STONE", 1184.0 - 64.0), "a line of sight through both doorways");
+    assert_eq!(contents_at(&r, DVec3::new(392.0, 100.0, 48.0)), Contents::Solid, "the wall beside the door");
+
+    let h = c("hall.ron");
+    assert_eq!(contents_at(&h, DVec3::new(768.0, 224.0, -50.0)), Contents::Water, "the pool");
+    assert_eq!(contents_at(&h, DVec3::new(256.0, 192.0, 100.0)), Contents::Solid, "a pillar");
+    assert_eq!(contents_at(&h, DVec3::new(512.0, 384.0, 300.0)), Contents::Empty, "the skylight shaft");
+    let (m, _) = face_along(&h, DVec3::new(512.0, 384.0, 100.0), DVec3::Z).unwrap();
+    assert_eq!(m, "SKY1", "the sky above the skylight");
+    let (m, _) = face_along(&h, DVec3::new(768.0, 224.0, 100.0), DVec3::NEG_Z).unwrap();
+    assert_eq!(m, "*WATER1", "the water surface");
+    let (m, t) = face_along(&h, DVec3::new(900.0, 544.0, 100.0), DVec3::X).unwrap();
+    assert_eq!(
+        (m.as_str(), t),
+        ("MARBLE", 1024.0 + 16.0 + 320.0 - 900.0),
+        "through the window to the side room's far wall"
+    );
+    // The clip brush blocks movement but is never drawn.
+    assert!(h.faces.iter().all(|f| h.materials[f.material as usize].name != "CLIP"), "clip faces are not drawn");
+    assert!(h.brushes.iter().any(|b| b.contents == Contents::Clip));
+    // The detail table does not split the vis tree: the hall around it is one cluster.
+    let around = [DVec3::new(140.0, 320.0, 60.0), DVec3::new(310.0, 320.0, 60.0), DVec3::new(224.0, 330.0, 60.0)];
+    let clusters: Vec<u32> = around.iter().map(|&p| h.leaves[h.point_leaf(p) as usize].cluster).collect();
+    assert!(clusters.windows(2).all(|w| w[0] == w[1]), "clusters around the table: {clusters:?}");
+}
+
+/// The checks every compiled brush map passes.
+fn check_level(level: &Level, name: &str) {
+    level.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    let start = level.player_start.eye;
+    assert!(contents_at(level, start).is_open(), "{name}: the player start is not in open space");
+    // Something to stand on below the start (Quake's origin is 24 above the feet).
+    let (_, t) = face_along(level, start, DVec3::NEG_Z).unwrap_or_else(|| panic!("{name}: nothing below the start"));
+    assert!(t < 4096.0, "{name}: the floor is {t} below the start");
+    // No open leaf outside the map: a ray in (nearly) every axis direction from the start meets
+    // a face. (Tilted a little: starts are often aligned with a wall, and a ray along its plane
+    // grazes the wall.)
+    let tilt = DVec3::new(0.0123, 0.0171, 0.0077);
+    for d in [DVec3::X, DVec3::NEG_X, DVec3::Y, DVec3::NEG_Y, DVec3::Z] {
+        let d = (d + tilt).normalize();
+        assert!(face_along(level, start, d).is_some(), "{name}: a ray along {d} escapes");
+    }
+    let check = sightline::vis::check::check_rays(level, 10_000, 7);
+    assert!(check.leaves_entered > 10_000, "{name}: the rays entered only {} leaves", check.leaves_entered);
+    assert_eq!(check.misses, 0, "{name}: the PVS is not conservative: {:?}", check.examples);
+    // The exact methods agree on seeded cameras (3D levels render through the same code as 2D):
+    // the z-buffer with no culling and front-to-back with every stage (PVS, portals) on.
+    let cams = random_cameras(level, 12, 77);
+    assert!(cams.len() >= 6, "{name}: only {} cameras placed", cams.len());
+    let scene = Scene::new(level.clone());
+    let mut r = Renderer::new();
+    let (w, h) = (200, 150);
+    let (mut zb, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
+    for (c, cam) in cams.iter().enumerate() {
+        r.render(
+            &scene,
+            cam,
+            &RenderOptions { method: Method::ZBuffer, cull: Cull::BACKFACE_ONLY, ..RenderOptions::default() },
+            &mut zb,
+        );
+        r.render(
+            &scene,
+            cam,
+            &RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() },
+            &mut fb,
+        );
+        let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
+        assert_eq!(diff, 0, "{name} camera {c} {cam:?}: {diff} pixels differ between zbuffer and front-to-back");
+        assert!(zb.ids == fb.ids, "{name} camera {c}: visible faces differ");
+    }
+}
+
+#[test]
+fn the_shared_quake_maps_compile_and_answer_queries() {
+    let Some(maps) = shared_maps() else { return };
+    let mut checked = 0;
+    for path in &maps {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (level, report) = compile_file(path, &opts(VisMode::Fast)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        check_level(&level, &name);
+        assert!(report.first_build_leaves >= report.leaves, "{name}: the rebuild made more leaves");
+        checked += 1;
+    }
+    println!("checked {checked} shared maps");
+}
+
+#[test]
+fn q1_mountain_seals_and_leaks_once_a_terrain_brush_is_gone() {
+    // ericw-tools' qbsp reports a leak on q1_mountain (its own test of the map is marked
+    // may_fail). Exactly, the map is sealed: the terrain's top surface is a watertight
+    // triangulation (every interior edge shared by two triangles, all vertices on integers) meeting
+    // the sky box's walls above their bottom. We compile it; take one terrain brush away and
+    // the hole must be reported as a leak.
+    let Some(maps) = shared_maps() else { return };
+    let path = maps.iter().find(|p| p.ends_with("ew_q1_mountain.map")).expect("q1_mountain");
+    let (Source::Map3D(mut map), w) = load_file(path).unwrap() else { panic!("not a brush map") };
+    compile(&Source::Map3D(map.clone()), path, &opts(VisMode::None), w.clone()).expect("q1_mountain seals");
+    let terrain = map.brushes.iter().position(|b| b.entity == 2).expect("a terrain brush");
+    map.brushes.remove(terrain);
+    match compile(&Source::Map3D(map), path, &opts(VisMode::None), w) {
+        Err(CompileError::Leak { classname, pointfile, .. }) => {
+            assert_eq!(classname, "info_player_start");
+            assert!(pointfile.lines().count() >= 2);
+        }
+        Err(e) => panic!("expected a leak, got {e}"),
+        Ok(_) => panic!("q1_mountain without terrain brush {terrain} does not leak"),
+    }
+}
+
+#[test]
+fn full_vis_is_conservative_tighter_than_fast_and_deterministic() {
+    let mut paths: Vec<PathBuf> =
+        ["box.ron", "rooms.ron", "hall.ron"].iter().map(|f| root().join("maps").join(f)).collect();
+    let shared = shared_maps();
+    if let Some(maps) = &shared {
+        paths.extend(
+            maps.iter()
+                .filter(|p| {
+                    ["id_end.map", "id_dm3.map", "lq_start.map", "ew_qbspfeatures.map"].iter().any(|n| p.ends_with(n))
+                })
+                .cloned(),
+        );
+    }
+    for path in &paths {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (full, r) = compile_file(path, &opts(VisMode::Full)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let v = r.vis.expect("vis ran");
+        assert!(v.mean_visible <= v.mean_visible_fast + 1e-9, "{name}: full sees more than fast");
+        check_level(&full, &name);
+        // The same bytes on one thread as on two.
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let (again, _) = one.install(|| compile_file(path, &opts(VisMode::Full))).unwrap();
+        assert_eq!(full.pvs, again.pvs, "{name}: the PVS depends on the thread count");
+    }
+    println!("checked {} maps (shared maps {})", paths.len(), if shared.is_some() { "included" } else { "SKIPPED" });
+}
