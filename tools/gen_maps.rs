@@ -24,5 +24,13 @@ fn main() -> anyhow::Result<()> {
         std::fs::write(&path, map.to_ron())?;
         println!("{}: {} brushes, {} entities", path.display(), map.brushes.len(), map.entities.len());
     }
+    std::fs::create_dir_all(dir.join("stress"))?;
+    for (name, map, path) in gen3d::stress() {
+        let file = dir.join("stress").join(format!("{name}.ron"));
+        std::fs::write(&file, map.to_ron())?;
+        let cams = dir.join("stress").join(format!("{name}.path.ron"));
+        std::fs::write(&cams, gen3d::path_to_ron(&path, &format!("the camera path of {name}.ron")))?;
+        println!("{}: {} brushes, {} frames", file.display(), map.brushes.len(), path.frames.len());
+    }
     Ok(())
 }

@@ -6,7 +6,7 @@ use std::process::{Command, Stdio};
 
 use sightline::compile::{compile, CompileOptions, NodeOptions};
 use sightline::render::cameras::random_cameras;
-use sightline::render::{Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
 use sightline::source::wad::export::{export_map, write_pwad};
 use sightline::source::wad::{import::import, Wad, WadErrorKind};
 use sightline::source::Source;
@@ -41,9 +41,16 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
             let mut r = Renderer::new();
             let (mut zb, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
             for (c, cam) in cams.iter().enumerate() {
-                r.render(&scene, cam, &RenderOptions { method: Method::ZBuffer, ..RenderOptions::default() }, &mut zb);
-                let opts =
-                    RenderOptions { method: Method::FrontToBack, count_writes: true, ..RenderOptions::default() };
+                let reference =
+                    RenderOptions { method: Method::ZBuffer, cull: Cull::BACKFACE_ONLY, ..RenderOptions::default() };
+                r.render(&scene, cam, &reference, &mut zb);
+                // Every culling stage on (the compile's default fast PVS, and portal culling).
+                let opts = RenderOptions {
+                    method: Method::FrontToBack,
+                    cull: Cull::ALL,
+                    count_writes: true,
+                    ..RenderOptions::default()
+                };
                 r.render(&scene, cam, &opts, &mut fb);
                 let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
                 assert_eq!(diff, 0, "{tag} camera {c} {cam:?}: zbuffer and front-to-back differ in {diff} pixels");

@@ -1,9 +1,11 @@
 //! The end-to-end suite: one test binary (so it links once) with a module per concern.
 
+mod brushmaps;
 mod collide;
 mod doom;
 mod helpers;
 mod malformed;
 mod maps;
+mod regression;
 mod visibility;
 mod walk;

@@ -3,7 +3,7 @@
 //! each covered pixel exactly once, and both match the ray cast except documented ties.
 
 use sightline::render::cameras::random_cameras;
-use sightline::render::{Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
 
 use super::helpers::{compile, map_files};
 
@@ -26,11 +26,34 @@ fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
         let mut r = Renderer::new();
         let (mut zb, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
         for (c, cam) in cams.iter().enumerate() {
-            let zs = r.render(&scene, cam, &options(Method::ZBuffer, false), &mut zb);
-            let fs = r.render(&scene, cam, &options(Method::FrontToBack, true), &mut fb);
+            // The reference: the z-buffer with no culling but back-face culling (faces are
+            // one-sided). Every exact method with every culling stage on (frustum, PVS, portals)
+            // must give the same image.
+            let zs = r.render(
+                &scene,
+                cam,
+                &RenderOptions { cull: Cull::BACKFACE_ONLY, ..options(Method::ZBuffer, false) },
+                &mut zb,
+            );
+            for m in [Method::BspPainter, Method::ZBuffer] {
+                r.render(&scene, cam, &RenderOptions { cull: Cull::ALL, ..options(m, false) }, &mut fb);
+                let diff = zb.ids.iter().zip(&fb.ids).filter(|(a, b)| a != b).count();
+                assert_eq!(
+                    diff,
+                    0,
+                    "{name} camera {c} {cam:?}: {} with all culling sees other faces at {diff} pixels",
+                    m.name()
+                );
+            }
+            let fs = r.render(
+                &scene,
+                cam,
+                &RenderOptions { cull: Cull::ALL, ..options(Method::FrontToBack, true) },
+                &mut fb,
+            );
             let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
             assert_eq!(diff, 0, "{name} camera {c} {cam:?}: {diff} pixels differ between zbuffer and front-to-back");
-            assert_eq!(zb.ids, fb.ids, "{name} camera {c}: visible faces differ");
+            assert!(zb.ids == fb.ids, "{name} camera {c}: visible faces differ");
             for (i, (&wr, &id)) in fb.writes.iter().zip(&fb.ids).enumerate() {
                 assert_eq!(wr, u16::from(id != 0), "{name} camera {c}: pixel {i} written {wr} times");
             }

@@ -22,8 +22,16 @@ impl Display {
         let xvfb = require_program("Xvfb", "xvfb");
         for _ in 0..50 {
             let n = NEXT.fetch_add(1, Ordering::SeqCst);
-            if Path::new(&format!("/tmp/.X{n}-lock")).exists() {
-                continue;
+            let lock = format!("/tmp/.X{n}-lock");
+            if let Ok(text) = std::fs::read_to_string(&lock) {
+                // A lock left by a server that is gone (killed before it could clean up) is
+                // stale: take the number back rather than run out of numbers.
+                let alive = text.trim().parse::<u32>().is_ok_and(|pid| Path::new(&format!("/proc/{pid}")).exists());
+                if alive {
+                    continue;
+                }
+                let _ = std::fs::remove_file(&lock);
+                let _ = std::fs::remove_file(format!("/tmp/.X11-unix/X{n}"));
             }
             let name = format!(":{n}");
             let Ok(mut server) = Command::new(&xvfb)
@@ -57,6 +65,18 @@ impl Display {
 
 impl Drop for Display {
     fn drop(&mut self) {
+        // SIGTERM first, so the server removes its lock and socket; SIGKILL if it lingers.
+        // SAFETY: kill(2) on the pid of a child we spawned and have not yet reaped.
+        unsafe {
+            libc::kill(self.server.id() as libc::pid_t, libc::SIGTERM);
+        }
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(2) {
+            if self.server.try_wait().ok().flatten().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
         let _ = self.server.kill();
         let _ = self.server.wait();
     }

@@ -3,6 +3,7 @@
 
 #[path = "../common.rs"]
 mod common;
+mod compare;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -10,7 +11,9 @@ use std::process::ExitCode;
 use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand};
 use sightline::compile::CompileOptions;
-use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::render::{
+    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene,
+};
 
 #[derive(Parser)]
 #[command(name = "vischeck", version, about = "sightline headless renderer and visibility checks")]
@@ -36,17 +39,52 @@ enum Command {
         fov: f64,
         #[arg(long, default_value = "640x480")]
         size: String,
-        /// zbuffer | front-to-back | raycast
+        /// zbuffer | front-to-back | raycast | painter | bsp-painter
         #[arg(long, default_value = "front-to-back")]
         method: String,
-        /// Culling stages: comma list of frustum,backface, or `none`.
-        #[arg(long, default_value = "frustum,backface")]
+        /// The painter's sort key: far | centroid | near.
+        #[arg(long, default_value = "far")]
+        painter_key: String,
+        /// Culling stages: comma list of frustum,backface,pvs, or `all`, or `none`.
+        #[arg(long, default_value = "all")]
         cull: String,
+        /// The z-buffer's depth format: inv-w (1/z f32, default) | f32 | d24 | d16 | rev-f32.
+        #[arg(long, default_value = "inv-w")]
+        depth: String,
+        /// Near and far planes of the depth formats: `fit` (to the level and view) or NEAR,FAR.
+        #[arg(long, default_value = "fit")]
+        depth_range: String,
+        /// Near clip distance (map units).
+        #[arg(long, default_value_t = 0.5)]
+        near: f64,
+        /// Debug view: none | overdraw (heat map of writes per pixel) | cells (a colour per leaf).
+        #[arg(long, default_value = "none")]
+        view: String,
         #[arg(short, long)]
         output: PathBuf,
         /// Print the frame statistics as one JSON object.
         #[arg(long)]
         json: bool,
+    },
+    /// Render every camera with every method and culling configuration, compare each image
+    /// with `raycast`, and report per configuration: median and p95 frame time, pixel error
+    /// rate, overdraw, faces drawn.
+    Compare {
+        #[command(flatten)]
+        args: CompareArgs,
+        /// Print the results as one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Also write the results as CSV.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
+    /// The speed-vs-accuracy chart of `compare` (SVG or PNG by the extension).
+    Chart {
+        #[command(flatten)]
+        args: CompareArgs,
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Hold a level's PVS to ground truth: seeded random rays (every leaf a ray enters must be
     /// in the PVS of the ray's origin) and the tightness at sampled cameras (faces a sphere of
@@ -70,21 +108,135 @@ enum Command {
     },
 }
 
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// A compiled level (.lvl) or a map source (.ron, .map, or a WAD with --map).
+    level: PathBuf,
+    #[arg(long)]
+    map: Option<String>,
+    /// N seeded random cameras in open space, or a camera path (.ron, see docs/visibility.md).
+    #[arg(long, default_value = "16")]
+    cameras: String,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, default_value = "640x400")]
+    size: String,
+    /// Timed renders per camera and configuration (the fastest is kept).
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+}
+
+fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::Row>)> {
+    let (w, h) = common::parse_size(&a.size)?;
+    let (lvl, _) = common::load_level(&a.level, a.map.as_deref(), &CompileOptions::default())?;
+    let cams = match a.cameras.parse::<usize>() {
+        Ok(n) => {
+            let c = sightline::render::cameras::random_cameras(&lvl, n, a.seed);
+            if c.len() < n {
+                return Err(anyhow!("{}: could place only {} of {n} cameras", a.level.display(), c.len()));
+            }
+            c
+        }
+        Err(_) => {
+            let p = PathBuf::from(&a.cameras);
+            let text = std::fs::read_to_string(&p).with_context(|| format!("reading camera path {}", p.display()))?;
+            sightline::render::cameras::CameraPath::parse(&text).map_err(|e| anyhow!("{}:{e}", p.display()))?.cameras()
+        }
+    };
+    let name = match &a.map {
+        Some(m) => format!("{} {m}", a.level.display()),
+        None => a.level.display().to_string(),
+    };
+    let scene = Scene::new(lvl);
+    let progress = common::Progress::new("compare");
+    let total = cams.len();
+    let rows = compare::run(&scene, &cams, w, h, a.repeats, |done| progress.update(done, total));
+    progress.finish();
+    Ok((name, (w, h), rows))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     common::run("vischeck", || match cli.command {
-        Command::Render { level, map, camera, fov, size, method, cull, output, json } => {
+        Command::Compare { args, json, csv } => {
+            let (name, (w, h), rows) = run_compare(&args)?;
+            if let Some(p) = &csv {
+                sightline::level::io::write_atomic(p, compare::csv(&rows).as_bytes())?;
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::json!({ "level": name, "size": [w, h], "cameras": rows[0].frames, "reference": "raycast", "configurations": rows })
+                );
+            } else {
+                println!("{name}: {} cameras at {w}x{h}, errors against raycast", rows[0].frames);
+                print!("{}", compare::table(&rows));
+            }
+            Ok(())
+        }
+        Command::Chart { args, output } => {
+            let (name, (w, h), rows) = run_compare(&args)?;
+            let title = format!("{name}: speed vs accuracy ({} cameras, {w}x{h})", rows[0].frames);
+            compare::speed_accuracy_chart(&title, &rows).save(&output, 1000, 640)?;
+            println!("wrote {}", output.display());
+            Ok(())
+        }
+        Command::Render {
+            level,
+            map,
+            camera,
+            fov,
+            size,
+            method,
+            painter_key,
+            cull,
+            depth,
+            depth_range,
+            near,
+            view,
+            output,
+            json,
+        } => {
+            let depth = DepthFormat::parse(&depth).ok_or_else(|| {
+                anyhow!(
+                    "unknown depth format {depth:?} (choose from: {})",
+                    DepthFormat::ALL.map(|d| d.name()).join(", ")
+                )
+            })?;
+            let depth_range = parse_depth_range(&depth_range)?;
+            if !(near.is_finite() && near > 0.0) {
+                return Err(anyhow!("--near {near} must be a positive distance"));
+            }
             let method = Method::parse(&method).ok_or_else(|| {
                 anyhow!("unknown method {method:?} (choose from: {})", Method::ALL.map(|m| m.name()).join(", "))
             })?;
+            let painter_key = PainterKey::parse(&painter_key)
+                .ok_or_else(|| anyhow!("unknown painter key {painter_key:?} (far, centroid, near)"))?;
             let cull = parse_cull(&cull)?;
             let (w, h) = common::parse_size(&size)?;
             let (lvl, _) = common::load_level(&level, map.as_deref(), &CompileOptions::default())?;
             let cam = common::parse_camera(&camera, &lvl, fov)?;
             let scene = Scene::new(lvl);
             let mut fb = Framebuffer::new(w, h);
-            let options = RenderOptions { method, cull, ..RenderOptions::default() };
+            if !["none", "overdraw", "cells"].contains(&view.as_str()) {
+                return Err(anyhow!("unknown view {view:?} (none, overdraw, cells)"));
+            }
+            let options = RenderOptions {
+                method,
+                cull,
+                painter_key,
+                depth,
+                depth_range,
+                near,
+                count_writes: view == "overdraw",
+                ..RenderOptions::default()
+            };
             let stats = Renderer::new().render(&scene, &cam, &options, &mut fb);
+            match view.as_str() {
+                "overdraw" => sightline::render::debug::overdraw_heat(&mut fb),
+                "cells" => sightline::render::debug::cell_view(&scene, &mut fb),
+                _ => {}
+            }
             fb.save_png(&output).with_context(|| format!("writing {}", output.display()))?;
             if json {
                 println!("{}", serde_json::to_string(&stats)?);
@@ -114,7 +266,10 @@ fn main() -> ExitCode {
             let check = sightline::vis::check::check_rays(&lvl, rays, seed);
             let tight = (cameras > 0).then(|| sightline::vis::check::tightness(&lvl, cameras, seed, 256, 128));
             if json {
-                println!("{}", serde_json::json!({ "level": level.display().to_string(), "mode": mode, "clusters": lvl.cluster_count(), "rays": check, "tightness": tight }));
+                println!(
+                    "{}",
+                    serde_json::json!({ "level": level.display().to_string(), "mode": mode, "clusters": lvl.cluster_count(), "rays": check, "tightness": tight })
+                );
             } else {
                 println!(
                     "{} ({mode} PVS, {} clusters): {} rays entered {} leaves, {} misses",
@@ -125,7 +280,10 @@ fn main() -> ExitCode {
                     check.misses
                 );
                 for m in &check.examples {
-                    println!("  miss: from {:?} dir {:?}: cluster {} -> leaf {} (cluster {})", m.origin, m.dir, m.from, m.leaf, m.to);
+                    println!(
+                        "  miss: from {:?} dir {:?}: cluster {} -> leaf {} (cluster {})",
+                        m.origin, m.dir, m.from, m.leaf, m.to
+                    );
                 }
                 if let Some(t) = tight {
                     println!(
@@ -142,18 +300,19 @@ fn main() -> ExitCode {
     })
 }
 
+fn parse_depth_range(s: &str) -> Result<DepthRange> {
+    if s == "fit" {
+        return Ok(DepthRange::Fitted);
+    }
+    let (n, f) = s.split_once(',').ok_or_else(|| anyhow!("--depth-range {s:?}: `fit` or NEAR,FAR"))?;
+    let near: f64 = n.trim().parse().with_context(|| format!("bad near in {s:?}"))?;
+    let far: f64 = f.trim().parse().with_context(|| format!("bad far in {s:?}"))?;
+    if !(near > 0.0 && far > near && far.is_finite()) {
+        return Err(anyhow!("--depth-range {s:?}: need 0 < near < far"));
+    }
+    Ok(DepthRange::Given { near, far })
+}
+
 fn parse_cull(s: &str) -> Result<Cull> {
-    let mut c = Cull { frustum: false, backface: false };
-    if s == "none" {
-        return Ok(c);
-    }
-    for part in s.split(',') {
-        match part.trim() {
-            "frustum" => c.frustum = true,
-            "backface" => c.backface = true,
-            "" => {}
-            other => return Err(anyhow!("unknown culling stage {other:?} (frustum, backface, or none)")),
-        }
-    }
-    Ok(c)
+    Cull::parse(s).map_err(|e| anyhow!(e))
 }

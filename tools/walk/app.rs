@@ -144,6 +144,8 @@ impl App {
             KeyCode::Digit1 => g.set_method(Method::ZBuffer),
             KeyCode::Digit2 => g.set_method(Method::FrontToBack),
             KeyCode::Digit3 => g.set_method(Method::Raycast),
+            KeyCode::Digit4 => g.set_method(Method::Painter),
+            KeyCode::Digit5 => g.set_method(Method::BspPainter),
             KeyCode::KeyN => g.toggle_noclip(),
             KeyCode::F1 => g.show_help = !g.show_help,
             KeyCode::F2 => {
@@ -159,6 +161,11 @@ impl App {
             KeyCode::F4 => g.view = if g.view == View::Overdraw { View::Normal } else { View::Overdraw },
             KeyCode::F5 => g.view = if g.view == View::Cells { View::Normal } else { View::Cells },
             KeyCode::F6 => g.toggle_pvs_view(),
+            KeyCode::F8 => {
+                g.options.cull.pvs = !g.options.cull.pvs;
+                let on = g.options.cull.pvs;
+                g.say(format!("PVS culling {}", if on { "on" } else { "off" }));
+            }
             KeyCode::F7 => g.toggle_pointfile(),
             KeyCode::F12 => {
                 if let Err(e) = self.screenshot() {

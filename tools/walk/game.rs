@@ -150,6 +150,10 @@ impl Game {
         let cam = self.camera(alpha);
         let mut options = self.options;
         options.count_writes = self.view == View::Overdraw;
+        if let View::Pvs(_) = self.view {
+            // Show what the PVS leaves out too.
+            options.cull.pvs = false;
+        }
         options.write_ids = true;
         self.last_stats = self.renderer.render(&self.scene, &cam, &options, fb);
         self.frame_ms.push(self.last_stats.time_ms);
@@ -178,6 +182,9 @@ impl Game {
         }
         if !self.options.cull.backface {
             flags.push("no backface");
+        }
+        if !self.options.cull.pvs {
+            flags.push("no pvs");
         }
         match self.view {
             View::Overdraw => flags.push("overdraw"),
@@ -281,7 +288,7 @@ impl Game {
     }
 }
 
-pub const HELP: [&str; 21] = [
+pub const HELP: [&str; 22] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
@@ -291,13 +298,14 @@ pub const HELP: [&str; 21] = [
     "Shift              run",
     "Page Up / Down     look up / down",
     "N                  noclip on / off",
-    "1 2 3              zbuffer, front-to-back, raycast",
+    "1 2 3 4 5          zbuffer, front-to-back, raycast, painter, bsp-painter",
     "F2                 frustum culling on / off",
     "F3                 back-face culling on / off",
     "F4                 overdraw heat map",
     "F5                 cells (leaves) view",
     "F6                 PVS of the current cluster (green in, red out)",
     "F7                 leak path (pointfile) on / off",
+    "F8                 PVS culling on / off",
     "F12                screenshot (walk-NNN.png)",
     "F1                 this help",
     "Esc                pause menu (Esc again quits)",

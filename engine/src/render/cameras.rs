@@ -69,3 +69,61 @@ pub fn clear_of_solid(level: &Level, p: DVec3, r: f64) -> bool {
     }
     true
 }
+
+/// One frame of a camera path.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct PathFrame {
+    pub position: (f64, f64, f64),
+    /// Degrees; 0 looks along +X, counterclockwise.
+    pub yaw: f64,
+    #[serde(default)]
+    pub pitch: f64,
+}
+
+/// A camera path (`maps/paths/*.ron`): the frames a comparison or a regression test renders.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(rename = "CameraPath")]
+pub struct CameraPath {
+    /// Horizontal field of view, degrees.
+    #[serde(default = "default_fov")]
+    pub fov: f64,
+    pub frames: Vec<PathFrame>,
+}
+
+fn default_fov() -> f64 {
+    90.0
+}
+
+impl CameraPath {
+    /// Parse a path; errors carry ron's line:column. Every frame must be finite.
+    pub fn parse(text: &str) -> Result<CameraPath, String> {
+        let p: CameraPath =
+            ron::from_str(text).map_err(|e| format!("{}:{}: {}", e.span.start.line, e.span.start.col, e.code))?;
+        if p.frames.is_empty() {
+            return Err("the path has no frames".into());
+        }
+        if !(1.0..=179.0).contains(&p.fov) {
+            return Err(format!("fov {} is outside 1..179 degrees", p.fov));
+        }
+        for (i, f) in p.frames.iter().enumerate() {
+            let (x, y, z) = f.position;
+            if ![x, y, z, f.yaw, f.pitch].iter().all(|v| v.is_finite() && v.abs() < 1e9) {
+                return Err(format!("frame {i}: coordinates must be finite"));
+            }
+        }
+        Ok(p)
+    }
+
+    #[must_use]
+    pub fn cameras(&self) -> Vec<Camera> {
+        self.frames
+            .iter()
+            .map(|f| Camera {
+                position: DVec3::new(f.position.0, f.position.1, f.position.2),
+                yaw: f.yaw,
+                pitch: f.pitch.clamp(-89.0, 89.0),
+                hfov: self.fov,
+            })
+            .collect()
+    }
+}

@@ -18,6 +18,8 @@ pub struct Framebuffer {
     pub ids: Vec<u32>,
     /// How many times each pixel was written this frame (kept only when counting is on).
     pub writes: Vec<u16>,
+    /// Depth keys of the quantised depth formats (larger = nearer; used only by them).
+    pub zkeys: Vec<u32>,
 }
 
 impl Framebuffer {

@@ -5,8 +5,99 @@
 use super::camera::View;
 use super::raster::{FaceShade, SpanSink};
 use super::shade::ramp_index;
-use super::{FrameStats, Framebuffer, RenderOptions, Renderer, Scene};
+use super::{DepthFormat, DepthRange, FrameStats, Framebuffer, PainterKey, RenderOptions, Renderer, Scene};
 use crate::level::ChildRef;
+
+/// Which leaves this frame may draw: the PVS row of the camera's cluster and/or the leaves the
+/// portal flood reached. Off stages admit everything (also with no PVS in the level, or the
+/// camera in solid).
+struct PvsRow {
+    row: Vec<u8>,
+    on: bool,
+    /// Per leaf, the screen rectangle it was reached with (`x0 >= x1`: not reached).
+    rects: Vec<[i32; 4]>,
+    portals_on: bool,
+}
+
+impl PvsRow {
+    fn new(r: &mut Renderer, scene: &Scene, view: &View, options: &RenderOptions, stats: &mut FrameStats) -> PvsRow {
+        let mut row = std::mem::take(&mut r.pvs_row);
+        let level = &scene.level;
+        let leaf = level.point_leaf(view.origin) as usize;
+        let on = options.cull.pvs
+            && level.pvs.as_ref().is_some_and(|pvs| {
+                let c = level.leaves[leaf].cluster;
+                c != u32::MAX && pvs.row_into(c, &mut row)
+            });
+        let mut rects = std::mem::take(&mut r.portal_rects);
+        let portals_on = options.cull.portals && level.leaves[leaf].contents.is_open() && {
+            let t = std::time::Instant::now();
+            super::portals::flood(level, view, leaf, &mut rects, &mut r.portal_stack, stats);
+            stats.portal_ms = t.elapsed().as_secs_f64() * 1e3;
+            true
+        };
+        PvsRow { row, on, rects, portals_on }
+    }
+
+    /// Is leaf `leaf` admitted? Counts what each stage rules out.
+    #[inline]
+    fn admits(&self, scene: &Scene, leaf: usize, stats: &mut FrameStats, faces: u64) -> bool {
+        if self.on {
+            let c = scene.level.leaves[leaf].cluster as usize;
+            if !(c != u32::MAX as usize && self.row.get(c >> 3).is_some_and(|b| b >> (c & 7) & 1 != 0)) {
+                stats.leaves_culled_pvs += 1;
+                stats.faces_culled_pvs += faces;
+                return false;
+            }
+        }
+        if self.portals_on {
+            let r = self.rects[leaf];
+            if r[0] >= r[2] || r[1] >= r[3] {
+                stats.leaves_culled_portals += 1;
+                stats.faces_culled_portals += faces;
+                return false;
+            }
+        }
+        true
+    }
+
+    fn give_back(self, r: &mut Renderer) {
+        r.pvs_row = self.row;
+        r.portal_rects = self.rects;
+    }
+}
+
+/// Overwriting span writer (the painters): every span pixel is written, nearer or not.
+struct OverSink<'a, const IDS: bool, const COUNT: bool> {
+    color: &'a mut [u32],
+    depth: &'a mut [f32],
+    ids: &'a mut [u32],
+    writes: &'a mut [u16],
+    width: usize,
+    pixels: u64,
+}
+
+impl<const IDS: bool, const COUNT: bool> SpanSink for OverSink<'_, IDS, COUNT> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let base = y * self.width;
+        let mut xc = x0 as f32 + 0.5;
+        for i in base + x0..base + x1 {
+            let w = row + face.a * xc;
+            xc += 1.0;
+            self.depth[i] = w;
+            self.color[i] = face.ramp[ramp_index(w)];
+            if IDS {
+                self.ids[i] = face.id;
+            }
+            if COUNT {
+                self.writes[i] += 1;
+            }
+        }
+        self.pixels += (x1 - x0) as u64;
+    }
+}
 
 /// All frustum planes still to test.
 const ALL_PLANES: u8 = 0b1_1111;
@@ -46,6 +137,113 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for DepthSink<'_, IDS, COUNT> 
             }
         }
         self.pixels += written;
+    }
+}
+
+/// How a depth format turns the interpolated inverse depth `w` into a key (larger = nearer).
+trait DepthKey: Copy {
+    fn key(self, w: f32) -> u32;
+}
+
+/// Standard `z = a − b·w` in f32; smaller z nearer, so the key inverts the (positive) bits.
+#[derive(Clone, Copy)]
+struct StdF32 {
+    a: f32,
+    b: f32,
+}
+impl DepthKey for StdF32 {
+    #[inline]
+    fn key(self, w: f32) -> u32 {
+        !(self.a - self.b * w).clamp(0.0, 1.0).to_bits()
+    }
+}
+
+/// Standard `z` quantised to an integer of `scale + 1` levels.
+#[derive(Clone, Copy)]
+struct StdInt {
+    a: f32,
+    b: f32,
+    scale: f32,
+}
+impl DepthKey for StdInt {
+    #[inline]
+    fn key(self, w: f32) -> u32 {
+        let z = (self.a - self.b * w).clamp(0.0, 1.0);
+        // +0.5 and truncate: `round()` is a libm call on baseline x86-64.
+        self.scale as u32 - (z * self.scale + 0.5) as u32
+    }
+}
+
+/// Reversed `1 − z = c·w − d`, larger nearer.
+#[derive(Clone, Copy)]
+struct RevF32 {
+    c: f32,
+    d: f32,
+}
+impl DepthKey for RevF32 {
+    #[inline]
+    fn key(self, w: f32) -> u32 {
+        (self.c * w - self.d).max(0.0).to_bits()
+    }
+}
+
+/// Depth-tested span writer over a depth format's keys.
+struct KeySink<'a, K: DepthKey, const IDS: bool, const COUNT: bool> {
+    enc: K,
+    color: &'a mut [u32],
+    depth: &'a mut [f32],
+    zkeys: &'a mut [u32],
+    ids: &'a mut [u32],
+    writes: &'a mut [u16],
+    width: usize,
+    pixels: u64,
+}
+
+impl<K: DepthKey, const IDS: bool, const COUNT: bool> SpanSink for KeySink<'_, K, IDS, COUNT> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let base = y * self.width;
+        let mut xc = x0 as f32 + 0.5;
+        let mut written = 0u64;
+        for i in base + x0..base + x1 {
+            let w = row + face.a * xc;
+            xc += 1.0;
+            let k = self.enc.key(w);
+            if k > self.zkeys[i] {
+                self.zkeys[i] = k;
+                self.depth[i] = w;
+                self.color[i] = face.ramp[ramp_index(w)];
+                if IDS {
+                    self.ids[i] = face.id;
+                }
+                if COUNT {
+                    self.writes[i] += 1;
+                }
+                written += 1;
+            }
+        }
+        self.pixels += written;
+    }
+}
+
+/// The near and far planes for the quantised formats.
+fn depth_planes(scene: &Scene, view: &View, options: &RenderOptions) -> (f64, f64) {
+    match options.depth_range {
+        DepthRange::Given { near, far } => (near, far.max(near * (1.0 + 1e-6))),
+        DepthRange::Fitted => {
+            let b = &scene.level.bounds;
+            let mut far = view.near * 2.0;
+            for i in 0..8 {
+                let c = glam::DVec3::new(
+                    if i & 1 == 0 { b.min.x } else { b.max.x },
+                    if i & 2 == 0 { b.min.y } else { b.max.y },
+                    if i & 4 == 0 { b.min.z } else { b.max.z },
+                );
+                far = far.max((c - view.origin).dot(view.forward));
+            }
+            (view.near, far * 1.001)
+        }
     }
 }
 
@@ -136,6 +334,17 @@ fn face_visible(
     true
 }
 
+macro_rules! with_key_sink {
+    ($options:expr, $f:ident, $enc:expr, $($args:expr),*) => {
+        match ($options.write_ids, $options.count_writes) {
+            (true, true) => $f::<_, true, true>($enc, $($args),*),
+            (true, false) => $f::<_, true, false>($enc, $($args),*),
+            (false, true) => $f::<_, false, true>($enc, $($args),*),
+            (false, false) => $f::<_, false, false>($enc, $($args),*),
+        }
+    };
+}
+
 macro_rules! with_sink_flags {
     ($options:expr, $f:ident, $($args:expr),*) => {
         match ($options.write_ids, $options.count_writes) {
@@ -147,7 +356,7 @@ macro_rules! with_sink_flags {
     };
 }
 
-/// Z-buffer: every face in level order, depth-tested per pixel.
+/// Z-buffer: every face in level order, depth-tested per pixel in the chosen depth format.
 pub(crate) fn zbuffer(
     r: &mut Renderer,
     scene: &Scene,
@@ -156,7 +365,56 @@ pub(crate) fn zbuffer(
     fb: &mut Framebuffer,
     stats: &mut FrameStats,
 ) {
-    with_sink_flags!(options, zbuffer_impl, r, scene, view, options, fb, stats);
+    if options.depth == DepthFormat::InverseW {
+        with_sink_flags!(options, zbuffer_impl, r, scene, view, options, fb, stats);
+    } else {
+        let (n, f) = depth_planes(scene, view, options);
+        stats.depth_near = n;
+        stats.depth_far = f;
+        fb.zkeys.clear();
+        fb.zkeys.resize(fb.width * fb.height, 0);
+        // z = f/(f−n)·(1 − n·w): a = f/(f−n), b = a·n.
+        let a = f / (f - n);
+        let std = (a as f32, (a * n) as f32);
+        match options.depth {
+            DepthFormat::F32 => {
+                with_key_sink!(options, zbuffer_keys, StdF32 { a: std.0, b: std.1 }, r, scene, view, options, fb, stats)
+            }
+            DepthFormat::D24 => with_key_sink!(
+                options,
+                zbuffer_keys,
+                StdInt { a: std.0, b: std.1, scale: ((1u32 << 24) - 1) as f32 },
+                r,
+                scene,
+                view,
+                options,
+                fb,
+                stats
+            ),
+            DepthFormat::D16 => with_key_sink!(
+                options,
+                zbuffer_keys,
+                StdInt { a: std.0, b: std.1, scale: 65535.0 },
+                r,
+                scene,
+                view,
+                options,
+                fb,
+                stats
+            ),
+            DepthFormat::ReversedF32 | DepthFormat::InverseW => with_key_sink!(
+                options,
+                zbuffer_keys,
+                RevF32 { c: (n * f / (f - n)) as f32, d: (n / (f - n)) as f32 },
+                r,
+                scene,
+                view,
+                options,
+                fb,
+                stats
+            ),
+        }
+    }
     stats.pixels_covered = fb.depth.iter().filter(|&&d| d > 0.0).count() as u64;
 }
 
@@ -176,13 +434,200 @@ fn zbuffer_impl<const IDS: bool, const COUNT: bool>(
         width: fb.width,
         pixels: 0,
     };
+    zbuffer_faces(r, scene, view, options, &mut sink, stats);
+    stats.pixels_written = sink.pixels;
+}
+
+#[allow(clippy::too_many_arguments)]
+fn zbuffer_keys<K: DepthKey, const IDS: bool, const COUNT: bool>(
+    enc: K,
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    let mut sink = KeySink::<K, IDS, COUNT> {
+        enc,
+        color: &mut fb.color,
+        depth: &mut fb.depth,
+        zkeys: &mut fb.zkeys,
+        ids: &mut fb.ids,
+        writes: &mut fb.writes,
+        width: fb.width,
+        pixels: 0,
+    };
+    zbuffer_faces(r, scene, view, options, &mut sink, stats);
+    stats.pixels_written = sink.pixels;
+}
+
+/// The z-buffer's traversal: every face in level order, whatever the sink.
+fn zbuffer_faces<S: SpanSink>(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    sink: &mut S,
+    stats: &mut FrameStats,
+) {
+    let pvs = PvsRow::new(r, scene, view, options, stats);
     for fi in 0..scene.level.faces.len() {
-        if face_visible(scene, view, options, fi, ALL_PLANES, stats) && draw_face(r, scene, view, fi, &mut sink, stats)
-        {
+        if !pvs.admits(scene, scene.level.faces[fi].leaf as usize, stats, 1) {
+            continue;
+        }
+        if face_visible(scene, view, options, fi, ALL_PLANES, stats) && draw_face(r, scene, view, fi, sink, stats) {
+            stats.faces_drawn += 1;
+        }
+    }
+    pvs.give_back(r);
+}
+
+/// Painter's algorithm: the faces that survive culling, sorted far to near by their key, drawn
+/// overwriting. No BSP: wrong wherever the key misorders two overlapping faces.
+pub(crate) fn painter(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    with_sink_flags!(options, painter_impl, r, scene, view, options, fb, stats);
+    stats.pixels_covered = fb.depth.iter().filter(|&&d| d > 0.0).count() as u64;
+}
+
+fn painter_impl<const IDS: bool, const COUNT: bool>(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    let pvs = PvsRow::new(r, scene, view, options, stats);
+    let level = &scene.level;
+    let mut sort = std::mem::take(&mut r.sort);
+    sort.clear();
+    for fi in 0..level.faces.len() {
+        if !pvs.admits(scene, level.faces[fi].leaf as usize, stats, 1) {
+            continue;
+        }
+        if !face_visible(scene, view, options, fi, ALL_PLANES, stats) {
+            continue;
+        }
+        let zs = level.face_points(&level.faces[fi]).map(|p| (p - view.origin).dot(view.forward));
+        let key = match options.painter_key {
+            PainterKey::Farthest => zs.fold(f64::NEG_INFINITY, f64::max),
+            PainterKey::Nearest => zs.fold(f64::INFINITY, f64::min),
+            PainterKey::Centroid => {
+                let (sum, n) = zs.fold((0.0, 0usize), |(s, n), z| (s + z, n + 1));
+                sum / n.max(1) as f64
+            }
+        };
+        sort.push((key, fi as u32));
+    }
+    // Far first; equal keys in face order, so frames are deterministic.
+    sort.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let mut sink = OverSink::<IDS, COUNT> {
+        color: &mut fb.color,
+        depth: &mut fb.depth,
+        ids: &mut fb.ids,
+        writes: &mut fb.writes,
+        width: fb.width,
+        pixels: 0,
+    };
+    for &(_, fi) in &sort {
+        if draw_face(r, scene, view, fi as usize, &mut sink, stats) {
             stats.faces_drawn += 1;
         }
     }
     stats.pixels_written = sink.pixels;
+    r.sort = sort;
+    pvs.give_back(r);
+}
+
+/// BSP back-to-front: the far child of every node first, each leaf's faces overwriting what is
+/// behind. Within a (convex) leaf, faces whose plane faces the eye lie behind the ones that do
+/// not, so those go first: exact with or without back-face culling.
+pub(crate) fn bsp_painter(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    with_sink_flags!(options, bsp_painter_impl, r, scene, view, options, fb, stats);
+    stats.pixels_covered = fb.depth.iter().filter(|&&d| d > 0.0).count() as u64;
+}
+
+fn bsp_painter_impl<const IDS: bool, const COUNT: bool>(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    let pvs = PvsRow::new(r, scene, view, options, stats);
+    let mut sink = OverSink::<IDS, COUNT> {
+        color: &mut fb.color,
+        depth: &mut fb.depth,
+        ids: &mut fb.ids,
+        writes: &mut fb.writes,
+        width: fb.width,
+        pixels: 0,
+    };
+    let level = &scene.level;
+    let mask0 = if options.cull.frustum { ALL_PLANES } else { 0 };
+    let mut stack: Vec<(ChildRef, u8)> = vec![(level.root, mask0)];
+    while let Some((c, mut mask)) = stack.pop() {
+        if c.is_leaf() {
+            let li = c.index() as usize;
+            let l = &level.leaves[li];
+            if l.face_count == 0 {
+                continue;
+            }
+            if !pvs.admits(scene, li, stats, u64::from(l.face_count)) {
+                continue;
+            }
+            stats.leaves_visited += 1;
+            let faces = l.first_face as usize..(l.first_face + l.face_count) as usize;
+            for facing in [true, false] {
+                for fi in faces.clone() {
+                    let d = level.planes[level.faces[fi].plane as usize].distance(view.origin);
+                    if (d > 0.0) == facing
+                        && face_visible(scene, view, options, fi, mask, stats)
+                        && draw_face(r, scene, view, fi, &mut sink, stats)
+                    {
+                        stats.faces_drawn += 1;
+                    }
+                }
+            }
+            continue;
+        }
+        let node = &level.nodes[c.index() as usize];
+        stats.nodes_visited += 1;
+        if mask != 0 {
+            match view.cull_box(&node.bounds, mask) {
+                None => {
+                    stats.nodes_culled_frustum += 1;
+                    continue;
+                }
+                Some(m) => mask = m,
+            }
+        } else if node.bounds.is_empty() {
+            continue;
+        }
+        let behind = level.planes[node.plane as usize].distance(view.origin) < 0.0;
+        let near = usize::from(behind);
+        // Stack: push the near child first so the far one is walked first.
+        stack.push((node.children[near], mask));
+        stack.push((node.children[near ^ 1], mask));
+    }
+    stats.pixels_written = sink.pixels;
+    pvs.give_back(r);
 }
 
 /// Front-to-back: walk the BSP nearest child first, draw each leaf's faces through the coverage
@@ -218,6 +663,7 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
         width: fb.width,
         pixels: 0,
     };
+    let pvs = PvsRow::new(r, scene, view, options, stats);
     let level = &scene.level;
     let mask0 = if options.cull.frustum { ALL_PLANES } else { 0 };
     let mut stack: Vec<(ChildRef, u8)> = vec![(level.root, mask0)];
@@ -226,8 +672,12 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
             break;
         }
         if c.is_leaf() {
-            let l = &level.leaves[c.index() as usize];
+            let li = c.index() as usize;
+            let l = &level.leaves[li];
             if l.face_count == 0 {
+                continue;
+            }
+            if !pvs.admits(scene, li, stats, u64::from(l.face_count)) {
                 continue;
             }
             stats.leaves_visited += 1;
@@ -261,4 +711,5 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
     }
     stats.pixels_written = sink.pixels;
     r.coverage = coverage;
+    pvs.give_back(r);
 }

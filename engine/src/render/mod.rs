@@ -12,8 +12,10 @@ pub mod camera;
 pub mod cameras;
 pub mod debug;
 pub mod framebuffer;
+pub mod golden;
 mod methods;
 pub mod overlay;
+mod portals;
 pub mod raster;
 pub mod raycast;
 pub mod shade;
@@ -38,10 +40,16 @@ pub enum Method {
     FrontToBack,
     /// One ray per pixel centre through the BSP, in object precision: the reference.
     Raycast,
+    /// Depth sort of the faces without the BSP (key: [`PainterKey`]), drawn far to near,
+    /// overwriting. Approximate: wrong where the key misorders faces (and on cycles).
+    Painter,
+    /// BSP back-to-front, overwriting: exact for static geometry, with overdraw.
+    BspPainter,
 }
 
 impl Method {
-    pub const ALL: [Method; 3] = [Method::ZBuffer, Method::FrontToBack, Method::Raycast];
+    pub const ALL: [Method; 5] =
+        [Method::ZBuffer, Method::FrontToBack, Method::Raycast, Method::Painter, Method::BspPainter];
 
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -49,6 +57,8 @@ impl Method {
             Method::ZBuffer => "zbuffer",
             Method::FrontToBack => "front-to-back",
             Method::Raycast => "raycast",
+            Method::Painter => "painter",
+            Method::BspPainter => "bsp-painter",
         }
     }
 
@@ -58,16 +68,153 @@ impl Method {
     }
 }
 
+/// How the z-buffer stores depth. The default keeps the interpolated inverse depth `1/z` as
+/// f32 (exact enough that the z-buffer matches the ray cast); the others store what hardware
+/// depth buffers store, between a near and a far plane, to show where each runs out of
+/// precision.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+pub enum DepthFormat {
+    /// `1/z` as f32 (larger nearer): no far plane, precision relative to distance.
+    #[default]
+    InverseW,
+    /// Standard `z = f/(f−n)·(1 − n/z)` in [0, 1] as f32 (smaller nearer).
+    F32,
+    /// The same `z` as a 24-bit integer.
+    D24,
+    /// The same `z` as a 16-bit integer.
+    D16,
+    /// Reversed-Z f32: `1 − z`, computed directly as `n·f/(f−n)/z − n/(f−n)` (larger nearer).
+    ReversedF32,
+}
+
+impl DepthFormat {
+    pub const ALL: [DepthFormat; 5] =
+        [DepthFormat::InverseW, DepthFormat::F32, DepthFormat::D24, DepthFormat::D16, DepthFormat::ReversedF32];
+
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            DepthFormat::InverseW => "inv-w",
+            DepthFormat::F32 => "f32",
+            DepthFormat::D24 => "d24",
+            DepthFormat::D16 => "d16",
+            DepthFormat::ReversedF32 => "rev-f32",
+        }
+    }
+
+    #[must_use]
+    pub fn parse(s: &str) -> Option<DepthFormat> {
+        DepthFormat::ALL.into_iter().find(|k| k.name() == s)
+    }
+}
+
+/// The near and far planes of the depth formats: given, or fitted to the level and the view
+/// (near = the clip distance, far = the farthest corner of the level's bounds along the view
+/// axis: no more range than the scene needs, so no precision is spent beyond it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub enum DepthRange {
+    #[default]
+    Fitted,
+    Given {
+        near: f64,
+        far: f64,
+    },
+}
+
+/// The depth a painter's sort orders faces by (view-space distance along the view axis).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+pub enum PainterKey {
+    /// The face's farthest vertex (the classic choice: far faces first).
+    #[default]
+    Farthest,
+    /// The mean of its vertices.
+    Centroid,
+    /// Its nearest vertex.
+    Nearest,
+}
+
+impl PainterKey {
+    pub const ALL: [PainterKey; 3] = [PainterKey::Farthest, PainterKey::Centroid, PainterKey::Nearest];
+
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            PainterKey::Farthest => "far",
+            PainterKey::Centroid => "centroid",
+            PainterKey::Nearest => "near",
+        }
+    }
+
+    #[must_use]
+    pub fn parse(s: &str) -> Option<PainterKey> {
+        PainterKey::ALL.into_iter().find(|k| k.name() == s)
+    }
+}
+
 /// Culling switches.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub struct Cull {
     pub frustum: bool,
     pub backface: bool,
+    /// Skip leaves whose cluster is not in the PVS of the camera's cluster (when the level has
+    /// a PVS and the camera is in an open leaf).
+    pub pvs: bool,
+    /// Portal culling: flood from the camera's leaf through the portals, narrowing a screen
+    /// rectangle at each; leaves not reached are skipped. Needs no precomputed PVS.
+    pub portals: bool,
 }
 
 impl Default for Cull {
     fn default() -> Self {
-        Self { frustum: true, backface: true }
+        Self { frustum: true, backface: true, pvs: true, portals: false }
+    }
+}
+
+impl Cull {
+    pub const NONE: Cull = Cull { frustum: false, backface: false, pvs: false, portals: false };
+    pub const ALL: Cull = Cull { frustum: true, backface: true, pvs: true, portals: true };
+    /// Faces are one-sided: the reference for the culling stages keeps back-face culling (it
+    /// changes the image only where a back face is exposed, as a liquid surface seen from below).
+    pub const BACKFACE_ONLY: Cull = Cull { frustum: false, backface: true, pvs: false, portals: false };
+
+    /// `frustum,backface,pvs,portals` (the stages on), or `none`.
+    #[must_use]
+    pub fn name(self) -> String {
+        let v: Vec<&str> =
+            [(self.frustum, "frustum"), (self.backface, "backface"), (self.pvs, "pvs"), (self.portals, "portals")]
+                .into_iter()
+                .filter_map(|(on, n)| on.then_some(n))
+                .collect();
+        if v.is_empty() {
+            "none".into()
+        } else {
+            v.join(",")
+        }
+    }
+
+    /// Parse a comma list of stages (`frustum`, `backface`, `pvs`, `portals`), `none` or `all`.
+    pub fn parse(s: &str) -> Result<Cull, String> {
+        let mut c = Cull::NONE;
+        match s.trim() {
+            "none" => return Ok(c),
+            "all" => return Ok(Cull::ALL),
+            _ => {}
+        }
+        for part in s.split(',') {
+            match part.trim() {
+                "frustum" => c.frustum = true,
+                "backface" => c.backface = true,
+                "pvs" => c.pvs = true,
+                "portals" => c.portals = true,
+                "" => {}
+                other => {
+                    return Err(format!(
+                        "unknown culling stage {other:?} (frustum, backface, pvs, portals, all or none)"
+                    ))
+                }
+            }
+        }
+        Ok(c)
     }
 }
 
@@ -81,11 +228,25 @@ pub struct RenderOptions {
     pub write_ids: bool,
     /// Count writes per pixel in [`Framebuffer::writes`] (overdraw).
     pub count_writes: bool,
+    /// The sort key of [`Method::Painter`].
+    pub painter_key: PainterKey,
+    /// The z-buffer's depth format and range.
+    pub depth: DepthFormat,
+    pub depth_range: DepthRange,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        Self { method: Method::FrontToBack, cull: Cull::default(), near: 0.5, write_ids: true, count_writes: false }
+        Self {
+            method: Method::FrontToBack,
+            cull: Cull::default(),
+            near: 0.5,
+            write_ids: true,
+            count_writes: false,
+            painter_key: PainterKey::Farthest,
+            depth: DepthFormat::InverseW,
+            depth_range: DepthRange::Fitted,
+        }
     }
 }
 
@@ -101,6 +262,19 @@ pub struct FrameStats {
     pub faces_considered: u64,
     pub faces_culled_backface: u64,
     pub faces_culled_frustum: u64,
+    /// Leaves (BSP methods) or faces (the others) skipped because the PVS rules them out.
+    pub leaves_culled_pvs: u64,
+    pub faces_culled_pvs: u64,
+    /// Portal culling: portals tested, leaves reached, and what it ruled out.
+    pub portals_tested: u64,
+    pub leaves_reached_portals: u64,
+    pub leaves_culled_portals: u64,
+    pub faces_culled_portals: u64,
+    /// Time of the portal flood.
+    pub portal_ms: f64,
+    /// The depth planes the z-buffer used (quantised formats only).
+    pub depth_near: f64,
+    pub depth_far: f64,
     pub faces_drawn: u64,
     pub spans: u64,
     pub pixels_written: u64,
@@ -165,6 +339,13 @@ impl Scene {
 pub struct Renderer {
     raster: raster::RasterScratch,
     coverage: raster::Coverage,
+    /// The painter's sort list, kept between frames.
+    sort: Vec<(f64, u32)>,
+    /// The camera cluster's decompressed PVS row.
+    pvs_row: Vec<u8>,
+    /// Portal culling: per-leaf screen rectangles and the flood's stack.
+    portal_rects: Vec<[i32; 4]>,
+    portal_stack: Vec<(u32, [i32; 4])>,
 }
 
 impl Renderer {
@@ -195,6 +376,8 @@ impl Renderer {
             Method::ZBuffer => methods::zbuffer(self, scene, &view, options, fb, &mut stats),
             Method::FrontToBack => methods::front_to_back(self, scene, &view, options, fb, &mut stats),
             Method::Raycast => raycast::render(scene, &view, options, fb, &mut stats),
+            Method::Painter => methods::painter(self, scene, &view, options, fb, &mut stats),
+            Method::BspPainter => methods::bsp_painter(self, scene, &view, options, fb, &mut stats),
         }
         stats.overdraw =
             if stats.pixels_covered == 0 { 0.0 } else { stats.pixels_written as f64 / stats.pixels_covered as f64 };

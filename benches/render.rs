@@ -1,0 +1,193 @@
+//! Renderer speed: the issue's targets, measured side by side in one run.
+//!
+//!     cargo bench --bench render -- [--maps N] [--cameras N] [--out FILE.md]
+//!
+//! 1. Freedoom at 640x400: `front-to-back` with frustum + back-face + PVS culling, median frame
+//!    time per map over seeded cameras (anchor: crispy-doom's render-only cost, about 0.38 ms a
+//!    frame on the issue's machine — quoted, not re-measured).
+//! 2. 1920x1080: the same, against the machine's own depth-tested span fill for the same pixel
+//!    count (a tight loop writing colour and depth with a depth test, measured in this run).
+//! 3. The largest Freedoom map: `front-to-back` + culling against `zbuffer` with no culling.
+//! Every configuration renders the same cameras interleaved, so they share the machine's state.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use sightline::compile::{compile, CompileOptions};
+use sightline::level::Level;
+use sightline::render::cameras::random_cameras;
+use sightline::render::{Camera, Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::source::wad::import::import;
+use sightline::source::wad::Wad;
+use sightline::source::Source;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    if v.is_empty() {
+        0.0
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Best of `reps` renders per camera, then the median over cameras (ms).
+fn frame_ms(scene: &Scene, cams: &[Camera], opts: &RenderOptions, w: usize, h: usize, reps: usize) -> f64 {
+    let mut r = Renderer::new();
+    let mut fb = Framebuffer::new(w, h);
+    let times = cams
+        .iter()
+        .map(|cam| {
+            (0..reps)
+                .map(|_| {
+                    let t = Instant::now();
+                    r.render(scene, cam, opts, &mut fb);
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    median(times)
+}
+
+/// The depth-tested span fill kernel: `rows` spans of `w` pixels, interpolating 1/z, testing and
+/// writing colour and depth (what the rasterizer's inner loop does, without setup). Returns
+/// the best time in ms over `reps` fills of a `w`×`h` screen.
+fn span_fill_ms(w: usize, h: usize, reps: usize) -> f64 {
+    let mut color = vec![0u32; w * h];
+    let mut depth = vec![0f32; w * h];
+    let mut best = f64::INFINITY;
+    for rep in 0..reps {
+        depth.fill(0.0);
+        let t = Instant::now();
+        for y in 0..h {
+            let row = &mut depth[y * w..(y + 1) * w];
+            let crow = &mut color[y * w..(y + 1) * w];
+            let (a, mut wv) = (1e-6f32, 0.01f32 + y as f32 * 1e-6 + rep as f32 * 1e-9);
+            for (d, c) in row.iter_mut().zip(crow.iter_mut()) {
+                if wv > *d {
+                    *d = wv;
+                    *c = (wv.to_bits() >> 8) | 0x0040_4040;
+                }
+                wv += a;
+            }
+        }
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box((&color, &depth));
+    }
+    best
+}
+
+fn freedoom_levels(max_maps: usize) -> Vec<(String, Level)> {
+    let mut out = Vec::new();
+    for which in ["freedoom1", "freedoom2"] {
+        let path = PathBuf::from(format!("/usr/share/games/doom/{which}.wad"));
+        let wad = Wad::open(&path).unwrap_or_else(|e| panic!("{e} (apt-get install freedoom)"));
+        for name in wad.map_names().into_iter().take(max_maps) {
+            let dm = wad.read_map(&name).unwrap();
+            let (map, warnings) = import(&wad, &dm).unwrap();
+            let (level, _) = compile(&Source::Map2D(map), &path, &CompileOptions::default(), warnings).unwrap();
+            out.push((format!("{which} {name}"), level));
+        }
+    }
+    out
+}
+
+fn main() {
+    let (mut max_maps, mut ncams, mut out) = (usize::MAX, 12usize, None::<PathBuf>);
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--maps" => max_maps = it.next().and_then(|s| s.parse().ok()).expect("--maps N"),
+            "--cameras" => ncams = it.next().and_then(|s| s.parse().ok()).expect("--cameras N"),
+            "--out" => out = it.next().map(PathBuf::from),
+            "--bench" => {}
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    eprintln!("compiling Freedoom maps ...");
+    let levels = freedoom_levels(max_maps);
+    let culled = RenderOptions { method: Method::FrontToBack, cull: Cull { portals: false, ..Cull::ALL }, write_ids: false, ..RenderOptions::default() };
+    let portals = RenderOptions { cull: Cull::ALL, ..culled };
+    let zb_none = RenderOptions { method: Method::ZBuffer, cull: Cull::NONE, write_ids: false, ..RenderOptions::default() };
+    let mut md = String::from("# Renderer speed\n\n");
+    let _ = writeln!(md, "`cargo bench --bench render` — {} Freedoom maps, {ncams} seeded cameras each, best of 3 renders per camera, median over cameras; one thread.\n", levels.len());
+
+    // 1. 640x400 on every map.
+    eprintln!("640x400 ...");
+    let (w, h) = (640, 400);
+    let mut rows = Vec::new();
+    let mut largest: Option<(usize, &str, &Level)> = None;
+    for (name, level) in &levels {
+        let cams = random_cameras(level, ncams, 5);
+        let scene = Scene::new(level.clone());
+        let a = frame_ms(&scene, &cams, &culled, w, h, 3);
+        let b = frame_ms(&scene, &cams, &portals, w, h, 3);
+        rows.push((name.clone(), level.faces.len(), a, b));
+        if largest.is_none_or(|l| level.faces.len() > l.0) {
+            largest = Some((level.faces.len(), name, level));
+        }
+    }
+    let med_all = median(rows.iter().map(|r| r.2).collect());
+    let med_portals = median(rows.iter().map(|r| r.3).collect());
+    let _ = writeln!(md, "## 640x400, front-to-back + frustum + back-face + PVS\n");
+    let _ = writeln!(
+        md,
+        "Median over maps of the per-map median frame time: **{med_all:.3} ms** ({:.0} frames/s); with portal culling as well: {med_portals:.3} ms. \
+         Anchor: crispy-doom's render-only cost, about 0.38 ms ({:.2}× of it).\n",
+        1e3 / med_all,
+        med_all / 0.38
+    );
+    let _ = writeln!(md, "| map | faces | F+B+PVS ms | F+B+PVS+portals ms |\n|---|---:|---:|---:|");
+    for (n, f, a, b) in &rows {
+        let _ = writeln!(md, "| {n} | {f} | {a:.3} | {b:.3} |");
+    }
+
+    // 2. 1920x1080 against the span fill kernel.
+    eprintln!("1920x1080 ...");
+    let (w, h) = (1920, 1080);
+    let fill = span_fill_ms(w, h, 20);
+    let mut big = Vec::new();
+    for (_, level) in levels.iter().step_by((levels.len() / 8).max(1)) {
+        let cams = random_cameras(level, ncams.min(6), 9);
+        let scene = Scene::new(level.clone());
+        big.push(frame_ms(&scene, &cams, &culled, w, h, 2));
+    }
+    let fill2 = span_fill_ms(w, h, 20).min(fill);
+    let big_med = median(big);
+    let _ = writeln!(
+        md,
+        "\n## 1920x1080\n\nDepth-tested span fill of the whole screen: {fill2:.3} ms ({:.2} Gpixel/s). front-to-back + culling, median over {} maps: \
+         {big_med:.3} ms = **{:.2}×** the fill (target ≤ 2×).\n",
+        (w * h) as f64 / fill2 / 1e6,
+        levels.iter().step_by((levels.len() / 8).max(1)).count(),
+        big_med / fill2
+    );
+
+    // 3. The largest map: culling vs none.
+    if let Some((faces, name, level)) = largest {
+        eprintln!("largest map {name} ...");
+        let cams = random_cameras(level, ncams, 13);
+        let scene = Scene::new(level.clone());
+        let (w, h) = (640, 400);
+        let mut f2b = Vec::new();
+        let mut zb = Vec::new();
+        for cam in &cams {
+            f2b.push(frame_ms(&scene, std::slice::from_ref(cam), &culled, w, h, 3));
+            zb.push(frame_ms(&scene, std::slice::from_ref(cam), &zb_none, w, h, 3));
+        }
+        let (a, b) = (median(f2b), median(zb));
+        let _ = writeln!(
+            md,
+            "## The largest map ({name}, {faces} faces), 640x400\n\nzbuffer without culling {b:.3} ms; front-to-back + frustum + back-face + PVS {a:.3} ms: **{:.1}× faster** (target ≥ 10×).\n",
+            b / a
+        );
+    }
+    match out {
+        Some(p) => {
+            std::fs::write(&p, &md).unwrap();
+            eprintln!("wrote {}", p.display());
+        }
+        None => print!("{md}"),
+    }
+}

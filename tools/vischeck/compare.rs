@@ -1,0 +1,304 @@
+//! `vischeck compare` and `vischeck chart`: every method and culling configuration rendered
+//! from the same cameras in the same run, each image compared with the ray-cast reference.
+
+use serde::Serialize;
+use sightline::render::{Camera, Cull, DepthFormat, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene};
+
+#[path = "../chart.rs"]
+pub mod chart;
+
+/// One configuration: a method, its culling stages, and (for the painter) its sort key.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub method: Method,
+    pub cull: Cull,
+    pub key: PainterKey,
+    pub depth: DepthFormat,
+}
+
+impl Config {
+    #[must_use]
+    pub fn label(&self) -> String {
+        let m = match self.method {
+            Method::Painter => format!("painter-{}", self.key.name()),
+            Method::ZBuffer if self.depth != DepthFormat::InverseW => format!("zbuffer-{}", self.depth.name()),
+            m => m.name().to_string(),
+        };
+        format!("{m} [{}]", self.cull.name())
+    }
+}
+
+/// The configurations compared: each rasterizing method with no culling, frustum + back-face,
+/// then + PVS, + portals, and all four; the painter with each sort key.
+#[must_use]
+pub fn configs() -> Vec<Config> {
+    let fb = Cull { frustum: true, backface: true, pvs: false, portals: false };
+    let culls = [Cull::NONE, fb, Cull { pvs: true, ..fb }, Cull { portals: true, ..fb }, Cull::ALL];
+    let mut v = Vec::new();
+    for method in [Method::ZBuffer, Method::FrontToBack, Method::BspPainter, Method::Painter] {
+        let keys: &[PainterKey] = if method == Method::Painter { &PainterKey::ALL } else { &[PainterKey::Farthest] };
+        for &key in keys {
+            for cull in culls {
+                v.push(Config { method, cull, key, depth: DepthFormat::InverseW });
+            }
+        }
+    }
+    // The z-buffer's stored depth formats (near/far fitted to the level and view).
+    for depth in [DepthFormat::F32, DepthFormat::D24, DepthFormat::D16, DepthFormat::ReversedF32] {
+        v.push(Config { method: Method::ZBuffer, cull: fb, key: PainterKey::Farthest, depth });
+    }
+    v
+}
+
+/// What one configuration measured over the cameras.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub label: String,
+    pub method: &'static str,
+    pub cull: String,
+    pub painter_key: Option<&'static str>,
+    pub depth: Option<&'static str>,
+    pub frames: usize,
+    pub median_ms: f64,
+    pub p95_ms: f64,
+    /// Mean over frames of the fraction of pixels whose visible face differs from `raycast`'s.
+    pub error_rate: f64,
+    pub error_rate_max: f64,
+    /// Frames with any differing pixel.
+    pub frames_with_errors: usize,
+    /// Mean writes per covered pixel.
+    pub overdraw: f64,
+    pub faces_drawn: f64,
+    pub pixels_written: f64,
+    pub nodes_visited: f64,
+    pub faces_culled_backface: f64,
+    pub faces_culled_frustum: f64,
+    /// Faces ruled out by the PVS and by portal culling (per frame).
+    pub culled_pvs: f64,
+    pub culled_portals: f64,
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+#[derive(Default)]
+struct Acc {
+    times: Vec<f64>,
+    err: Vec<f64>,
+    overdraw: f64,
+    faces: f64,
+    pixels: f64,
+    nodes: f64,
+    back: f64,
+    frus: f64,
+    pvs: f64,
+    portals: f64,
+}
+
+/// Render every camera with the reference and every configuration (`repeats` timed runs each,
+/// the fastest kept), interleaved per camera so all configurations share the machine's state.
+pub fn run(
+    scene: &Scene,
+    cams: &[Camera],
+    w: usize,
+    h: usize,
+    repeats: usize,
+    mut progress: impl FnMut(usize),
+) -> Vec<Row> {
+    let cfgs = configs();
+    let mut r = Renderer::new();
+    let mut reference = Framebuffer::new(w, h);
+    let mut fb = Framebuffer::new(w, h);
+    let mut acc: Vec<Acc> = (0..=cfgs.len()).map(|_| Acc::default()).collect();
+    let pixels = (w * h) as f64;
+    for (ci, cam) in cams.iter().enumerate() {
+        let ref_opts = RenderOptions { method: Method::Raycast, cull: Cull::NONE, ..RenderOptions::default() };
+        let s = r.render(scene, cam, &ref_opts, &mut reference);
+        let a = &mut acc[0];
+        a.times.push(s.time_ms);
+        a.err.push(0.0);
+        a.faces += s.faces_drawn as f64;
+        a.pixels += s.pixels_written as f64;
+        a.overdraw += s.overdraw;
+        for (k, c) in cfgs.iter().enumerate() {
+            let opts = RenderOptions {
+                method: c.method,
+                cull: c.cull,
+                painter_key: c.key,
+                depth: c.depth,
+                count_writes: false,
+                ..RenderOptions::default()
+            };
+            let mut best = f64::INFINITY;
+            let mut stats = None;
+            for _ in 0..repeats.max(1) {
+                let s = r.render(scene, cam, &opts, &mut fb);
+                best = best.min(s.time_ms);
+                stats = Some(s);
+            }
+            let s = stats.expect("rendered");
+            // Overdraw from one more, counted, frame (counting costs time, so not timed).
+            let counted = r.render(scene, cam, &RenderOptions { count_writes: true, ..opts }, &mut fb);
+            let diff = fb.ids.iter().zip(&reference.ids).filter(|(a, b)| a != b).count();
+            let a = &mut acc[k + 1];
+            a.times.push(best);
+            a.err.push(diff as f64 / pixels);
+            a.overdraw += counted.overdraw;
+            a.faces += s.faces_drawn as f64;
+            a.pixels += s.pixels_written as f64;
+            a.nodes += s.nodes_visited as f64;
+            a.back += s.faces_culled_backface as f64;
+            a.frus += s.faces_culled_frustum as f64 + s.nodes_culled_frustum as f64;
+            a.pvs += s.faces_culled_pvs as f64;
+            a.portals += s.faces_culled_portals as f64;
+        }
+        progress(ci + 1);
+    }
+    let n = cams.len().max(1) as f64;
+    let labels = std::iter::once(("raycast [reference]".to_string(), Method::Raycast, Cull::NONE, None, None)).chain(
+        cfgs.iter().map(|c| {
+            (
+                c.label(),
+                c.method,
+                c.cull,
+                (c.method == Method::Painter).then(|| c.key.name()),
+                (c.method == Method::ZBuffer).then(|| c.depth.name()),
+            )
+        }),
+    );
+    labels
+        .zip(acc)
+        .map(|((label, method, cull, key, depth), mut a)| {
+            a.times.sort_by(f64::total_cmp);
+            Row {
+                label,
+                method: method.name(),
+                cull: cull.name(),
+                painter_key: key,
+                depth,
+                frames: cams.len(),
+                median_ms: quantile(&a.times, 0.5),
+                p95_ms: quantile(&a.times, 0.95),
+                error_rate: a.err.iter().sum::<f64>() / n,
+                error_rate_max: a.err.iter().copied().fold(0.0, f64::max),
+                frames_with_errors: a.err.iter().filter(|&&e| e > 0.0).count(),
+                overdraw: a.overdraw / n,
+                faces_drawn: a.faces / n,
+                pixels_written: a.pixels / n,
+                nodes_visited: a.nodes / n,
+                faces_culled_backface: a.back / n,
+                faces_culled_frustum: a.frus / n,
+                culled_pvs: a.pvs / n,
+                culled_portals: a.portals / n,
+            }
+        })
+        .collect()
+}
+
+/// The rows as CSV (a header line, then one line per configuration).
+#[must_use]
+pub fn csv(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "label,method,cull,painter_key,depth,frames,median_ms,p95_ms,error_rate,error_rate_max,frames_with_errors,overdraw,faces_drawn,pixels_written,nodes_visited,faces_culled_backface,faces_culled_frustum,culled_pvs,culled_portals\n",
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "\"{}\",{},\"{}\",{},{},{},{:.4},{:.4},{:.6},{:.6},{},{:.3},{:.1},{:.0},{:.1},{:.1},{:.1},{:.1},{:.1}\n",
+            r.label,
+            r.method,
+            r.cull,
+            r.painter_key.unwrap_or(""),
+            r.depth.unwrap_or(""),
+            r.frames,
+            r.median_ms,
+            r.p95_ms,
+            r.error_rate,
+            r.error_rate_max,
+            r.frames_with_errors,
+            r.overdraw,
+            r.faces_drawn,
+            r.pixels_written,
+            r.nodes_visited,
+            r.faces_culled_backface,
+            r.faces_culled_frustum,
+            r.culled_pvs,
+            r.culled_portals
+        ));
+    }
+    s
+}
+
+/// A readable table for the terminal.
+#[must_use]
+pub fn table(rows: &[Row]) -> String {
+    let mut s = format!(
+        "{:<50} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8}\n",
+        "configuration", "median ms", "p95 ms", "error %", "max err %", "overdraw", "faces"
+    );
+    for r in rows {
+        s.push_str(&format!(
+            "{:<50} {:>9.3} {:>9.3} {:>9.4} {:>9.4} {:>8.2} {:>8.0}\n",
+            r.label,
+            r.median_ms,
+            r.p95_ms,
+            r.error_rate * 100.0,
+            r.error_rate_max * 100.0,
+            r.overdraw,
+            r.faces_drawn
+        ));
+    }
+    s
+}
+
+/// The speed-vs-accuracy chart: median frame time (log) against the pixel error rate, one
+/// point per configuration, one series per method, the Pareto front drawn.
+#[must_use]
+pub fn speed_accuracy_chart(title: &str, rows: &[Row]) -> chart::Chart {
+    let mut series: Vec<chart::Series> = Vec::new();
+    let mut all = Vec::new();
+    for r in rows {
+        let name = match (r.painter_key, r.depth) {
+            (Some(k), _) => format!("painter-{k}"),
+            (None, Some(d)) if d != "inv-w" => format!("zbuffer-{d}"),
+            _ => r.method.to_string(),
+        };
+        // Short culling labels: 0 = none, F = frustum, B = back-face, P = PVS, R = portals.
+        let short = match r.cull.as_str() {
+            "none" => "0".to_string(),
+            c => c
+                .split(',')
+                .map(|s| if s == "portals" { "R".to_string() } else { s[..1].to_ascii_uppercase() })
+                .collect::<String>(),
+        };
+        let p = chart::Point { x: r.median_ms.max(1e-4), y: r.error_rate * 100.0, label: short };
+        all.push(chart::Point { label: r.label.clone(), ..p.clone() });
+        match series.iter_mut().find(|s| s.name == name) {
+            Some(s) => s.points.push(p),
+            None => {
+                let colour = chart::colour(series.len());
+                series.push(chart::Series { name, colour, points: vec![p], line: false, labels: true });
+            }
+        }
+    }
+    let front = chart::pareto_front(&all);
+    series.push(chart::Series {
+        name: "Pareto front".into(),
+        colour: [40, 40, 40],
+        points: front.into_iter().map(|p| chart::Point { label: String::new(), ..p }).collect(),
+        line: true,
+        labels: false,
+    });
+    chart::Chart {
+        title: format!("{title}; culling: 0 none, F frustum, B back-face, P PVS, R portals"),
+        x_label: "median frame time (ms, log)".into(),
+        y_label: "pixels differing from raycast (%)".into(),
+        log_x: true,
+        log_y: false,
+        series,
+    }
+}
