@@ -107,9 +107,15 @@ fn main() {
     }
     eprintln!("compiling Freedoom maps ...");
     let levels = freedoom_levels(max_maps);
-    let culled = RenderOptions { method: Method::FrontToBack, cull: Cull { portals: false, ..Cull::ALL }, write_ids: false, ..RenderOptions::default() };
+    let culled = RenderOptions {
+        method: Method::FrontToBack,
+        cull: Cull { portals: false, ..Cull::ALL },
+        write_ids: false,
+        ..RenderOptions::default()
+    };
     let portals = RenderOptions { cull: Cull::ALL, ..culled };
-    let zb_none = RenderOptions { method: Method::ZBuffer, cull: Cull::NONE, write_ids: false, ..RenderOptions::default() };
+    let zb_none =
+        RenderOptions { method: Method::ZBuffer, cull: Cull::NONE, write_ids: false, ..RenderOptions::default() };
     let mut md = String::from("# Renderer speed\n\n");
     let _ = writeln!(md, "`cargo bench --bench render` — {} Freedoom maps, {ncams} seeded cameras each, best of 3 renders per camera, median over cameras; one thread.\n", levels.len());
 

@@ -17,6 +17,7 @@ fn options(method: Method, count_writes: bool) -> RenderOptions {
 fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
     let (w, h) = (320, 200);
     let mut frames = 0;
+    let mut objects_drawn = 0;
     for (k, path) in map_files().into_iter().enumerate() {
         let name = path.display().to_string();
         let (level, _) = compile(&path);
@@ -35,6 +36,21 @@ fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
                 &RenderOptions { cull: Cull::BACKFACE_ONLY, ..options(Method::ZBuffer, false) },
                 &mut zb,
             );
+            // Objects (things as boxes) merge through every method's depth buffer alike.
+            let with_objects = |m| RenderOptions { objects: true, cull: Cull::ALL, ..options(m, false) };
+            let mut ob = Framebuffer::new(w, h);
+            let os = r.render(&scene, cam, &with_objects(Method::ZBuffer), &mut ob);
+            for m in [Method::FrontToBack, Method::BspPainter] {
+                r.render(&scene, cam, &with_objects(m), &mut fb);
+                let diff = ob.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
+                assert_eq!(
+                    diff,
+                    0,
+                    "{name} camera {c}: with objects, {} differs from zbuffer in {diff} pixels",
+                    m.name()
+                );
+            }
+            objects_drawn += os.objects_drawn;
             for m in [Method::BspPainter, Method::ZBuffer] {
                 r.render(&scene, cam, &RenderOptions { cull: Cull::ALL, ..options(m, false) }, &mut fb);
                 let diff = zb.ids.iter().zip(&fb.ids).filter(|(a, b)| a != b).count();
@@ -66,7 +82,8 @@ fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
             frames += 1;
         }
     }
-    println!("checked {frames} frames");
+    println!("checked {frames} frames ({objects_drawn} objects drawn)");
+    assert!(objects_drawn > 0, "no camera saw an object: the object check tested nothing");
 }
 
 #[test]

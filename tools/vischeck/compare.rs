@@ -294,8 +294,8 @@ pub fn speed_accuracy_chart(title: &str, rows: &[Row]) -> chart::Chart {
         labels: false,
     });
     chart::Chart {
-        title: format!("{title}; culling: 0 none, F frustum, B back-face, P PVS, R portals"),
-        x_label: "median frame time (ms, log)".into(),
+        title: title.to_string(),
+        x_label: "median frame time (ms, log scale); culling: 0 none, F frustum, B back-face, P PVS, R portals".into(),
         y_label: "pixels differing from raycast (%)".into(),
         log_x: true,
         log_y: false,

@@ -57,6 +57,9 @@ enum Command {
         /// Near clip distance (map units).
         #[arg(long, default_value_t = 0.5)]
         near: f64,
+        /// Draw the things (Doom things, Quake point entities) as boxes through the depth buffer.
+        #[arg(long)]
+        objects: bool,
         /// Debug view: none | overdraw (heat map of writes per pixel) | cells (a colour per leaf).
         #[arg(long, default_value = "none")]
         view: String,
@@ -176,7 +179,12 @@ fn main() -> ExitCode {
         }
         Command::Chart { args, output } => {
             let (name, (w, h), rows) = run_compare(&args)?;
-            let title = format!("{name}: speed vs accuracy ({} cameras, {w}x{h})", rows[0].frames);
+            let short = args.level.file_name().map_or_else(|| name.clone(), |f| f.to_string_lossy().into_owned());
+            let short = match &args.map {
+                Some(m) => format!("{short} {m}"),
+                None => short,
+            };
+            let title = format!("{short}: speed vs accuracy ({} cameras, {w}x{h})", rows[0].frames);
             compare::speed_accuracy_chart(&title, &rows).save(&output, 1000, 640)?;
             println!("wrote {}", output.display());
             Ok(())
@@ -193,6 +201,7 @@ fn main() -> ExitCode {
             depth,
             depth_range,
             near,
+            objects,
             view,
             output,
             json,
@@ -228,6 +237,7 @@ fn main() -> ExitCode {
                 depth,
                 depth_range,
                 near,
+                objects,
                 count_writes: view == "overdraw",
                 ..RenderOptions::default()
             };

@@ -161,6 +161,16 @@ impl App {
             KeyCode::F4 => g.view = if g.view == View::Overdraw { View::Normal } else { View::Overdraw },
             KeyCode::F5 => g.view = if g.view == View::Cells { View::Normal } else { View::Cells },
             KeyCode::F6 => g.toggle_pvs_view(),
+            KeyCode::KeyO => {
+                g.options.objects = !g.options.objects;
+                let on = g.options.objects;
+                g.say(format!("objects {}", if on { "on" } else { "off" }));
+            }
+            KeyCode::F9 => {
+                g.options.cull.portals = !g.options.cull.portals;
+                let on = g.options.cull.portals;
+                g.say(format!("portal culling {}", if on { "on" } else { "off" }));
+            }
             KeyCode::F8 => {
                 g.options.cull.pvs = !g.options.cull.pvs;
                 let on = g.options.cull.pvs;

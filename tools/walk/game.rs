@@ -186,6 +186,9 @@ impl Game {
         if !self.options.cull.pvs {
             flags.push("no pvs");
         }
+        if self.options.cull.portals {
+            flags.push("portals");
+        }
         match self.view {
             View::Overdraw => flags.push("overdraw"),
             View::Cells => flags.push("cells"),
@@ -288,7 +291,7 @@ impl Game {
     }
 }
 
-pub const HELP: [&str; 22] = [
+pub const HELP: [&str; 24] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
@@ -298,6 +301,7 @@ pub const HELP: [&str; 22] = [
     "Shift              run",
     "Page Up / Down     look up / down",
     "N                  noclip on / off",
+    "O                  objects (things as boxes) on / off",
     "1 2 3 4 5          zbuffer, front-to-back, raycast, painter, bsp-painter",
     "F2                 frustum culling on / off",
     "F3                 back-face culling on / off",
@@ -306,6 +310,7 @@ pub const HELP: [&str; 22] = [
     "F6                 PVS of the current cluster (green in, red out)",
     "F7                 leak path (pointfile) on / off",
     "F8                 PVS culling on / off",
+    "F9                 portal culling on / off",
     "F12                screenshot (walk-NNN.png)",
     "F1                 this help",
     "Esc                pause menu (Esc again quits)",

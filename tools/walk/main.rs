@@ -84,7 +84,7 @@ fn main() -> ExitCode {
         let script = cli.script.as_deref().map(script::WalkScript::load).transpose()?;
         let (level, name, leak) = load(&cli)?;
         let scene = Scene::new(level);
-        let options = RenderOptions { method, ..RenderOptions::default() };
+        let options = RenderOptions { method, objects: true, ..RenderOptions::default() };
         let tick_rate = script.as_ref().map_or(cli.tick_rate, |s| s.tick_rate);
         let mut game = game::Game::new(scene, options, cli.fov, tick_rate, cli.noclip);
         game.pointfile = pointfile(&cli, leak)?;

@@ -50,6 +50,19 @@ impl Framebuffer {
         }
     }
 
+    /// Clear what a front-to-back frame does not overwrite itself: it writes colour and depth
+    /// of every pixel it covers and clears the rest from its coverage buffer afterwards, so only
+    /// the ids (when recorded) and the write counter are cleared here.
+    pub fn clear_except_covered(&mut self, write_ids: bool, count_writes: bool) {
+        if write_ids {
+            self.ids.fill(0);
+        }
+        if count_writes {
+            self.writes.resize(self.width * self.height, 0);
+            self.writes.fill(0);
+        }
+    }
+
     /// RGB bytes, row by row.
     #[must_use]
     pub fn rgb_bytes(&self) -> Vec<u8> {

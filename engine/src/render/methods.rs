@@ -267,23 +267,63 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> 
         let mut pixels = 0u64;
         self.coverage.fill(y, x0 as u32, x1 as u32, |a, b| {
             let (a, b) = (a as usize, b as usize);
+            // w from each pixel's own centre (exact in f32, the same value the incremental
+            // form gives), so no add chains from pixel to pixel; slices drop the bounds checks.
+            let ramp = face.ramp;
             let mut xc = a as f32 + 0.5;
-            for i in base + a..base + b {
+            for (d, c) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]) {
                 let w = row + face.a * xc;
                 xc += 1.0;
-                depth[i] = w;
-                color[i] = face.ramp[ramp_index(w)];
-                if IDS {
-                    ids[i] = face.id;
-                }
-                if COUNT {
-                    writes[i] += 1;
+                *d = w;
+                *c = ramp[ramp_index(w)];
+            }
+            if IDS {
+                ids[base + a..base + b].fill(face.id);
+            }
+            if COUNT {
+                for v in &mut writes[base + a..base + b] {
+                    *v += 1;
                 }
             }
             pixels += (b - a) as u64;
         });
         self.pixels += pixels;
     }
+}
+
+/// Is the screen rectangle of `b` (seen from outside it, wholly in front of the near plane)
+/// already covered? Conservative: false whenever the box cannot be projected.
+#[inline]
+fn occluded(view: &View, b: &crate::geom::Aabb, coverage: &super::raster::Coverage) -> bool {
+    if b.contains(view.origin) {
+        return false;
+    }
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for i in 0..8 {
+        let c = glam::DVec3::new(
+            if i & 1 == 0 { b.min.x } else { b.max.x },
+            if i & 2 == 0 { b.min.y } else { b.max.y },
+            if i & 4 == 0 { b.min.z } else { b.max.z },
+        );
+        let v = view.to_view(c);
+        if v.z < view.near {
+            return false;
+        }
+        let (sx, sy) = view.project(v);
+        x0 = x0.min(sx);
+        y0 = y0.min(sy);
+        x1 = x1.max(sx);
+        y1 = y1.max(sy);
+    }
+    // Whole pixels whose centres the box could reach, one pixel of margin.
+    let (w, h) = (view.width as f64, view.height as f64);
+    let (px0, px1) = ((x0 - 1.0).max(0.0), (x1 + 1.0).min(w));
+    let (py0, py1) = ((y0 - 1.0).max(0.0), (y1 + 1.0).min(h));
+    if !(px0 < px1 && py0 < py1) {
+        return true; // off screen entirely (the frustum test usually catches this first)
+    }
+    let (ix0, ix1) = (px0 as u32, px1.ceil() as u32);
+    (py0 as usize..(py1.ceil() as usize).min(view.height)).all(|y| coverage.covered(y, ix0, ix1))
 }
 
 /// Set up the shading of face `fi` for this view, or `None` if the eye lies in its plane.
@@ -682,9 +722,15 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
             }
             stats.leaves_visited += 1;
             for fi in l.first_face as usize..(l.first_face + l.face_count) as usize {
-                if face_visible(scene, view, options, fi, mask, stats)
-                    && draw_face(r, scene, view, fi, &mut sink, stats)
-                {
+                if !face_visible(scene, view, options, fi, mask, stats) {
+                    continue;
+                }
+                // A face whose screen rectangle is already covered cannot show (BSP order).
+                if occluded(view, scene.face_bounds(fi), sink.coverage) {
+                    stats.faces_culled_occlusion += 1;
+                    continue;
+                }
+                if draw_face(r, scene, view, fi, &mut sink, stats) {
                     stats.faces_drawn += 1;
                 }
             }
@@ -703,6 +749,12 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
         } else if node.bounds.is_empty() {
             continue;
         }
+        // Occlusion: everything drawn so far is nearer than this subtree (BSP order), so if the
+        // screen rectangle of its bounds is already covered, nothing in it can show.
+        if occluded(view, &node.bounds, sink.coverage) {
+            stats.nodes_culled_occlusion += 1;
+            continue;
+        }
         let behind = level.planes[node.plane as usize].distance(view.origin) < 0.0;
         let near = usize::from(behind);
         // Stack: push the far child first so the near one is walked first.
@@ -710,6 +762,91 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
         stack.push((node.children[near], mask));
     }
     stats.pixels_written = sink.pixels;
+    // The pixels nothing covered get the background (the frame was not cleared up front).
+    if !coverage.is_full() {
+        let w = fb.width;
+        coverage.for_each_gap(|y, x0, x1| {
+            fb.color[y * w + x0..y * w + x1].fill(super::framebuffer::BACKGROUND);
+            fb.depth[y * w + x0..y * w + x1].fill(0.0);
+        });
+    }
     r.coverage = coverage;
     pvs.give_back(r);
+}
+
+/// Dynamic objects: each thing (but the player start) as a box of its radius and height, drawn
+/// after the world through the depth buffer every world method leaves (1/z of the visible
+/// surface), as BSP engines merge their sprites and models. Frustum- and back-face culled; the
+/// ids keep the world face underneath.
+pub(crate) fn objects(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    if options.count_writes {
+        objects_impl::<true>(r, scene, view, fb, stats);
+    } else {
+        objects_impl::<false>(r, scene, view, fb, stats);
+    }
+}
+
+fn objects_impl<const COUNT: bool>(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    use glam::DVec3;
+    let mut sink = DepthSink::<false, COUNT> {
+        color: &mut fb.color,
+        depth: &mut fb.depth,
+        ids: &mut fb.ids,
+        writes: &mut fb.writes,
+        width: fb.width,
+        pixels: 0,
+    };
+    for (ti, t) in scene.level.things.iter().enumerate() {
+        if t.kind == 0 || !(t.radius > 0.0 && t.height > 0.0) {
+            continue; // the player start, or no size
+        }
+        let lo = t.position - DVec3::new(t.radius, t.radius, 0.0);
+        let hi = t.position + DVec3::new(t.radius, t.radius, t.height);
+        let b = crate::geom::Aabb { min: lo, max: hi };
+        if b.contains(view.origin) || view.cull_box(&b, ALL_PLANES).is_none() {
+            stats.objects_culled += 1;
+            continue;
+        }
+        stats.objects_drawn += 1;
+        let ramp = scene.thing_ramp(ti);
+        // Six quads, outward normals.
+        let c = |x: usize, y: usize, z: usize| {
+            DVec3::new(
+                if x == 0 { lo.x } else { hi.x },
+                if y == 0 { lo.y } else { hi.y },
+                if z == 0 { lo.z } else { hi.z },
+            )
+        };
+        let quads: [([DVec3; 4], DVec3); 6] = [
+            ([c(0, 0, 0), c(0, 1, 0), c(0, 1, 1), c(0, 0, 1)], DVec3::NEG_X),
+            ([c(1, 0, 0), c(1, 0, 1), c(1, 1, 1), c(1, 1, 0)], DVec3::X),
+            ([c(0, 0, 0), c(0, 0, 1), c(1, 0, 1), c(1, 0, 0)], DVec3::NEG_Y),
+            ([c(0, 1, 0), c(1, 1, 0), c(1, 1, 1), c(0, 1, 1)], DVec3::Y),
+            ([c(0, 0, 0), c(1, 0, 0), c(1, 1, 0), c(0, 1, 0)], DVec3::NEG_Z),
+            ([c(0, 0, 1), c(0, 1, 1), c(1, 1, 1), c(1, 0, 1)], DVec3::Z),
+        ];
+        for (pts, n) in quads {
+            let Some(plane) = crate::geom::Plane::from_point_normal(pts[0], n) else { continue };
+            if plane.distance(view.origin) <= 0.0 {
+                continue;
+            }
+            let Some((a, b, cc)) = view.inverse_depth_gradient(&plane) else { continue };
+            let shade = FaceShade { a: a as f32, b: b as f32, c: cc as f32, ramp, id: 0 };
+            stats.spans += r.raster.draw(view, pts.iter().copied(), &shade, &mut sink) as u64;
+        }
+    }
+    stats.pixels_written += sink.pixels;
 }

@@ -233,6 +233,9 @@ pub struct RenderOptions {
     /// The z-buffer's depth format and range.
     pub depth: DepthFormat,
     pub depth_range: DepthRange,
+    /// Draw the level's things (Doom things, Quake point entities) as boxes, merged through the
+    /// depth buffer after the world, whatever the world's method.
+    pub objects: bool,
 }
 
 impl Default for RenderOptions {
@@ -246,6 +249,7 @@ impl Default for RenderOptions {
             painter_key: PainterKey::Farthest,
             depth: DepthFormat::InverseW,
             depth_range: DepthRange::Fitted,
+            objects: false,
         }
     }
 }
@@ -258,6 +262,9 @@ pub struct FrameStats {
     pub height: usize,
     pub nodes_visited: u64,
     pub nodes_culled_frustum: u64,
+    /// Front-to-back: subtrees skipped because their screen rectangle was already covered.
+    pub nodes_culled_occlusion: u64,
+    pub faces_culled_occlusion: u64,
     pub leaves_visited: u64,
     pub faces_considered: u64,
     pub faces_culled_backface: u64,
@@ -272,6 +279,9 @@ pub struct FrameStats {
     pub faces_culled_portals: u64,
     /// Time of the portal flood.
     pub portal_ms: f64,
+    /// Dynamic objects (things) drawn and culled by the frustum.
+    pub objects_drawn: u64,
+    pub objects_culled: u64,
     /// The depth planes the z-buffer used (quantised formats only).
     pub depth_near: f64,
     pub depth_far: f64,
@@ -288,6 +298,8 @@ pub struct FrameStats {
 /// A level prepared for rendering: the colour ramp of every face and face bounds.
 pub struct Scene {
     pub level: Level,
+    /// The colour ramp of each thing's box (by kind).
+    thing_ramps: Vec<[u32; RAMP_LEN]>,
     face_ramp: Vec<u32>,
     ramps: Vec<[u32; RAMP_LEN]>,
     face_bounds: Vec<Aabb>,
@@ -320,12 +332,31 @@ impl Scene {
             face_ramp.push(id);
             face_bounds.push(Aabb::from_points(level.face_points(f)));
         }
-        Self { level, face_ramp, ramps, face_bounds }
+        // Things: a colour per kind (monsters red, items yellow, decorations grey, lights white).
+        let thing_ramps = level
+            .things
+            .iter()
+            .map(|t| {
+                let colour = match t.kind {
+                    1 => [200, 60, 50],
+                    2 => [220, 200, 60],
+                    4 => [240, 240, 230],
+                    _ => [150, 150, 160],
+                };
+                build_ramp(colour, 200, 1.0, false)
+            })
+            .collect();
+        Self { level, thing_ramps, face_ramp, ramps, face_bounds }
     }
 
     #[must_use]
     pub(crate) fn ramp(&self, face: usize) -> &[u32; RAMP_LEN] {
         &self.ramps[self.face_ramp[face] as usize]
+    }
+
+    #[must_use]
+    pub(crate) fn thing_ramp(&self, thing: usize) -> &[u32; RAMP_LEN] {
+        &self.thing_ramps[thing]
     }
 
     #[must_use]
@@ -364,7 +395,11 @@ impl Renderer {
     ) -> FrameStats {
         let t0 = Instant::now();
         let view = View::new(camera, fb.width, fb.height, options.near);
-        fb.clear(options.count_writes);
+        if options.method == Method::FrontToBack {
+            fb.clear_except_covered(options.write_ids, options.count_writes);
+        } else {
+            fb.clear(options.count_writes);
+        }
         let mut stats = FrameStats {
             method: options.method.name(),
             width: fb.width,
@@ -378,6 +413,9 @@ impl Renderer {
             Method::Raycast => raycast::render(scene, &view, options, fb, &mut stats),
             Method::Painter => methods::painter(self, scene, &view, options, fb, &mut stats),
             Method::BspPainter => methods::bsp_painter(self, scene, &view, options, fb, &mut stats),
+        }
+        if options.objects {
+            methods::objects(self, scene, &view, options, fb, &mut stats);
         }
         stats.overdraw =
             if stats.pixels_covered == 0 { 0.0 } else { stats.pixels_written as f64 / stats.pixels_covered as f64 };

@@ -153,6 +153,18 @@ impl RasterScratch {
     }
 }
 
+/// `x.ceil()` without the libm call baseline x86-64 makes for it (no SSE4.1 `roundsd`); exact
+/// for |x| < 2^63, and every caller clamps to the screen afterwards.
+#[inline]
+fn fast_ceil(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t < x {
+        t + 1.0
+    } else {
+        t
+    }
+}
+
 /// Scan-convert a convex screen polygon (either winding) with the top-left rule, calling
 /// `emit(y, x0, x1)` for each non-empty row span clipped to the screen. Returns the span count.
 pub fn scan_convex(
@@ -179,8 +191,8 @@ pub fn scan_convex(
     if area2 == 0.0 || !area2.is_finite() {
         return 0;
     }
-    let row0 = ((ymin - 0.5).ceil().max(0.0)) as usize;
-    let row1 = ((ymax - 0.5).ceil().min(height as f64)).max(0.0) as usize;
+    let row0 = (fast_ceil(ymin - 0.5).max(0.0)) as usize;
+    let row1 = (fast_ceil(ymax - 0.5).min(height as f64)).max(0.0) as usize;
     if row0 >= row1 {
         return 0;
     }
@@ -200,8 +212,8 @@ pub fn scan_convex(
         }
         let going_down = q.1 > p.1;
         let (top, bot) = if going_down { (p, q) } else { (q, p) };
-        let j0 = ((top.1 - 0.5).ceil().max(row0 as f64)) as usize;
-        let j1 = ((bot.1 - 0.5).ceil().min(row1 as f64)).max(0.0) as usize;
+        let j0 = (fast_ceil(top.1 - 0.5).max(row0 as f64)) as usize;
+        let j1 = (fast_ceil(bot.1 - 0.5).min(row1 as f64)).max(0.0) as usize;
         if j0 >= j1 {
             continue;
         }
@@ -220,8 +232,8 @@ pub fn scan_convex(
         if !(xl < xr) {
             continue;
         }
-        let x0 = (xl - 0.5).ceil().clamp(0.0, w) as usize;
-        let x1 = (xr - 0.5).ceil().clamp(0.0, w) as usize;
+        let x0 = fast_ceil(xl - 0.5).clamp(0.0, w) as usize;
+        let x1 = fast_ceil(xr - 0.5).clamp(0.0, w) as usize;
         if x0 < x1 {
             emit(row0 + r, x0, x1);
             spans += 1;
@@ -248,6 +260,22 @@ impl Coverage {
         }
         self.width = width as u32;
         self.full_rows = 0;
+    }
+
+    /// Call `gap(y, x0, x1)` for every run of row pixels nothing covered.
+    pub fn for_each_gap(&self, mut gap: impl FnMut(usize, usize, usize)) {
+        for (y, row) in self.rows.iter().enumerate() {
+            let mut x = 0u32;
+            for &(a, b) in row {
+                if a > x {
+                    gap(y, x as usize, a as usize);
+                }
+                x = x.max(b);
+            }
+            if x < self.width {
+                gap(y, x as usize, self.width as usize);
+            }
+        }
     }
 
     /// True once every pixel is covered.
