@@ -25,6 +25,11 @@ fn random_open_point(level: &Level, rng: &mut Rng) -> DVec3 {
 /// `n` seeded random box sweeps; BSP and brute force must give the same fraction (1e-4), the
 /// same normal (or, at a tie between brushes, one of the tied brushes' normals) and solidity.
 fn check_agreement(level: &Level, name: &str, n: usize, seed: u64) {
+    check_agreement_len(level, name, n, seed, 600.0);
+}
+
+/// As [`check_agreement`], sweeps up to `max_len` long (open maps need longer ones to hit).
+fn check_agreement_len(level: &Level, name: &str, n: usize, seed: u64, max_len: f64) {
     let mut rng = Rng::new(seed);
     let mut bsp = BspTracer::new(level);
     let mut brute = BruteForceTracer { level };
@@ -32,7 +37,7 @@ fn check_agreement(level: &Level, name: &str, n: usize, seed: u64) {
     for i in 0..n {
         let start = random_open_point(level, &mut rng);
         let dir = DVec3::new(rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-0.5, 0.5));
-        let end = start + dir * rng.range(0.0, 600.0);
+        let end = start + dir * rng.range(0.0, max_len);
         let half = rng.range(0.0, 24.0);
         let shape = BoxShape::new(
             DVec3::new(-half, -half, -rng.range(0.0, 30.0)),
@@ -246,4 +251,22 @@ fn falling_lands_on_the_floor() {
     let end = path.last().unwrap();
     assert!(end.on_ground && end.position.z.abs() < FLOOR_EPS, "did not land: {}", end.position);
     assert!(path.iter().all(|p| p.position.z >= -1e-6), "fell through the floor");
+}
+
+#[test]
+fn bsp_traces_agree_and_players_stay_inside_on_the_shared_quake_maps() {
+    let Some(maps) = super::brushmaps::shared_maps() else {
+        println!("shared Quake maps: SKIPPED (0 maps checked)");
+        return;
+    };
+    let opts = sightline::compile::CompileOptions { vis: sightline::vis::VisMode::None, ..Default::default() };
+    for (k, path) in maps.iter().enumerate() {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (level, _) = sightline::compile::compile_file(path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let len = (level.bounds.size().length() * 0.25).max(600.0);
+        check_agreement_len(&level, &name, 10_000, 300 + k as u64, len);
+        // Random movement: the big open maps too (q1_mountain's terrain, lqdm13's sky).
+        escape_test(&level, &name, 100_000, 400 + k as u64);
+    }
+    println!("checked {} shared Quake maps", maps.len());
 }
