@@ -173,7 +173,18 @@ fn main() {
     series.push(("bsp-painter".into(), Vec::new()));
     for &n in &counts {
         let scene = Scene::new(level_of(&gen3d::painter_cycles(n), "cycles"));
-        let cams = path_of("cycle").cameras();
+        // High above the middle, looking nearly straight down, so every cycle is in view.
+        let cams: Vec<Camera> = (0..8)
+            .map(|i| {
+                let a = i as f64 * 45.0;
+                let p = sightline::glam::DVec3::new(
+                    512.0 + 30.0 * a.to_radians().cos(),
+                    512.0 + 30.0 * a.to_radians().sin(),
+                    490.0,
+                );
+                Camera { position: p, yaw: a, pitch: -85.0, hfov: 100.0 }
+            })
+            .collect();
         for (k, key) in PainterKey::ALL.iter().enumerate() {
             let o = RenderOptions { method: Method::Painter, painter_key: *key, ..RenderOptions::default() };
             series[k].1.push(error_rate(&scene, &cams, &o, w, h) * 100.0);
@@ -182,7 +193,7 @@ fn main() {
         series[3].1.push(error_rate(&scene, &cams, &o, w, h) * 100.0);
     }
     sweeps.push(Sweep {
-        title: "Painter's error vs number of cycles (three bars each, seen from above)".into(),
+        title: "Painter's error vs number of cycles (three bars each, seen from straight above)".into(),
         x_label: "cycles".into(),
         log_x: false,
         xs: counts.iter().map(|&c| c as f64).collect(),
