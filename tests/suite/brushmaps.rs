@@ -277,6 +277,34 @@ fn our_brush_maps_compile_and_answer_queries() {
     assert_eq!((m.as_str(), t), ("STONE", 1184.0 - 64.0), "a line of sight through both doorways");
     assert_eq!(contents_at(&r, DVec3::new(392.0, 100.0, 48.0)), Contents::Solid, "the wall beside the door");
 
+    // mapc --prt: the cluster graph as a Quake portal file.
+    let dir = scratch("prt");
+    let out = run(
+        "mapc",
+        &[
+            "build",
+            root().join("maps/rooms.ron").to_str().unwrap(),
+            "-o",
+            dir.join("rooms.lvl").to_str().unwrap(),
+            "--prt",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let prt = std::fs::read_to_string(dir.join("rooms.prt")).expect("rooms.prt written");
+    let mut lines = prt.lines();
+    assert_eq!(lines.next(), Some("PRT1"));
+    let clusters: u32 = lines.next().unwrap().parse().unwrap();
+    let portals: usize = lines.next().unwrap().parse().unwrap();
+    assert_eq!(clusters, r.cluster_count() as u32);
+    assert!(portals >= 2, "the three rooms are joined by at least two portals, got {portals}");
+    assert_eq!(lines.clone().count(), portals);
+    for l in lines {
+        let f: Vec<&str> = l.split_whitespace().collect();
+        let n: usize = f[0].parse().unwrap();
+        assert!(n >= 3 && f[1].parse::<u32>().unwrap() < clusters && f[2].parse::<u32>().unwrap() < clusters, "{l}");
+        assert_eq!(l.matches('(').count(), n, "{l}");
+    }
+
     let h = c("hall.ron");
     assert_eq!(contents_at(&h, DVec3::new(768.0, 224.0, -50.0)), Contents::Water, "the pool");
     assert_eq!(contents_at(&h, DVec3::new(256.0, 192.0, 100.0)), Contents::Solid, "a pillar");

@@ -80,6 +80,9 @@ enum Command {
         /// Worker threads for the PVS (default: one per core). The output does not depend on it.
         #[arg(short, long)]
         threads: Option<usize>,
+        /// Also write the cluster graph as a Quake portal file, OUTPUT with the extension .prt.
+        #[arg(long)]
+        prt: bool,
         /// On a leak, warn, write NAME.pts and go on (nothing is filled outside, so the level is
         /// bigger and its PVS looser): view the leak with `walk LEVEL` (it finds NAME.pts).
         #[arg(long)]
@@ -119,17 +122,17 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     common::run("mapc", || match cli.command {
-        Command::Build { input, output, map, all, json, closed_doors, vis, threads, allow_leak, nodes } => {
+        Command::Build { input, output, map, all, json, closed_doors, vis, threads, prt, allow_leak, nodes } => {
             let doors = if closed_doors { Doors::AsDrawn } else { Doors::Open };
             let options = CompileOptions { nodes: nodes.options(), doors, vis, allow_leak };
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
             pool.install(|| {
                 if all {
-                    build_all(&input, output, json, &options)
+                    build_all(&input, output, json, prt, &options)
                 } else {
                     let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
                     let (source, warnings) = source::load_map_with(&input, map.as_deref(), doors)?;
-                    build_one(&input, &source, warnings, &output, json, &options)
+                    build_one(&input, &source, warnings, &output, json, prt, &options)
                 }
             })
         }
@@ -154,7 +157,7 @@ fn default_output(input: &Path, map: Option<&str>) -> PathBuf {
     }
 }
 
-fn build_all(input: &Path, output: Option<PathBuf>, json: bool, options: &CompileOptions) -> Result<()> {
+fn build_all(input: &Path, output: Option<PathBuf>, json: bool, prt: bool, options: &CompileOptions) -> Result<()> {
     if !source::is_wad(input) {
         bail!("{}: --all needs a WAD file", input.display());
     }
@@ -174,7 +177,8 @@ fn build_all(input: &Path, output: Option<PathBuf>, json: bool, options: &Compil
         if json {
             eprintln!("[{}/{}] {name}", k + 1, maps.len());
         }
-        build_one(input, &Source::Map2D(m), warnings, &out, json, options).with_context(|| format!("map {name}"))?;
+        build_one(input, &Source::Map2D(m), warnings, &out, json, prt, options)
+            .with_context(|| format!("map {name}"))?;
     }
     if !json {
         println!("{} maps in {:.1} s", maps.len(), t0.elapsed().as_secs_f64());
@@ -188,6 +192,7 @@ fn build_one(
     warnings: Vec<sightline::diag::Warning>,
     output: &Path,
     json: bool,
+    prt: bool,
     options: &CompileOptions,
 ) -> Result<()> {
     // The PVS runs here rather than inside the compile, so that it can show its progress.
@@ -219,6 +224,10 @@ fn build_one(
         eprintln!("{w}");
     }
     sightline::level::io::save(&level, output)?;
+    if prt {
+        let path = output.with_extension("prt");
+        sightline::level::io::write_atomic(&path, sightline::vis::portal_file(&level).as_bytes())?;
+    }
     if json {
         let mut v = serde_json::to_value(&report)?;
         v["input"] = json!(input.display().to_string());

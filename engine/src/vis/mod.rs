@@ -413,3 +413,21 @@ fn flood(graph: &Graph, p: u32) -> BitSet {
     }
     seen
 }
+
+/// The cluster graph as a Quake portal file (`PRT1`: clusters, portals, then one line per
+/// portal — point count, the two clusters, the polygon), for tools that read `.prt` files.
+/// Each pair of clusters appears once; the polygon's normal faces the second cluster.
+#[must_use]
+pub fn portal_file(level: &Level) -> String {
+    let g = Graph::from_level(level);
+    let once: Vec<&VisPortal> = g.portals.iter().filter(|p| p.from < p.to).collect();
+    let mut s = format!("PRT1\n{}\n{}\n", g.clusters, once.len());
+    for p in once {
+        s.push_str(&format!("{} {} {}", p.points.len(), p.from, p.to));
+        for q in &p.points {
+            s.push_str(&format!(" ({} {} {} )", q.x, q.y, q.z));
+        }
+        s.push('\n');
+    }
+    s
+}
