@@ -810,8 +810,13 @@ fn objects_impl<const COUNT: bool>(
         pixels: 0,
     };
     for (ti, t) in scene.level.things.iter().enumerate() {
-        if t.kind == 0 || !(t.radius > 0.0 && t.height > 0.0) {
-            continue; // the player start, or no size
+        // The player start, things of no size, and Quake's light entities (invisible in Quake;
+        // Doom's light things are lamps and are drawn).
+        if t.kind == 0
+            || !(t.radius > 0.0 && t.height > 0.0)
+            || (t.kind == 4 && scene.level.family == crate::level::Family::Quake)
+        {
+            continue;
         }
         let lo = t.position - DVec3::new(t.radius, t.radius, 0.0);
         let hi = t.position + DVec3::new(t.radius, t.radius, t.height);
