@@ -186,6 +186,11 @@ pub fn courtyard() -> Map2D {
     opening(&mut b, (2176.0, 960.0, 2304.0, 1024.0), -16.0, 128.0, 176);
 
     b.thing(ThingKind::PlayerStart, 1088.0, 1536.0, 0.0);
+    // Dynamic objects in the courtyard (drawn as boxes through the depth buffer).
+    b.thing(ThingKind::Decoration, 1280.0, 1536.0, 0.0);
+    b.thing(ThingKind::Item, 1400.0, 1450.0, 0.0);
+    b.thing(ThingKind::Monster, 1536.0, 1600.0, 180.0);
+    b.thing(ThingKind::Decoration, 1200.0, 1300.0, 0.0);
     b.colour("GRASS1", 70, 120, 50);
     b.colour("FWATER1", 40, 80, 170);
     b.build()
