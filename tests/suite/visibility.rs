@@ -28,8 +28,8 @@ fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
         let (mut zb, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
         for (c, cam) in cams.iter().enumerate() {
             // The reference: the z-buffer with no culling but back-face culling (faces are
-            // one-sided). Every exact method with every culling stage on (frustum, PVS, portals)
-            // must give the same image.
+            // one-sided; without it a liquid surface's two back-to-back faces z-fight). Every
+            // exact method with every culling stage on (frustum, PVS, portals) must match it.
             let zs = r.render(
                 &scene,
                 cam,

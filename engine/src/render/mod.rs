@@ -174,7 +174,7 @@ impl Cull {
     pub const NONE: Cull = Cull { frustum: false, backface: false, pvs: false, portals: false };
     pub const ALL: Cull = Cull { frustum: true, backface: true, pvs: true, portals: true };
     /// Faces are one-sided: the reference for the culling stages keeps back-face culling (it
-    /// changes the image only where a back face is exposed, as a liquid surface seen from below).
+    /// changes the image only at liquid surfaces, whose two back-to-back faces z-fight without it).
     pub const BACKFACE_ONLY: Cull = Cull { frustum: false, backface: true, pvs: false, portals: false };
 
     /// `frustum,backface,pvs,portals` (the stages on), or `none`.
@@ -277,8 +277,11 @@ pub struct FrameStats {
     pub leaves_reached_portals: u64,
     pub leaves_culled_portals: u64,
     pub faces_culled_portals: u64,
-    /// Time of the portal flood.
+    /// Time per stage: the portal flood (inside the world pass), the world pass (set-up,
+    /// traversal, culling and spans of the method), and the objects pass.
     pub portal_ms: f64,
+    pub world_ms: f64,
+    pub objects_ms: f64,
     /// Dynamic objects (things) drawn and culled by the frustum.
     pub objects_drawn: u64,
     pub objects_culled: u64,
@@ -414,8 +417,11 @@ impl Renderer {
             Method::Painter => methods::painter(self, scene, &view, options, fb, &mut stats),
             Method::BspPainter => methods::bsp_painter(self, scene, &view, options, fb, &mut stats),
         }
+        stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
         if options.objects {
+            let t = Instant::now();
             methods::objects(self, scene, &view, options, fb, &mut stats);
+            stats.objects_ms = t.elapsed().as_secs_f64() * 1e3;
         }
         stats.overdraw =
             if stats.pixels_covered == 0 { 0.0 } else { stats.pixels_written as f64 / stats.pixels_covered as f64 };
