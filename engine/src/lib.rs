@@ -17,6 +17,7 @@ pub mod compile;
 pub mod diag;
 pub mod geom;
 pub mod level;
+pub mod lod;
 pub mod render;
 pub mod rng;
 pub mod source;

@@ -1,0 +1,339 @@
+//! Level of detail for mesh props: OBJ meshes, chains of simplified levels built offline with
+//! each level's measured geometric deviation, and the run-time choice of a level by projected
+//! screen-space error with hysteresis.
+//!
+//! - [`obj`]: the OBJ reader (positions and faces; errors name the file and line).
+//! - [`assets`]: the generated test meshes we own (sphere, fluted column, noise rock, terrain).
+//! - [`build_chain`]: quadric-error simplification (meshoptimizer, through the `meshopt` crate)
+//!   into levels of strictly fewer triangles, each with its deviation from the full mesh
+//!   measured by sampling both surfaces ([`deviation`]) and stored as an upper bound.
+//! - [`select`]: the coarsest level whose deviation, projected at the object's distance, is at
+//!   most τ pixels, with hysteresis so a level does not flicker at a threshold.
+//!
+//! Not yet wired into the compiler, the level file or the renderer (see the LOD issue).
+
+pub mod assets;
+pub mod obj;
+
+use glam::Vec3;
+
+/// An indexed triangle mesh.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    /// Three indices per triangle.
+    pub indices: Vec<u32>,
+}
+
+impl Mesh {
+    #[must_use]
+    pub fn triangles(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    /// The corners of triangle `t`.
+    #[must_use]
+    pub fn triangle(&self, t: usize) -> [Vec3; 3] {
+        let i = &self.indices[t * 3..t * 3 + 3];
+        [self.positions[i[0] as usize], self.positions[i[1] as usize], self.positions[i[2] as usize]]
+    }
+
+    /// (min, max) corners.
+    #[must_use]
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.positions
+            .iter()
+            .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+    }
+}
+
+/// One level of a chain: its triangles (indices into the chain's shared positions) and its
+/// deviation from the full mesh in mesh units, an upper bound of the sampled Hausdorff distance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LodLevel {
+    pub indices: Vec<u32>,
+    pub deviation: f32,
+}
+
+impl LodLevel {
+    #[must_use]
+    pub fn triangles(&self) -> usize {
+        self.indices.len() / 3
+    }
+}
+
+/// A mesh and its levels, finest (the mesh itself, deviation 0) first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LodChain {
+    pub positions: Vec<Vec3>,
+    pub levels: Vec<LodLevel>,
+}
+
+impl LodChain {
+    #[must_use]
+    pub fn level_mesh(&self, k: usize) -> Mesh {
+        Mesh { positions: self.positions.clone(), indices: self.levels[k].indices.clone() }
+    }
+}
+
+/// Options of [`build_chain`].
+#[derive(Clone, Copy, Debug)]
+pub struct ChainOptions {
+    /// Each level aims at this fraction of the previous level's triangles.
+    pub ratio: f32,
+    /// Stop below this many triangles.
+    pub min_triangles: usize,
+    /// Sample points per triangle-area unit for the deviation measure, as a total budget.
+    pub samples: usize,
+}
+
+impl Default for ChainOptions {
+    fn default() -> Self {
+        Self { ratio: 0.5, min_triangles: 32, samples: 30_000 }
+    }
+}
+
+/// Build the LOD chain of `mesh`: level 0 is the mesh; each next level has strictly fewer
+/// triangles (levels the simplifier cannot shrink end the chain). Deviations are measured both
+/// ways against the full mesh with `samples` points plus every vertex of both, and stored with
+/// a margin for what sampling can miss; the tests hold the stored value to a denser,
+/// independently seeded measurement.
+#[must_use]
+pub fn build_chain(mesh: &Mesh, opts: &ChainOptions) -> LodChain {
+    let bytes: Vec<u8> = mesh.positions.iter().flat_map(|p| p.to_array()).flat_map(f32::to_le_bytes).collect();
+    let mut levels = vec![LodLevel { indices: mesh.indices.clone(), deviation: 0.0 }];
+    let full = Surface::new(mesh);
+    let Ok(adapter) = meshopt::VertexDataAdapter::new(&bytes, 12, 0) else {
+        return LodChain { positions: mesh.positions.clone(), levels };
+    };
+    loop {
+        let prev = levels.last().expect("level 0");
+        let tris = prev.triangles();
+        if tris <= opts.min_triangles {
+            break;
+        }
+        let target = ((tris as f32 * opts.ratio) as usize).max(opts.min_triangles / 2).max(1) * 3;
+        // No error limit (1.0 = the whole mesh extent): the triangle target decides.
+        let indices = meshopt::simplify(&prev.indices, &adapter, target, 1.0, meshopt::SimplifyOptions::None, None);
+        if indices.is_empty() || indices.len() / 3 >= tris {
+            break;
+        }
+        let level_mesh = Mesh { positions: mesh.positions.clone(), indices };
+        let (measured, spacing) = deviation(&full, &Surface::new(&level_mesh), opts.samples, 0x5EED);
+        // Sampling misses the true maximum by a little: store it with a margin (15 % and a tenth
+        // of the sample spacing), and never below the previous level's bound (the chain's error
+        // must not shrink as it coarsens, or selection would not be monotone in distance).
+        let bound = (measured * 1.15 + spacing * 0.1).max(prev.deviation);
+        levels.push(LodLevel { indices: level_mesh.indices, deviation: bound });
+    }
+    LodChain { positions: mesh.positions.clone(), levels }
+}
+
+/// A mesh with a uniform grid over its triangles, for nearest-point queries.
+pub struct Surface<'a> {
+    mesh: &'a Mesh,
+    lo: Vec3,
+    cell: f32,
+    dims: [usize; 3],
+    cells: Vec<Vec<u32>>,
+}
+
+impl<'a> Surface<'a> {
+    #[must_use]
+    pub fn new(mesh: &'a Mesh) -> Self {
+        let (lo, hi) = mesh.bounds();
+        let size = (hi - lo).max(Vec3::splat(1e-3));
+        // About two triangles per cell on average.
+        let n = (mesh.triangles().max(1) as f32 / 2.0).cbrt().clamp(1.0, 96.0);
+        let cell = size.max_element() / n;
+        let dims = [
+            ((size.x / cell).ceil() as usize).max(1),
+            ((size.y / cell).ceil() as usize).max(1),
+            ((size.z / cell).ceil() as usize).max(1),
+        ];
+        let mut cells = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+        let idx = |p: Vec3, d: usize| (((p[d] - lo[d]) / cell) as usize).min(dims[d] - 1);
+        for t in 0..mesh.triangles() {
+            let [a, b, c] = mesh.triangle(t);
+            let (tlo, thi) = (a.min(b).min(c), a.max(b).max(c));
+            for z in idx(tlo, 2)..=idx(thi, 2) {
+                for y in idx(tlo, 1)..=idx(thi, 1) {
+                    for x in idx(tlo, 0)..=idx(thi, 0) {
+                        cells[(z * dims[1] + y) * dims[0] + x].push(t as u32);
+                    }
+                }
+            }
+        }
+        Self { mesh, lo, cell, dims, cells }
+    }
+
+    /// Distance from `p` to the nearest point of the surface.
+    #[must_use]
+    pub fn distance(&self, p: Vec3) -> f32 {
+        let c = |d: usize| (((p[d] - self.lo[d]) / self.cell).floor() as i64).clamp(0, self.dims[d] as i64 - 1);
+        let (cx, cy, cz) = (c(0), c(1), c(2));
+        let mut best = f32::INFINITY;
+        let max_ring = self.dims.iter().copied().max().unwrap_or(1) as i64;
+        for r in 0..=max_ring {
+            // Every point of ring r's cells is at least (r − 1)·cell away from p.
+            if best.is_finite() && best <= (r - 1).max(0) as f32 * self.cell {
+                break;
+            }
+            for z in (cz - r).max(0)..=(cz + r).min(self.dims[2] as i64 - 1) {
+                for y in (cy - r).max(0)..=(cy + r).min(self.dims[1] as i64 - 1) {
+                    for x in (cx - r).max(0)..=(cx + r).min(self.dims[0] as i64 - 1) {
+                        if (x - cx).abs().max((y - cy).abs()).max((z - cz).abs()) != r {
+                            continue;
+                        }
+                        let cell = &self.cells[((z as usize) * self.dims[1] + y as usize) * self.dims[0] + x as usize];
+                        for &t in cell {
+                            let [a, b, cc] = self.mesh.triangle(t as usize);
+                            best = best.min(point_triangle_distance(p, a, b, cc));
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// `n` points on the surface, area-weighted, from a seeded generator.
+    #[must_use]
+    pub fn sample(&self, n: usize, seed: u64) -> (Vec<Vec3>, f32) {
+        let mut rng = crate::rng::Rng::new(seed);
+        let areas: Vec<f32> = (0..self.mesh.triangles())
+            .map(|t| {
+                let [a, b, c] = self.mesh.triangle(t);
+                (b - a).cross(c - a).length() * 0.5
+            })
+            .collect();
+        let total: f32 = areas.iter().sum();
+        // Every vertex the triangles use, once.
+        let mut used = vec![false; self.mesh.positions.len()];
+        for &i in &self.mesh.indices {
+            used[i as usize] = true;
+        }
+        let mut out = Vec::with_capacity(n + self.mesh.positions.len());
+        out.extend(self.mesh.positions.iter().zip(&used).filter(|(_, &u)| u).map(|(&p, _)| p));
+        if total <= 0.0 {
+            return (out, 0.0);
+        }
+        let mut acc = 0.0;
+        let cdf: Vec<f32> = areas
+            .iter()
+            .map(|a| {
+                acc += a;
+                acc / total
+            })
+            .collect();
+        for _ in 0..n {
+            let u = rng.unit() as f32;
+            let t = cdf.partition_point(|&c| c < u).min(cdf.len() - 1);
+            let [a, b, c] = self.mesh.triangle(t);
+            let (mut s, mut r) = (rng.unit() as f32, rng.unit() as f32);
+            if s + r > 1.0 {
+                (s, r) = (1.0 - s, 1.0 - r);
+            }
+            out.push(a + (b - a) * s + (c - a) * r);
+        }
+        // Mean spacing of the samples on the surface.
+        let spacing = (total / n.max(1) as f32).sqrt();
+        (out, spacing)
+    }
+}
+
+/// The sampled two-sided Hausdorff distance between two surfaces: the largest distance from a
+/// sample of either to the other. Returns it and the sample spacing (the measure's resolution).
+#[must_use]
+pub fn deviation(a: &Surface<'_>, b: &Surface<'_>, samples: usize, seed: u64) -> (f32, f32) {
+    let (pa, sa) = a.sample(samples / 2, seed);
+    let (pb, sb) = b.sample(samples / 2, seed ^ 0x9E37_79B9);
+    use rayon::prelude::*;
+    // The maximum does not depend on the order: the same on any number of threads.
+    let ab = pa.par_iter().map(|&p| b.distance(p)).reduce(|| 0.0f32, f32::max);
+    let ba = pb.par_iter().map(|&p| a.distance(p)).reduce(|| 0.0f32, f32::max);
+    (ab.max(ba), sa.max(sb))
+}
+
+/// Distance from `p` to triangle `abc` (Ericson's closest-point regions).
+#[must_use]
+pub fn point_triangle_distance(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (p - (a + ab * v)).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (p - (a + ac * w)).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let (v, w) = (vb * denom, vc * denom);
+    (p - (a + ab * v + ac * w)).length()
+}
+
+/// Projected error in pixels of a deviation `dev` (mesh units × `scale`) at `distance`, for a
+/// view whose focal length is `focal` pixels (`width / 2 / tan(hfov / 2)`).
+#[must_use]
+pub fn projected_error(dev: f32, scale: f32, distance: f32, focal: f32) -> f32 {
+    dev * scale * focal / distance.max(1e-3)
+}
+
+/// Hysteresis band: a coarser level is taken only once its error is below `τ · HYSTERESIS`;
+/// a finer one as soon as the current level's error exceeds τ.
+pub const HYSTERESIS: f32 = 0.8;
+
+/// The level to draw: the coarsest whose projected error is ≤ τ pixels. With `previous`, keep
+/// it unless it has become too coarse (error > τ) or a coarser level is clearly good enough
+/// (error ≤ τ·[`HYSTERESIS`]), so a camera hovering at a threshold does not make it flicker.
+#[must_use]
+pub fn select(chain: &LodChain, scale: f32, distance: f32, focal: f32, tau: f32, previous: Option<usize>) -> usize {
+    let err = |k: usize| projected_error(chain.levels[k].deviation, scale, distance, focal);
+    let coarsest = |limit: f32| (0..chain.levels.len()).rev().find(|&k| err(k) <= limit).unwrap_or(0);
+    match previous {
+        None => coarsest(tau),
+        Some(p) if p >= chain.levels.len() => coarsest(tau),
+        Some(p) => {
+            if err(p) > tau {
+                coarsest(tau)
+            } else {
+                coarsest(tau * HYSTERESIS).max(p)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn point_triangle_distance_matches_the_regions() {
+        let (a, b, c) = (Vec3::ZERO, Vec3::X, Vec3::Y);
+        assert!((point_triangle_distance(Vec3::new(0.2, 0.2, 1.0), a, b, c) - 1.0).abs() < 1e-6);
+        assert!((point_triangle_distance(Vec3::new(-1.0, -1.0, 0.0), a, b, c) - 2f32.sqrt()).abs() < 1e-6);
+        assert!((point_triangle_distance(Vec3::new(0.5, -1.0, 0.0), a, b, c) - 1.0).abs() < 1e-6);
+        assert!((point_triangle_distance(Vec3::new(1.0, 1.0, 0.0), a, b, c) - 0.5f32.sqrt()).abs() < 1e-6);
+    }
+}
