@@ -11,7 +11,71 @@ use sightline::source::map3d::{BrushContents, RonBrush, RonCuboid, RonEntity, Ro
 
 /// Every generated 3D map: (file name under `maps/`, map).
 pub fn all() -> Vec<(&'static str, RonMap3D)> {
-    vec![("rooms.ron", rooms()), ("hall.ron", hall())]
+    vec![("rooms.ron", rooms()), ("hall.ron", hall()), ("lod-showcase.ron", lod_showcase())]
+}
+
+/// The LOD showcase: a hall of fluted columns (mesh props) opening onto a terrain patch with
+/// rocks, under one long roof, for a camera path that flies from near to far.
+pub fn lod_showcase() -> RonMap3D {
+    let mut m = Map::new();
+    m.colour("WALL", (120, 115, 110));
+    m.colour("FLOOR", (95, 90, 85));
+    m.colour("SKY1", (110, 150, 210));
+    let (x1, y1, z1) = (4608.0, 2304.0, 640.0);
+    m.cuboid((-T, -T, -T), (x1 + T, y1 + T, 0.0), "FLOOR");
+    m.cuboid((-T, -T, z1), (x1 + T, y1 + T, z1 + T), "SKY1");
+    m.cuboid((-T, -T, 0.0), (0.0, y1 + T, z1), "WALL");
+    m.cuboid((x1, -T, 0.0), (x1 + T, y1 + T, z1), "WALL");
+    m.cuboid((0.0, -T, 0.0), (x1, 0.0, z1), "WALL");
+    m.cuboid((0.0, y1, 0.0), (x1, y1 + T, z1), "WALL");
+    let prop = |m: &mut Map, model: &str, o: V3, yaw: f64, scale: f64| {
+        let mut keys = vec![("model", model.to_string())];
+        if scale != 1.0 {
+            keys.push(("scale", format!("{scale}")));
+        }
+        let keys: Vec<(&str, &str)> = keys.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        m.entity("prop", o, yaw, &keys);
+    };
+    // Two rows of columns down the hall.
+    for i in 0..8 {
+        let x = 256.0 + i as f64 * 256.0;
+        prop(&mut m, "gen:column", (x, 768.0, 0.0), 0.0, 2.0);
+        prop(&mut m, "gen:column", (x, 1536.0, 0.0), 0.0, 2.0);
+    }
+    // The terrain beyond, with rocks on it and spheres on plinths along the way.
+    prop(&mut m, "gen:terrain", (2304.0, 128.0, 0.0), 0.0, 1.0);
+    for (k, &(x, y, s)) in [
+        (2600.0, 600.0, 1.5),
+        (3300.0, 1400.0, 2.0),
+        (3900.0, 900.0, 1.2),
+        (4200.0, 1900.0, 2.5),
+        (2900.0, 1900.0, 1.0),
+    ]
+    .iter()
+    .enumerate()
+    {
+        prop(&mut m, "gen:rock", (x, y, 120.0), k as f64 * 40.0, s);
+    }
+    for i in 0..4 {
+        prop(&mut m, "gen:sphere", (384.0 + i as f64 * 512.0, 1152.0, 96.0), 0.0, 1.5);
+    }
+    m.entity("info_player_start", (96.0, 1152.0, 24.0), 0.0, &[]);
+    m.finish("LOD showcase")
+}
+
+/// The showcase's camera path: from among the columns out over the terrain, then back.
+pub fn lod_showcase_path() -> CameraPath {
+    let frames = (0..48)
+        .map(|i| {
+            let t = i as f64 / 47.0;
+            PathFrame {
+                position: (96.0 + t * 4300.0, 1152.0 + (t * 6.0).sin() * 300.0, 80.0 + t * 400.0),
+                yaw: (t * 3.0).sin() * 25.0,
+                pitch: -8.0 - t * 10.0,
+            }
+        })
+        .collect();
+    CameraPath { fov: 90.0, frames }
 }
 
 /// The stress scenes of `maps/stress/`: (name, map, camera path). Each is built to break some

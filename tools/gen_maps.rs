@@ -24,6 +24,9 @@ fn main() -> anyhow::Result<()> {
         std::fs::write(&path, map.to_ron())?;
         println!("{}: {} brushes, {} entities", path.display(), map.brushes.len(), map.entities.len());
     }
+    std::fs::create_dir_all(dir.join("paths"))?;
+    let path = dir.join("paths").join("lod-showcase.ron");
+    std::fs::write(&path, gen3d::path_to_ron(&gen3d::lod_showcase_path(), "the camera path of lod-showcase.ron"))?;
     std::fs::create_dir_all(dir.join("stress"))?;
     for (name, map, path) in gen3d::stress() {
         let file = dir.join("stress").join(format!("{name}.ron"));

@@ -73,7 +73,10 @@ fn bsp_traces_agree_with_brute_force_on_our_maps() {
     for (k, path) in map_files().into_iter().enumerate() {
         let (level, _) = compile(&path);
         assert!(!level.brushes.is_empty(), "{}: no collision brushes", path.display());
-        check_agreement(&level, &path.display().to_string(), 10_000, 40 + k as u64);
+        // Sweeps up to a quarter of the map's diagonal (at least 600): big open rooms like the
+        // LOD showcase need long ones to hit anything.
+        let len = (level.bounds.size().length() * 0.25).max(600.0);
+        check_agreement_len(&level, &path.display().to_string(), 10_000, 40 + k as u64, len);
     }
 }
 

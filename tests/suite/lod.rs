@@ -108,3 +108,69 @@ fn bad_obj_files_name_the_file_and_line() {
     let again = obj::parse(&obj::to_obj(&m, "round trip"), Path::new("x.obj")).unwrap();
     assert_eq!(again, m);
 }
+
+#[path = "../../maps/gen3d.rs"]
+#[allow(dead_code)]
+mod gen3d;
+
+#[test]
+fn the_showcase_draws_fewer_triangles_as_tau_grows_and_full_detail_at_tau_zero() {
+    use sightline::render::cameras::CameraPath;
+    use sightline::render::{Framebuffer, RenderOptions, Renderer, Scene};
+    let root = super::helpers::root();
+    let committed = std::fs::read_to_string(root.join("maps/paths/lod-showcase.ron")).unwrap();
+    assert_eq!(committed, gen3d::path_to_ron(&gen3d::lod_showcase_path(), "the camera path of lod-showcase.ron"));
+    let (level, report) = super::helpers::compile(&root.join("maps/lod-showcase.ron"));
+    assert_eq!(level.props.len(), 26, "16 columns, the terrain, 5 rocks, 4 spheres");
+    assert_eq!(level.meshes.len(), 4, "one chain per model");
+    assert!(report.stages_ms.contains_key("lod"));
+    let cams = CameraPath::parse(&committed).unwrap().cameras();
+    let scene = Scene::new(level);
+    let (w, h) = (320, 200);
+    let mut full = Framebuffer::new(w, h);
+    let mut fb = Framebuffer::new(w, h);
+    let mut last_tris = u64::MAX;
+    for tau in [0.0f32, 1.0, 4.0] {
+        let (mut r0, mut r) = (Renderer::new(), Renderer::new());
+        let (mut tris, mut err) = (0u64, 0.0f64);
+        for cam in &cams {
+            r0.render(&scene, cam, &RenderOptions { lod_tau: 0.0, ..RenderOptions::default() }, &mut full);
+            let s = r.render(&scene, cam, &RenderOptions { lod_tau: tau, ..RenderOptions::default() }, &mut fb);
+            tris += s.triangles_submitted;
+            err += full.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count() as f64 / (w * h) as f64;
+        }
+        if tau == 0.0 {
+            assert_eq!(err, 0.0, "tau 0 must be full detail");
+        }
+        assert!(tris < last_tris || tau == 0.0, "tau {tau}: {tris} triangles, not fewer than {last_tris}");
+        println!(
+            "tau {tau}: {tris} triangles submitted over {} frames, mean pixel error vs full detail {:.3} %",
+            cams.len(),
+            err / cams.len() as f64 * 100.0
+        );
+        last_tris = tris;
+    }
+}
+
+#[test]
+fn a_prop_with_a_missing_or_bad_model_is_refused_with_the_entity_and_file() {
+    let dir = scratch("props");
+    // The box room with a prop added.
+    let room = std::fs::read_to_string(super::helpers::root().join("maps/box.ron")).unwrap();
+    let map = |model: &str| {
+        room.replacen(
+            "entities: [",
+            &format!("entities: [\n        Entity(classname: \"prop\", origin: (256, 192, 0), keys: {{\"model\": \"{model}\"}}),"),
+            1,
+        )
+    };
+    std::fs::write(dir.join("bad.obj"), "v 0 0 0\nv 1 0 0\nf 1 2 3\n").unwrap();
+    for (model, want) in
+        [("nothere.obj", "nothere.obj: cannot read"), ("bad.obj", "bad.obj:3: vertex index 3 is out of range")]
+    {
+        let p = dir.join("m.ron");
+        std::fs::write(&p, map(model)).unwrap();
+        let e = sightline::compile::compile_file(&p, &Default::default()).unwrap_err().to_string();
+        assert!(e.contains("(prop)") && e.contains(want), "{model}: {e}");
+    }
+}

@@ -24,7 +24,8 @@ fn every_map_compiles_into_sound_levels() {
         assert_eq!(report.degenerate_subsectors, 0, "{name}: degenerate subsectors");
         assert!(report.nodes + 1 == report.leaves, "{name}: a binary tree has one more leaf than nodes");
         assert!(report.depth_max >= 1 || report.leaves == 1, "{name}");
-        assert!(report.portals > 0 || report.leaves == 1, "{name}: no portals");
+        let open = level.leaves.iter().filter(|l| l.contents.is_open()).count();
+        assert!(report.portals > 0 || open <= 1, "{name}: no portals between its {open} open leaves");
         level.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_leaves_convex(&level, &name);
         let start = level.player_start.eye;

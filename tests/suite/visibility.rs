@@ -33,7 +33,7 @@ fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
             let zs = r.render(
                 &scene,
                 cam,
-                &RenderOptions { cull: Cull::BACKFACE_ONLY, ..options(Method::ZBuffer, false) },
+                &RenderOptions { cull: Cull::BACKFACE_ONLY, lod_tau: -1.0, ..options(Method::ZBuffer, false) },
                 &mut zb,
             );
             // Objects (things as boxes) merge through every method's depth buffer alike.
@@ -64,7 +64,9 @@ fn zbuffer_and_front_to_back_are_identical_and_front_to_back_writes_once() {
             let fs = r.render(
                 &scene,
                 cam,
-                &RenderOptions { cull: Cull::ALL, ..options(Method::FrontToBack, true) },
+                // Props off here: they are drawn over the world through the depth buffer, so
+                // their pixels are written twice by design.
+                &RenderOptions { cull: Cull::ALL, lod_tau: -1.0, ..options(Method::FrontToBack, true) },
                 &mut fb,
             );
             let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();

@@ -60,6 +60,13 @@ enum Command {
         /// Draw the things (Doom things, Quake point entities) as boxes through the depth buffer.
         #[arg(long)]
         objects: bool,
+        /// Props' LOD: the largest projected deviation allowed, pixels (0 = full detail; -1 = no
+        /// props).
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+        lod_tau: f32,
+        /// Shade props by their LOD level instead of by light.
+        #[arg(long)]
+        lod_tint: bool,
         /// Debug view: none | overdraw (heat map of writes per pixel) | cells (a colour per leaf).
         #[arg(long, default_value = "none")]
         view: String,
@@ -202,6 +209,8 @@ fn main() -> ExitCode {
             depth_range,
             near,
             objects,
+            lod_tau,
+            lod_tint,
             view,
             output,
             json,
@@ -238,6 +247,8 @@ fn main() -> ExitCode {
                 depth_range,
                 near,
                 objects,
+                lod_tau,
+                lod_tint,
                 count_writes: view == "overdraw",
                 ..RenderOptions::default()
             };

@@ -161,6 +161,24 @@ impl App {
             KeyCode::F4 => g.view = if g.view == View::Overdraw { View::Normal } else { View::Overdraw },
             KeyCode::F5 => g.view = if g.view == View::Cells { View::Normal } else { View::Cells },
             KeyCode::F6 => g.toggle_pvs_view(),
+            KeyCode::BracketLeft | KeyCode::BracketRight => {
+                let up = matches!(code, KeyCode::BracketRight);
+                let t = g.options.lod_tau;
+                g.options.lod_tau = if up {
+                    (t * 2.0).max(0.25).min(64.0)
+                } else if t <= 0.25 {
+                    0.0
+                } else {
+                    t / 2.0
+                };
+                let t = g.options.lod_tau;
+                g.say(format!("LOD tau {t} px{}", if t == 0.0 { " (full detail)" } else { "" }));
+            }
+            KeyCode::KeyL => {
+                g.options.lod_tint = !g.options.lod_tint;
+                let on = g.options.lod_tint;
+                g.say(format!("LOD tint {}", if on { "on" } else { "off" }));
+            }
             KeyCode::KeyO => {
                 g.options.objects = !g.options.objects;
                 let on = g.options.objects;

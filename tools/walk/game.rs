@@ -198,6 +198,18 @@ impl Game {
         if self.show_pointfile && self.pointfile.is_some() {
             flags.push("leak path");
         }
+        let lod = (s.props_drawn > 0).then(|| {
+            format!(
+                "LOD tau {} px: {} props, {} triangles, mean level {:.1}",
+                self.options.lod_tau,
+                s.props_drawn,
+                s.triangles_submitted,
+                s.lod_level_sum as f64 / s.props_drawn as f64
+            )
+        });
+        if let Some(l) = &lod {
+            flags.push(l);
+        }
         let line = format!(
             "{:>4.0} fps {:>5.2} ms | {} | leaf {} | faces {} | {:.0} {:.0} {:.0}{}{} | F1 help",
             self.fps,
@@ -291,7 +303,7 @@ impl Game {
     }
 }
 
-pub const HELP: [&str; 24] = [
+pub const HELP: [&str; 26] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
@@ -302,6 +314,8 @@ pub const HELP: [&str; 24] = [
     "Page Up / Down     look up / down",
     "N                  noclip on / off",
     "O                  objects (things as boxes) on / off",
+    "[ ]                LOD tau (props' allowed error, px) halve / double",
+    "L                  tint props by LOD level",
     "1 2 3 4 5          zbuffer, front-to-back, raycast, painter, bsp-painter",
     "F2                 frustum culling on / off",
     "F3                 back-face culling on / off",

@@ -263,6 +263,8 @@ pub struct LevelBuilder {
     pub leaf_portals: Vec<u32>,
     pub materials: Vec<Material>,
     pub things: Vec<Thing>,
+    pub props: Vec<crate::level::Prop>,
+    pub meshes: Vec<crate::lod::LodChain>,
     pub player_start: PlayerStart,
     pub root: ChildRef,
     pub build: BuildStats,
@@ -306,6 +308,8 @@ impl LevelBuilder {
             leaf_portals: Vec::new(),
             materials: Vec::new(),
             things: Vec::new(),
+            props: Vec::new(),
+            meshes: Vec::new(),
             player_start: PlayerStart { eye: DVec3::ZERO, yaw: 0.0 },
             root: ChildRef::SOLID,
             build: BuildStats::default(),
@@ -444,6 +448,8 @@ impl LevelBuilder {
             leaf_portals: self.leaf_portals,
             materials: self.materials,
             things: self.things,
+            props: self.props,
+            meshes: self.meshes,
             player_start: self.player_start,
             root: self.root,
             bounds,
@@ -714,8 +720,55 @@ fn compile_3d(
     }
     report.stages_ms.insert("collision".into(), t_col.elapsed().as_secs_f64() * 1e3);
 
+    // Props: `prop` entities with a `model` (an OBJ file next to the map, or `gen:NAME` for a
+    // generated mesh) get their LOD chain built here, once per model.
+    let t_props = Instant::now();
+    let mut chains: std::collections::BTreeMap<String, u32> = std::collections::BTreeMap::new();
+    for (ei, e) in map.entities.iter().enumerate() {
+        if e.classname != "prop" {
+            continue;
+        }
+        let fail = |message: String| CompileError::Failed {
+            file: file.display().to_string(),
+            message: format!("entity {ei} (prop): {message}"),
+        };
+        let Some(o) = e.origin else { return Err(fail("no origin".into())) };
+        let model = e.keys.get("model").ok_or_else(|| fail("no \"model\" key".into()))?;
+        let scale: f64 = match e.keys.get("scale") {
+            None => 1.0,
+            Some(v) => v
+                .parse()
+                .ok()
+                .filter(|s: &f64| s.is_finite() && *s > 0.0 && *s < 1e4)
+                .ok_or_else(|| fail(format!("scale {v:?} is not a positive number")))?,
+        };
+        let mesh = match chains.get(model) {
+            Some(&m) => m,
+            None => {
+                let mesh = crate::lod::assets::by_name(model).map_or_else(
+                    || {
+                        let path = file.parent().unwrap_or(Path::new(".")).join(model);
+                        crate::lod::obj::load(&path).map_err(|e| fail(e.to_string()))
+                    },
+                    Ok,
+                )?;
+                lb.meshes.push(crate::lod::build_chain(&mesh, &crate::lod::ChainOptions::default()));
+                let id = (lb.meshes.len() - 1) as u32;
+                chains.insert(model.clone(), id);
+                id
+            }
+        };
+        lb.props.push(crate::level::Prop { mesh, origin: o, scale, yaw: e.angle });
+    }
+    if !lb.props.is_empty() {
+        report.stages_ms.insert("lod".into(), t_props.elapsed().as_secs_f64() * 1e3);
+    }
+
     // Entities: point entities become things; the player's eye is 22 above a Quake origin.
     for e in map.entities.iter().skip(1) {
+        if e.classname == "prop" {
+            continue;
+        }
         let Some(o) = e.origin else { continue };
         let c = e.classname.as_str();
         let kind = if c.starts_with("info_player") {

@@ -237,6 +237,35 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
         sections.push((*b"PVS_", std::mem::take(&mut o.buf)));
     }
 
+    // Props and their LOD chains (optional: only levels with props have the section).
+    if !level.meshes.is_empty() || !level.props.is_empty() {
+        o.u32(level.meshes.len() as u32);
+        for m in &level.meshes {
+            o.u32(m.positions.len() as u32);
+            for p in &m.positions {
+                for c in p.to_array() {
+                    o.f64(f64::from(c));
+                }
+            }
+            o.u32(m.levels.len() as u32);
+            for l in &m.levels {
+                o.f64(f64::from(l.deviation));
+                o.u32(l.indices.len() as u32);
+                for &i in &l.indices {
+                    o.u32(i);
+                }
+            }
+        }
+        o.u32(level.props.len() as u32);
+        for p in &level.props {
+            o.u32(p.mesh);
+            o.vec3(p.origin);
+            o.f64(p.scale);
+            o.f64(p.yaw);
+        }
+        sections.push((*b"PROP", std::mem::take(&mut o.buf)));
+    }
+
     // Directory, then payloads; the checksum covers everything after the header.
     let dir_len = sections.len() * 20;
     let mut body = Vec::new();
@@ -590,7 +619,38 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
         None
     };
 
+    // Props are optional too.
+    let (meshes, props) = if dir.iter().any(|d| &d.0 == b"PROP") {
+        let mut s = section("PROP")?;
+        let n = s.count(8)?;
+        let mut meshes = Vec::with_capacity(n);
+        for _ in 0..n {
+            let nv = s.count(24)?;
+            let positions = (0..nv)
+                .map(|_| Ok(glam::Vec3::new(s.f64()? as f32, s.f64()? as f32, s.f64()? as f32)))
+                .collect::<Result<Vec<_>, LoadError>>()?;
+            let nl = s.count(12)?;
+            let mut levels = Vec::with_capacity(nl);
+            for _ in 0..nl {
+                let deviation = s.f64()? as f32;
+                let ni = s.count(4)?;
+                let indices = (0..ni).map(|_| s.u32()).collect::<Result<Vec<_>, _>>()?;
+                levels.push(crate::lod::LodLevel { indices, deviation });
+            }
+            meshes.push(crate::lod::LodChain { positions, levels });
+        }
+        let n = s.count(36)?;
+        let props = (0..n)
+            .map(|_| Ok(crate::level::Prop { mesh: s.u32()?, origin: s.vec3()?, scale: s.f64()?, yaw: s.f64()? }))
+            .collect::<Result<Vec<_>, LoadError>>()?;
+        (meshes, props)
+    } else {
+        (Vec::new(), Vec::new())
+    };
+
     let level = Level {
+        meshes,
+        props,
         pvs,
         brushes,
         brush_planes,
@@ -647,6 +707,34 @@ fn check_range(
 
 /// Check every invariant documented on [`Level`].
 pub fn validate(level: &Level) -> Result<(), LoadError> {
+    // Props: every index in range, every level a whole number of triangles, sane sizes.
+    for (mi, m) in level.meshes.iter().enumerate() {
+        if m.levels.is_empty() {
+            return Err(LoadError::BadValue { what: "mesh", index: mi, reason: "has no levels".into() });
+        }
+        for (k, l) in m.levels.iter().enumerate() {
+            if l.indices.len() % 3 != 0 || !(l.deviation.is_finite() && l.deviation >= 0.0) {
+                return Err(LoadError::BadValue {
+                    what: "mesh level",
+                    index: k,
+                    reason: format!("mesh {mi}: bad triangle list or deviation"),
+                });
+            }
+            for &i in &l.indices {
+                check("mesh level", k, "vertex", u64::from(i), m.positions.len() as u64)?;
+            }
+        }
+    }
+    for (pi, p) in level.props.iter().enumerate() {
+        check("prop", pi, "mesh", u64::from(p.mesh), level.meshes.len() as u64)?;
+        if !(p.scale > 0.0 && p.scale < 1e4) {
+            return Err(LoadError::BadValue {
+                what: "prop",
+                index: pi,
+                reason: format!("scale {} out of range", p.scale),
+            });
+        }
+    }
     let nv = level.vertices.len() as u64;
     let np = level.planes.len() as u64;
     let nn = level.nodes.len() as u64;

@@ -226,6 +226,16 @@ pub struct Thing {
     pub doom_type: u16,
 }
 
+/// A mesh prop placed in the level: which LOD chain, where, how big, which way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prop {
+    pub mesh: u32,
+    pub origin: DVec3,
+    pub scale: f64,
+    /// Degrees about +Z.
+    pub yaw: f64,
+}
+
 /// Where the player starts: the eye position and the yaw in degrees.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlayerStart {
@@ -263,6 +273,9 @@ pub struct Level {
     pub leaf_portals: Vec<u32>,
     pub materials: Vec<Material>,
     pub things: Vec<Thing>,
+    /// Mesh props (never in the BSP: drawn through the depth buffer) and their LOD chains.
+    pub props: Vec<Prop>,
+    pub meshes: Vec<crate::lod::LodChain>,
     pub player_start: PlayerStart,
     pub root: ChildRef,
     pub bounds: Aabb,

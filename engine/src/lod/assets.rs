@@ -6,6 +6,20 @@ use glam::Vec3;
 
 use super::Mesh;
 
+/// The generated meshes a map can name as `model: "gen:NAME"`: `gen:sphere` (r 32),
+/// `gen:column` (r 16, h 160, 20 flutes), `gen:rock` (r 64, 51,200 triangles), `gen:terrain`
+/// (2048 square, 96 high hills).
+#[must_use]
+pub fn by_name(name: &str) -> Option<Mesh> {
+    match name {
+        "gen:sphere" => Some(sphere(32.0, 48, 64)),
+        "gen:column" => Some(fluted_column(16.0, 160.0, 20, 40, 120)),
+        "gen:rock" => Some(rock(64.0, 160, 160, 7)),
+        "gen:terrain" => Some(terrain(96, 2048.0, 96.0)),
+        _ => None,
+    }
+}
+
 /// A UV sphere of `radius` with `rings` × `segments` quads (poles as fans).
 #[must_use]
 pub fn sphere(radius: f32, rings: usize, segments: usize) -> Mesh {

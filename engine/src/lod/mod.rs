@@ -10,7 +10,8 @@
 //! - [`select`]: the coarsest level whose deviation, projected at the object's distance, is at
 //!   most τ pixels, with hysteresis so a level does not flicker at a threshold.
 //!
-//! Not yet wired into the compiler, the level file or the renderer (see the LOD issue).
+//! Props use it from the compiler (`prop` entities), the level file (`PROP`) and the renderer
+//! (the props pass after the world); see docs/lod.md for what is still missing.
 
 pub mod assets;
 pub mod obj;
@@ -41,10 +42,16 @@ impl Mesh {
     /// (min, max) corners.
     #[must_use]
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.positions
-            .iter()
-            .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+        bounds(&self.positions)
     }
+}
+
+/// (min, max) corners of a point set.
+#[must_use]
+pub fn bounds(points: &[Vec3]) -> (Vec3, Vec3) {
+    points
+        .iter()
+        .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(p), hi.max(p)))
 }
 
 /// One level of a chain: its triangles (indices into the chain's shared positions) and its

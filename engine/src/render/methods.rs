@@ -774,6 +774,19 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
     pvs.give_back(r);
 }
 
+/// The depth-tested writer the passes after the world use (objects, props): no ids, so the ids
+/// keep the world face underneath.
+fn overlay_sink<const COUNT: bool>(fb: &mut Framebuffer) -> DepthSink<'_, false, COUNT> {
+    DepthSink {
+        color: &mut fb.color,
+        depth: &mut fb.depth,
+        ids: &mut fb.ids,
+        writes: &mut fb.writes,
+        width: fb.width,
+        pixels: 0,
+    }
+}
+
 /// Dynamic objects: each thing (but the player start) as a box of its radius and height, drawn
 /// after the world through the depth buffer every world method leaves (1/z of the visible
 /// surface), as BSP engines merge their sprites and models. Frustum- and back-face culled; the
@@ -801,14 +814,7 @@ fn objects_impl<const COUNT: bool>(
     stats: &mut FrameStats,
 ) {
     use glam::DVec3;
-    let mut sink = DepthSink::<false, COUNT> {
-        color: &mut fb.color,
-        depth: &mut fb.depth,
-        ids: &mut fb.ids,
-        writes: &mut fb.writes,
-        width: fb.width,
-        pixels: 0,
-    };
+    let mut sink = overlay_sink::<COUNT>(fb);
     for (ti, t) in scene.level.things.iter().enumerate() {
         // The player start, things of no size, and Quake's light entities (invisible in Quake;
         // Doom's light things are lamps and are drawn).
@@ -854,4 +860,98 @@ fn objects_impl<const COUNT: bool>(
         }
     }
     stats.pixels_written += sink.pixels;
+}
+
+/// Mesh props: each at the LOD level [`crate::lod::select`] picks for its distance (with
+/// hysteresis from the last frame), transformed and drawn triangle by triangle through the depth
+/// buffer, like the objects. Frustum-culled by bounding sphere; back faces culled.
+pub(crate) fn props(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    if options.count_writes {
+        props_impl::<true>(r, scene, view, options, fb, stats);
+    } else {
+        props_impl::<false>(r, scene, view, options, fb, stats);
+    }
+}
+
+fn props_impl<const COUNT: bool>(
+    r: &mut Renderer,
+    scene: &Scene,
+    view: &View,
+    options: &RenderOptions,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
+    use glam::DVec3;
+    let level = &scene.level;
+    if r.lod_previous.len() != level.props.len() {
+        r.lod_previous = vec![u32::MAX; level.props.len()];
+    }
+    let mut sink = overlay_sink::<COUNT>(fb);
+    let light = DVec3::new(0.4, 0.3, 0.866).normalize();
+    let mut verts = std::mem::take(&mut r.prop_vertices);
+    for (pi, p) in level.props.iter().enumerate() {
+        let chain = &level.meshes[p.mesh as usize];
+        let (lo, hi) = crate::lod::bounds(&chain.positions);
+        let (sin, cos) = p.yaw.to_radians().sin_cos();
+        let place = |v: glam::Vec3| -> DVec3 {
+            let q = v.as_dvec3() * p.scale;
+            p.origin + DVec3::new(q.x * cos - q.y * sin, q.x * sin + q.y * cos, q.z)
+        };
+        let centre = place((lo + hi) * 0.5);
+        let radius = f64::from((hi - lo).length()) * 0.5 * p.scale;
+        let b = crate::geom::Aabb { min: centre - DVec3::splat(radius), max: centre + DVec3::splat(radius) };
+        if view.cull_box(&b, ALL_PLANES).is_none() {
+            stats.props_culled += 1;
+            continue;
+        }
+        let distance = ((centre - view.origin).length() - radius).max(view.near);
+        let previous = r.lod_previous[pi];
+        let k = if options.lod_tau == 0.0 {
+            0
+        } else {
+            crate::lod::select(
+                chain,
+                p.scale as f32,
+                distance as f32,
+                view.focal as f32,
+                options.lod_tau,
+                (previous != u32::MAX).then_some(previous as usize),
+            )
+        };
+        r.lod_previous[pi] = k as u32;
+        stats.props_drawn += 1;
+        stats.lod_level_sum += k as u64;
+        let lv = &chain.levels[k];
+        verts.clear();
+        verts.extend(chain.positions.iter().map(|&v| place(v)));
+        for t in lv.indices.chunks_exact(3) {
+            stats.triangles_submitted += 1;
+            let (a, b, c) = (verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]);
+            let n = (b - a).cross(c - a);
+            if n.dot(view.origin - a) <= 0.0 {
+                continue;
+            }
+            let Some(plane) = crate::geom::Plane::from_point_normal(a, n) else { continue };
+            let Some((ga, gb, gc)) = view.inverse_depth_gradient(&plane) else { continue };
+            let shade = if options.lod_tint {
+                ((k * 7) / chain.levels.len().max(1)).min(7)
+            } else {
+                ((plane.normal.dot(light) * 0.5 + 0.5) * 7.99) as usize
+            };
+            let ramp = scene.prop_ramp(shade);
+            let fs = FaceShade { a: ga as f32, b: gb as f32, c: gc as f32, ramp, id: 0 };
+            let spans = r.raster.draw(view, [a, b, c].into_iter(), &fs, &mut sink);
+            stats.spans += spans as u64;
+            stats.triangles_drawn += u64::from(spans > 0);
+        }
+    }
+    stats.pixels_written += sink.pixels;
+    r.prop_vertices = verts;
 }

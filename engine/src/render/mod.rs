@@ -236,6 +236,12 @@ pub struct RenderOptions {
     /// Draw the level's things (Doom things, Quake point entities) as boxes, merged through the
     /// depth buffer after the world, whatever the world's method.
     pub objects: bool,
+    /// Mesh props are drawn (through the depth buffer) at the coarsest LOD level whose
+    /// projected deviation is at most this many pixels; 0 = always full detail. Negative: props
+    /// off.
+    pub lod_tau: f32,
+    /// Tint props by their LOD level (level 0 red … coarser towards blue), to see the choice.
+    pub lod_tint: bool,
 }
 
 impl Default for RenderOptions {
@@ -250,6 +256,8 @@ impl Default for RenderOptions {
             depth: DepthFormat::InverseW,
             depth_range: DepthRange::Fitted,
             objects: false,
+            lod_tau: 1.0,
+            lod_tint: false,
         }
     }
 }
@@ -282,6 +290,13 @@ pub struct FrameStats {
     pub portal_ms: f64,
     pub world_ms: f64,
     pub objects_ms: f64,
+    /// Props: drawn, culled by the frustum, triangles of the chosen levels submitted and drawn
+    /// (after back-face culling), and the sum of the chosen level numbers (mean = sum / drawn).
+    pub props_drawn: u64,
+    pub props_culled: u64,
+    pub triangles_submitted: u64,
+    pub triangles_drawn: u64,
+    pub lod_level_sum: u64,
     /// Dynamic objects (things) drawn and culled by the frustum.
     pub objects_drawn: u64,
     pub objects_culled: u64,
@@ -303,6 +318,9 @@ pub struct Scene {
     pub level: Level,
     /// The colour ramp of each thing's box (by kind).
     thing_ramps: Vec<[u32; RAMP_LEN]>,
+    /// Props: eight ramps of one stone colour, darker to brighter by how the face turns to the
+    /// light (flat shading that shows a mesh's shape).
+    prop_ramps: Vec<[u32; RAMP_LEN]>,
     face_ramp: Vec<u32>,
     ramps: Vec<[u32; RAMP_LEN]>,
     face_bounds: Vec<Aabb>,
@@ -349,12 +367,18 @@ impl Scene {
                 build_ramp(colour, 200, 1.0, false)
             })
             .collect();
-        Self { level, thing_ramps, face_ramp, ramps, face_bounds }
+        let prop_ramps = (0..8).map(|k| build_ramp([170, 160, 140], 220, 0.55 + 0.09 * f64::from(k), false)).collect();
+        Self { level, thing_ramps, prop_ramps, face_ramp, ramps, face_bounds }
     }
 
     #[must_use]
     pub(crate) fn ramp(&self, face: usize) -> &[u32; RAMP_LEN] {
         &self.ramps[self.face_ramp[face] as usize]
+    }
+
+    #[must_use]
+    pub(crate) fn prop_ramp(&self, k: usize) -> &[u32; RAMP_LEN] {
+        &self.prop_ramps[k.min(self.prop_ramps.len() - 1)]
     }
 
     #[must_use]
@@ -377,6 +401,10 @@ pub struct Renderer {
     sort: Vec<(f64, u32)>,
     /// The camera cluster's decompressed PVS row.
     pvs_row: Vec<u8>,
+    /// The LOD level each prop was drawn at last frame (for hysteresis; `u32::MAX` = none).
+    pub lod_previous: Vec<u32>,
+    /// Props' transformed vertices, reused.
+    prop_vertices: Vec<glam::DVec3>,
     /// Portal culling: per-leaf screen rectangles and the flood's stack.
     portal_rects: Vec<[i32; 4]>,
     portal_stack: Vec<(u32, [i32; 4])>,
@@ -418,9 +446,14 @@ impl Renderer {
             Method::BspPainter => methods::bsp_painter(self, scene, &view, options, fb, &mut stats),
         }
         stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
-        if options.objects {
+        if options.objects || (options.lod_tau >= 0.0 && !scene.level.props.is_empty()) {
             let t = Instant::now();
-            methods::objects(self, scene, &view, options, fb, &mut stats);
+            if options.objects {
+                methods::objects(self, scene, &view, options, fb, &mut stats);
+            }
+            if options.lod_tau >= 0.0 {
+                methods::props(self, scene, &view, options, fb, &mut stats);
+            }
             stats.objects_ms = t.elapsed().as_secs_f64() * 1e3;
         }
         stats.overdraw =
