@@ -16,6 +16,7 @@ use sightline::vis::VisMode;
 use super::helpers::{root, run, scratch};
 
 #[path = "../../maps/gen3d.rs"]
+#[allow(dead_code)] // the LOD showcase's path is checked in lod.rs
 mod gen3d;
 
 /// The shared Quake maps (`../shared/quake3d/maps`, or `SIGHTLINE_QUAKE_MAPS`). Missing maps

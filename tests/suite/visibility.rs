@@ -112,3 +112,93 @@ fn rasterizers_match_the_ray_cast_reference() {
     }
     println!("checked {frames} frames against the ray cast; worst frame: {worst} differing pixels");
 }
+
+#[test]
+fn vischeck_compare_and_chart_report_every_configuration() {
+    use super::helpers::{root, run, scratch};
+    let dir = scratch("compare");
+    let map = root().join("maps/stress/cycle.ron");
+    let path = root().join("maps/stress/cycle.path.ron");
+    let csv = dir.join("cycle.csv");
+    let out = run(
+        "vischeck",
+        &[
+            "compare",
+            map.to_str().unwrap(),
+            "--cameras",
+            path.to_str().unwrap(),
+            "--size",
+            "160x100",
+            "--repeats",
+            "1",
+            "--json",
+            "--csv",
+            csv.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    let rows = v["configurations"].as_array().expect("configurations");
+    assert_eq!(v["cameras"], 12);
+    let err = |label: &str| {
+        rows.iter().find(|r| r["label"] == label).unwrap_or_else(|| panic!("no row {label}"))["error_rate"]
+            .as_f64()
+            .unwrap()
+    };
+    for exact in ["zbuffer [frustum,backface]", "front-to-back [frustum,backface,pvs,portals]", "bsp-painter [none]"] {
+        assert_eq!(err(exact), 0.0, "{exact} is exact");
+    }
+    assert!(
+        rows.iter().any(|r| r["method"] == "painter" && r["error_rate"].as_f64().unwrap() > 0.0),
+        "the painter's cycle breaks no painter"
+    );
+    for key in ["median_ms", "p95_ms", "overdraw", "faces_drawn"] {
+        assert!(rows.iter().all(|r| r[key].is_number()), "{key} missing");
+    }
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), rows.len() + 1, "a CSV line per configuration and a header");
+    let svg = dir.join("cycle.svg");
+    let out = run(
+        "vischeck",
+        &[
+            "chart",
+            map.to_str().unwrap(),
+            "--cameras",
+            path.to_str().unwrap(),
+            "--size",
+            "160x100",
+            "--repeats",
+            "1",
+            "-o",
+            svg.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let svg = std::fs::read_to_string(svg).unwrap();
+    assert!(svg.starts_with("<svg") || svg.contains("<svg"), "not an SVG");
+    assert!(svg.contains("Pareto front") && svg.contains("painter-far"), "chart lacks its series");
+    // LOD configurations on the showcase: τ 0 is full detail, τ 4 submits fewer triangles.
+    let lod = root().join("maps/lod-showcase.ron");
+    let out = run(
+        "vischeck",
+        &[
+            "compare",
+            lod.to_str().unwrap(),
+            "--cameras",
+            "4",
+            "--size",
+            "160x100",
+            "--repeats",
+            "1",
+            "--lod-tau",
+            "0,4",
+            "--json",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["configurations"].as_array().unwrap();
+    let lod_row = |t: f64| rows.iter().find(|r| r["lod_tau"].as_f64() == Some(t)).expect("a LOD row");
+    assert_eq!(lod_row(0.0)["error_rate"].as_f64(), Some(0.0));
+    assert!(lod_row(4.0)["triangles"].as_f64().unwrap() < lod_row(0.0)["triangles"].as_f64().unwrap());
+}

@@ -14,11 +14,16 @@ pub struct Config {
     pub cull: Cull,
     pub key: PainterKey,
     pub depth: DepthFormat,
+    /// A LOD configuration: props at this τ, its error measured against full detail (τ = 0).
+    pub lod: Option<f32>,
 }
 
 impl Config {
     #[must_use]
     pub fn label(&self) -> String {
+        if let Some(t) = self.lod {
+            return format!("lod tau {t} ({} [{}])", self.method.name(), self.cull.name());
+        }
         let m = match self.method {
             Method::Painter => format!("painter-{}", self.key.name()),
             Method::ZBuffer if self.depth != DepthFormat::InverseW => format!("zbuffer-{}", self.depth.name()),
@@ -39,13 +44,13 @@ pub fn configs() -> Vec<Config> {
         let keys: &[PainterKey] = if method == Method::Painter { &PainterKey::ALL } else { &[PainterKey::Farthest] };
         for &key in keys {
             for cull in culls {
-                v.push(Config { method, cull, key, depth: DepthFormat::InverseW });
+                v.push(Config { method, cull, key, depth: DepthFormat::InverseW, lod: None });
             }
         }
     }
     // The z-buffer's stored depth formats (near/far fitted to the level and view).
     for depth in [DepthFormat::F32, DepthFormat::D24, DepthFormat::D16, DepthFormat::ReversedF32] {
-        v.push(Config { method: Method::ZBuffer, cull: fb, key: PainterKey::Farthest, depth });
+        v.push(Config { method: Method::ZBuffer, cull: fb, key: PainterKey::Farthest, depth, lod: None });
     }
     v
 }
@@ -58,6 +63,10 @@ pub struct Row {
     pub cull: String,
     pub painter_key: Option<&'static str>,
     pub depth: Option<&'static str>,
+    /// LOD rows: the τ, and their error is against full detail (τ = 0), not the ray cast.
+    pub lod_tau: Option<f32>,
+    /// Props' triangles submitted per frame.
+    pub triangles: f64,
     pub frames: usize,
     pub median_ms: f64,
     pub p95_ms: f64,
@@ -98,6 +107,7 @@ struct Acc {
     frus: f64,
     pvs: f64,
     portals: f64,
+    tris: f64,
 }
 
 /// Render every camera with the reference and every configuration (`repeats` timed runs each,
@@ -108,9 +118,20 @@ pub fn run(
     w: usize,
     h: usize,
     repeats: usize,
+    lod_taus: &[f32],
     mut progress: impl FnMut(usize),
 ) -> Vec<Row> {
-    let cfgs = configs();
+    let mut cfgs = configs();
+    for &t in lod_taus {
+        cfgs.push(Config {
+            method: Method::FrontToBack,
+            cull: Cull::ALL,
+            key: PainterKey::Farthest,
+            depth: DepthFormat::InverseW,
+            lod: Some(t),
+        });
+    }
+    let mut full = Framebuffer::new(w, h);
     let mut r = Renderer::new();
     let mut reference = Framebuffer::new(w, h);
     let mut fb = Framebuffer::new(w, h);
@@ -125,12 +146,22 @@ pub fn run(
         a.faces += s.faces_drawn as f64;
         a.pixels += s.pixels_written as f64;
         a.overdraw += s.overdraw;
+        if !lod_taus.is_empty() {
+            let o = RenderOptions {
+                method: Method::FrontToBack,
+                cull: Cull::ALL,
+                lod_tau: 0.0,
+                ..RenderOptions::default()
+            };
+            r.render(scene, cam, &o, &mut full);
+        }
         for (k, c) in cfgs.iter().enumerate() {
             let opts = RenderOptions {
                 method: c.method,
                 cull: c.cull,
                 painter_key: c.key,
                 depth: c.depth,
+                lod_tau: c.lod.unwrap_or(RenderOptions::default().lod_tau),
                 count_writes: false,
                 ..RenderOptions::default()
             };
@@ -144,8 +175,13 @@ pub fn run(
             let s = stats.expect("rendered");
             // Overdraw from one more, counted, frame (counting costs time, so not timed).
             let counted = r.render(scene, cam, &RenderOptions { count_writes: true, ..opts }, &mut fb);
-            let diff = fb.ids.iter().zip(&reference.ids).filter(|(a, b)| a != b).count();
+            let diff = match c.lod {
+                // LOD: colour against full detail (props write no ids).
+                Some(_) => fb.color.iter().zip(&full.color).filter(|(a, b)| a != b).count(),
+                None => fb.ids.iter().zip(&reference.ids).filter(|(a, b)| a != b).count(),
+            };
             let a = &mut acc[k + 1];
+            a.tris += s.triangles_submitted as f64;
             a.times.push(best);
             a.err.push(diff as f64 / pixels);
             a.overdraw += counted.overdraw;
@@ -160,20 +196,20 @@ pub fn run(
         progress(ci + 1);
     }
     let n = cams.len().max(1) as f64;
-    let labels = std::iter::once(("raycast [reference]".to_string(), Method::Raycast, Cull::NONE, None, None)).chain(
-        cfgs.iter().map(|c| {
+    let labels = std::iter::once(("raycast [reference]".to_string(), Method::Raycast, Cull::NONE, None, None, None))
+        .chain(cfgs.iter().map(|c| {
             (
                 c.label(),
                 c.method,
                 c.cull,
                 (c.method == Method::Painter).then(|| c.key.name()),
                 (c.method == Method::ZBuffer).then(|| c.depth.name()),
+                c.lod,
             )
-        }),
-    );
+        }));
     labels
         .zip(acc)
-        .map(|((label, method, cull, key, depth), mut a)| {
+        .map(|((label, method, cull, key, depth, lod_tau), mut a)| {
             a.times.sort_by(f64::total_cmp);
             Row {
                 label,
@@ -181,6 +217,8 @@ pub fn run(
                 cull: cull.name(),
                 painter_key: key,
                 depth,
+                lod_tau,
+                triangles: a.tris / n,
                 frames: cams.len(),
                 median_ms: quantile(&a.times, 0.5),
                 p95_ms: quantile(&a.times, 0.95),
@@ -204,16 +242,18 @@ pub fn run(
 #[must_use]
 pub fn csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "label,method,cull,painter_key,depth,frames,median_ms,p95_ms,error_rate,error_rate_max,frames_with_errors,overdraw,faces_drawn,pixels_written,nodes_visited,faces_culled_backface,faces_culled_frustum,culled_pvs,culled_portals\n",
+        "label,method,cull,painter_key,depth,lod_tau,triangles,frames,median_ms,p95_ms,error_rate,error_rate_max,frames_with_errors,overdraw,faces_drawn,pixels_written,nodes_visited,faces_culled_backface,faces_culled_frustum,culled_pvs,culled_portals\n",
     );
     for r in rows {
         s.push_str(&format!(
-            "\"{}\",{},\"{}\",{},{},{},{:.4},{:.4},{:.6},{:.6},{},{:.3},{:.1},{:.0},{:.1},{:.1},{:.1},{:.1},{:.1}\n",
+            "\"{}\",{},\"{}\",{},{},{},{:.0},{},{:.4},{:.4},{:.6},{:.6},{},{:.3},{:.1},{:.0},{:.1},{:.1},{:.1},{:.1},{:.1}\n",
             r.label,
             r.method,
             r.cull,
             r.painter_key.unwrap_or(""),
             r.depth.unwrap_or(""),
+            r.lod_tau.map_or(String::new(), |t| t.to_string()),
+            r.triangles,
             r.frames,
             r.median_ms,
             r.p95_ms,
@@ -263,6 +303,7 @@ pub fn speed_accuracy_chart(title: &str, rows: &[Row]) -> chart::Chart {
     let mut all = Vec::new();
     for r in rows {
         let name = match (r.painter_key, r.depth) {
+            _ if r.lod_tau.is_some() => "LOD (error vs full detail)".to_string(),
             (Some(k), _) => format!("painter-{k}"),
             (None, Some(d)) if d != "inv-w" => format!("zbuffer-{d}"),
             _ => r.method.to_string(),
@@ -275,6 +316,7 @@ pub fn speed_accuracy_chart(title: &str, rows: &[Row]) -> chart::Chart {
                 .map(|s| if s == "portals" { "R".to_string() } else { s[..1].to_ascii_uppercase() })
                 .collect::<String>(),
         };
+        let short = r.lod_tau.map_or(short, |t| format!("t{t}"));
         let p = chart::Point { x: r.median_ms.max(1e-4), y: r.error_rate * 100.0, label: short };
         all.push(chart::Point { label: r.label.clone(), ..p.clone() });
         match series.iter_mut().find(|s| s.name == name) {

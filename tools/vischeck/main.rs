@@ -134,6 +134,10 @@ struct CompareArgs {
     /// Timed renders per camera and configuration (the fastest is kept).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
+    /// Also compare props' LOD at these τ (pixels), e.g. 0,0.5,1,2,4,8: front-to-back with all
+    /// culling, each against full detail (τ = 0).
+    #[arg(long, value_delimiter = ',')]
+    lod_tau: Vec<f32>,
 }
 
 fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::Row>)> {
@@ -160,7 +164,10 @@ fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::
     let scene = Scene::new(lvl);
     let progress = common::Progress::new("compare");
     let total = cams.len();
-    let rows = compare::run(&scene, &cams, w, h, a.repeats, |done| progress.update(done, total));
+    if a.lod_tau.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
+        return Err(anyhow!("--lod-tau values must be non-negative pixels"));
+    }
+    let rows = compare::run(&scene, &cams, w, h, a.repeats, &a.lod_tau, |done| progress.update(done, total));
     progress.finish();
     Ok((name, (w, h), rows))
 }
