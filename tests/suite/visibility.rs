@@ -120,10 +120,10 @@ fn vischeck_compare_and_chart_report_every_configuration() {
     let map = root().join("maps/stress/cycle.ron");
     let path = root().join("maps/stress/cycle.path.ron");
     let csv = dir.join("cycle.csv");
-    let out = run(
-        "vischeck",
-        &[
-            "compare",
+    // The same scene, cameras and size for compare and chart.
+    let vischeck = |cmd: &str, extra: &[&str]| {
+        let mut args = vec![
+            cmd,
             map.to_str().unwrap(),
             "--cameras",
             path.to_str().unwrap(),
@@ -131,11 +131,11 @@ fn vischeck_compare_and_chart_report_every_configuration() {
             "160x100",
             "--repeats",
             "1",
-            "--json",
-            "--csv",
-            csv.to_str().unwrap(),
-        ],
-    );
+        ];
+        args.extend_from_slice(extra);
+        run("vischeck", &args)
+    };
+    let out = vischeck("compare", &["--json", "--csv", csv.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
     let rows = v["configurations"].as_array().expect("configurations");
@@ -158,21 +158,7 @@ fn vischeck_compare_and_chart_report_every_configuration() {
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), rows.len() + 1, "a CSV line per configuration and a header");
     let svg = dir.join("cycle.svg");
-    let out = run(
-        "vischeck",
-        &[
-            "chart",
-            map.to_str().unwrap(),
-            "--cameras",
-            path.to_str().unwrap(),
-            "--size",
-            "160x100",
-            "--repeats",
-            "1",
-            "-o",
-            svg.to_str().unwrap(),
-        ],
-    );
+    let out = vischeck("chart", &["-o", svg.to_str().unwrap()]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let svg = std::fs::read_to_string(svg).unwrap();
     assert!(svg.starts_with("<svg") || svg.contains("<svg"), "not an SVG");

@@ -148,16 +148,8 @@ impl App {
             KeyCode::Digit5 => g.set_method(Method::BspPainter),
             KeyCode::KeyN => g.toggle_noclip(),
             KeyCode::F1 => g.show_help = !g.show_help,
-            KeyCode::F2 => {
-                g.options.cull.frustum = !g.options.cull.frustum;
-                let on = g.options.cull.frustum;
-                g.say(format!("frustum culling {}", if on { "on" } else { "off" }));
-            }
-            KeyCode::F3 => {
-                g.options.cull.backface = !g.options.cull.backface;
-                let on = g.options.cull.backface;
-                g.say(format!("back-face culling {}", if on { "on" } else { "off" }));
-            }
+            KeyCode::F2 => g.toggle("frustum culling", |o| &mut o.cull.frustum),
+            KeyCode::F3 => g.toggle("back-face culling", |o| &mut o.cull.backface),
             KeyCode::F4 => g.view = if g.view == View::Overdraw { View::Normal } else { View::Overdraw },
             KeyCode::F5 => g.view = if g.view == View::Cells { View::Normal } else { View::Cells },
             KeyCode::F6 => g.toggle_pvs_view(),
@@ -174,26 +166,10 @@ impl App {
                 let t = g.options.lod_tau;
                 g.say(format!("LOD tau {t} px{}", if t == 0.0 { " (full detail)" } else { "" }));
             }
-            KeyCode::KeyL => {
-                g.options.lod_tint = !g.options.lod_tint;
-                let on = g.options.lod_tint;
-                g.say(format!("LOD tint {}", if on { "on" } else { "off" }));
-            }
-            KeyCode::KeyO => {
-                g.options.objects = !g.options.objects;
-                let on = g.options.objects;
-                g.say(format!("objects {}", if on { "on" } else { "off" }));
-            }
-            KeyCode::F9 => {
-                g.options.cull.portals = !g.options.cull.portals;
-                let on = g.options.cull.portals;
-                g.say(format!("portal culling {}", if on { "on" } else { "off" }));
-            }
-            KeyCode::F8 => {
-                g.options.cull.pvs = !g.options.cull.pvs;
-                let on = g.options.cull.pvs;
-                g.say(format!("PVS culling {}", if on { "on" } else { "off" }));
-            }
+            KeyCode::KeyL => g.toggle("LOD tint", |o| &mut o.lod_tint),
+            KeyCode::KeyO => g.toggle("objects", |o| &mut o.objects),
+            KeyCode::F9 => g.toggle("portal culling", |o| &mut o.cull.portals),
+            KeyCode::F8 => g.toggle("PVS culling", |o| &mut o.cull.pvs),
             KeyCode::F7 => g.toggle_pointfile(),
             KeyCode::F12 => {
                 if let Err(e) = self.screenshot() {

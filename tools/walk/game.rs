@@ -286,6 +286,14 @@ impl Game {
         }
     }
 
+    /// Flip one render switch and say which and how.
+    pub fn toggle(&mut self, what: &str, switch: impl FnOnce(&mut RenderOptions) -> &mut bool) {
+        let on = switch(&mut self.options);
+        *on = !*on;
+        let now = if *on { "on" } else { "off" };
+        self.say(format!("{what} {now}"));
+    }
+
     /// F7: the leak path on / off.
     pub fn toggle_pointfile(&mut self) {
         if self.pointfile.is_none() {

@@ -334,18 +334,7 @@ impl LevelBuilder {
     /// A new solid leaf: each solid region of the tree gets its own, so collision can give it a brush.
     fn solid_leaf(&mut self) -> ChildRef {
         let idx = self.leaves.len() as u32;
-        self.leaves.push(Leaf {
-            contents: Contents::Solid,
-            first_face: 0,
-            face_count: 0,
-            first_portal: 0,
-            portal_count: 0,
-            bounds: Aabb::EMPTY,
-            sector: u32::MAX,
-            first_brush: 0,
-            brush_count: 0,
-            cluster: u32::MAX,
-        });
+        self.leaves.push(Leaf::solid());
         ChildRef::leaf(idx)
     }
 

@@ -175,11 +175,7 @@ fn compile_2d(
         depth_avg: s.depth_avg,
         tjunctions_fixed: (sstats.tjunctions_fixed + tstats.inserted) as u64,
     };
-    let level = lb.finish();
-    level.validate().map_err(|e| CompileError::Failed {
-        file: file.display().to_string(),
-        message: format!("internal error: the compiled level is inconsistent: {e}"),
-    })?;
+    let level = finish_checked(lb, file)?;
 
     report.nodes = s.nodes;
     report.leaves = s.subsectors;
@@ -282,18 +278,7 @@ pub struct LevelBuilder {
 impl LevelBuilder {
     #[must_use]
     pub fn new(name: String, family: Family) -> Self {
-        let solid = Leaf {
-            contents: Contents::Solid,
-            first_face: 0,
-            face_count: 0,
-            first_portal: 0,
-            portal_count: 0,
-            bounds: Aabb::EMPTY,
-            sector: u32::MAX,
-            first_brush: 0,
-            brush_count: 0,
-            cluster: u32::MAX,
-        };
+        let solid = Leaf::solid();
         Self {
             name,
             family,
@@ -460,6 +445,16 @@ impl LevelBuilder {
             pvs: None,
         }
     }
+}
+
+/// Finish the level and check it as loading would: a failure here is a compiler bug, said so.
+fn finish_checked(lb: LevelBuilder, file: &Path) -> Result<Level, CompileError> {
+    let level = lb.finish();
+    level.validate().map_err(|e| CompileError::Failed {
+        file: file.display().to_string(),
+        message: format!("internal error: the compiled level is inconsistent: {e}"),
+    })?;
+    Ok(level)
 }
 
 /// Read and compile any supported input in memory (a convenience for tools and tests).
@@ -805,11 +800,7 @@ fn compile_3d(
         tjunctions_fixed: tstats2.inserted as u64,
         ..BuildStats::default()
     };
-    let level = lb.finish();
-    level.validate().map_err(|e| CompileError::Failed {
-        file: file.display().to_string(),
-        message: format!("internal error: the compiled level is inconsistent: {e}"),
-    })?;
+    let level = finish_checked(lb, file)?;
     report.nodes = tstats.nodes;
     report.leaves = tstats.leaves;
     report.splits = tstats.brush_splits;

@@ -135,6 +135,25 @@ pub struct Leaf {
     pub cluster: u32,
 }
 
+impl Leaf {
+    /// An empty solid leaf (no faces, portals, brushes or cluster).
+    #[must_use]
+    pub fn solid() -> Leaf {
+        Leaf {
+            contents: Contents::Solid,
+            first_face: 0,
+            face_count: 0,
+            first_portal: 0,
+            portal_count: 0,
+            bounds: Aabb::EMPTY,
+            sector: u32::MAX,
+            first_brush: 0,
+            brush_count: 0,
+            cluster: u32::MAX,
+        }
+    }
+}
+
 /// A convex collision solid: the intersection of the back sides of its planes (faces and bevels).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Brush {
@@ -288,6 +307,35 @@ pub struct Level {
 }
 
 impl Level {
+    /// One step of a ray's walk down the tree: push the children of `node` that the segment
+    /// `origin + t·dir`, `t` in `[t0, t1]`, crosses, the nearer last (so it is popped first).
+    pub fn push_ray_children(
+        &self,
+        node: u32,
+        origin: DVec3,
+        dir: DVec3,
+        t0: f64,
+        t1: f64,
+        stack: &mut Vec<(ChildRef, f64, f64)>,
+    ) {
+        let node = &self.nodes[node as usize];
+        let plane = &self.planes[node.plane as usize];
+        let s = plane.distance(origin);
+        let dn = plane.normal.dot(dir);
+        let (d0, d1) = (s + dn * t0, s + dn * t1);
+        let [front, back] = node.children;
+        if d0 >= 0.0 && d1 >= 0.0 {
+            stack.push((front, t0, t1));
+        } else if d0 < 0.0 && d1 < 0.0 {
+            stack.push((back, t0, t1));
+        } else {
+            let tm = (-s / dn).clamp(t0, t1);
+            let (near, far) = if d0 >= 0.0 { (front, back) } else { (back, front) };
+            stack.push((far, tm, t1));
+            stack.push((near, t0, tm));
+        }
+    }
+
     /// The leaf containing a point (points on a plane go to its front).
     #[must_use]
     pub fn point_leaf(&self, p: DVec3) -> u32 {

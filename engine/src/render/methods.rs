@@ -67,43 +67,17 @@ impl PvsRow {
     }
 }
 
-/// Overwriting span writer (the painters): every span pixel is written, nearer or not.
-struct OverSink<'a, const IDS: bool, const COUNT: bool> {
-    color: &'a mut [u32],
-    depth: &'a mut [f32],
-    ids: &'a mut [u32],
-    writes: &'a mut [u16],
-    width: usize,
-    pixels: u64,
-}
-
-impl<const IDS: bool, const COUNT: bool> SpanSink for OverSink<'_, IDS, COUNT> {
-    #[inline]
-    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
-        let row = face.row(y);
-        let base = y * self.width;
-        let mut xc = x0 as f32 + 0.5;
-        for i in base + x0..base + x1 {
-            let w = row + face.a * xc;
-            xc += 1.0;
-            self.depth[i] = w;
-            self.color[i] = face.ramp[ramp_index(w)];
-            if IDS {
-                self.ids[i] = face.id;
-            }
-            if COUNT {
-                self.writes[i] += 1;
-            }
-        }
-        self.pixels += (x1 - x0) as u64;
-    }
+/// Pixels some face covers (depth set), for the methods that may write a pixel more than once.
+fn covered_pixels(fb: &Framebuffer) -> u64 {
+    fb.depth.iter().filter(|&&d| d > 0.0).count() as u64
 }
 
 /// All frustum planes still to test.
 const ALL_PLANES: u8 = 0b1_1111;
 
-/// Depth-tested span writer.
-struct DepthSink<'a, const IDS: bool, const COUNT: bool> {
+/// The span writer of the z-buffer (`TEST`: write where nearer than the depth buffer) and of
+/// the painters (`!TEST`: overwrite). Both record depth; ids and write counts when asked.
+struct PixelSink<'a, const TEST: bool, const IDS: bool, const COUNT: bool> {
     color: &'a mut [u32],
     depth: &'a mut [f32],
     ids: &'a mut [u32],
@@ -112,7 +86,25 @@ struct DepthSink<'a, const IDS: bool, const COUNT: bool> {
     pixels: u64,
 }
 
-impl<const IDS: bool, const COUNT: bool> SpanSink for DepthSink<'_, IDS, COUNT> {
+/// Depth-tested span writer.
+type DepthSink<'a, const IDS: bool, const COUNT: bool> = PixelSink<'a, true, IDS, COUNT>;
+/// Overwriting span writer (the painters): every span pixel is written, nearer or not.
+type OverSink<'a, const IDS: bool, const COUNT: bool> = PixelSink<'a, false, IDS, COUNT>;
+
+impl<'a, const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'a, TEST, IDS, COUNT> {
+    fn new(fb: &'a mut Framebuffer) -> Self {
+        Self {
+            color: &mut fb.color,
+            depth: &mut fb.depth,
+            ids: &mut fb.ids,
+            writes: &mut fb.writes,
+            width: fb.width,
+            pixels: 0,
+        }
+    }
+}
+
+impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSink<'_, TEST, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
         let row = face.row(y);
@@ -124,17 +116,19 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for DepthSink<'_, IDS, COUNT> 
         for (k, (c, d)) in color.iter_mut().zip(depth.iter_mut()).enumerate() {
             let w = row + face.a * xc;
             xc += 1.0;
-            if w > *d {
-                *d = w;
-                *c = face.ramp[ramp_index(w)];
-                if IDS {
-                    self.ids[base + x0 + k] = face.id;
-                }
-                if COUNT {
-                    self.writes[base + x0 + k] += 1;
-                }
-                written += 1;
+            // TEST is a constant: the overwriting writer has no test in its loop.
+            if TEST && !(w > *d) {
+                continue;
             }
+            *d = w;
+            *c = face.ramp[ramp_index(w)];
+            if IDS {
+                self.ids[base + x0 + k] = face.id;
+            }
+            if COUNT {
+                self.writes[base + x0 + k] += 1;
+            }
+            written += 1;
         }
         self.pixels += written;
     }
@@ -289,6 +283,35 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> 
         });
         self.pixels += pixels;
     }
+}
+
+/// Enter a node of a BSP walk: count it, frustum-test its bounds (narrowing the plane mask,
+/// the subtree of a box wholly inside a plane skips that plane), skip empty ones. `None` if the
+/// subtree is culled, else the mask for it and the index of the child on the eye's side.
+#[inline]
+fn enter_node(
+    level: &crate::level::Level,
+    view: &View,
+    node: &crate::level::Node,
+    mask: u8,
+    stats: &mut FrameStats,
+) -> Option<(u8, usize)> {
+    stats.nodes_visited += 1;
+    let mask = if mask != 0 {
+        match view.cull_box(&node.bounds, mask) {
+            None => {
+                stats.nodes_culled_frustum += 1;
+                return None;
+            }
+            Some(m) => m,
+        }
+    } else if node.bounds.is_empty() {
+        return None;
+    } else {
+        0
+    };
+    let behind = level.planes[node.plane as usize].distance(view.origin) < 0.0;
+    Some((mask, usize::from(behind)))
 }
 
 /// Is the screen rectangle of `b` (seen from outside it, wholly in front of the near plane)
@@ -455,7 +478,7 @@ pub(crate) fn zbuffer(
             ),
         }
     }
-    stats.pixels_covered = fb.depth.iter().filter(|&&d| d > 0.0).count() as u64;
+    stats.pixels_covered = covered_pixels(fb);
 }
 
 fn zbuffer_impl<const IDS: bool, const COUNT: bool>(
@@ -466,14 +489,7 @@ fn zbuffer_impl<const IDS: bool, const COUNT: bool>(
     fb: &mut Framebuffer,
     stats: &mut FrameStats,
 ) {
-    let mut sink = DepthSink::<IDS, COUNT> {
-        color: &mut fb.color,
-        depth: &mut fb.depth,
-        ids: &mut fb.ids,
-        writes: &mut fb.writes,
-        width: fb.width,
-        pixels: 0,
-    };
+    let mut sink = DepthSink::<IDS, COUNT>::new(fb);
     zbuffer_faces(r, scene, view, options, &mut sink, stats);
     stats.pixels_written = sink.pixels;
 }
@@ -534,7 +550,7 @@ pub(crate) fn painter(
     stats: &mut FrameStats,
 ) {
     with_sink_flags!(options, painter_impl, r, scene, view, options, fb, stats);
-    stats.pixels_covered = fb.depth.iter().filter(|&&d| d > 0.0).count() as u64;
+    stats.pixels_covered = covered_pixels(fb);
 }
 
 fn painter_impl<const IDS: bool, const COUNT: bool>(
@@ -569,14 +585,7 @@ fn painter_impl<const IDS: bool, const COUNT: bool>(
     }
     // Far first; equal keys in face order, so frames are deterministic.
     sort.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    let mut sink = OverSink::<IDS, COUNT> {
-        color: &mut fb.color,
-        depth: &mut fb.depth,
-        ids: &mut fb.ids,
-        writes: &mut fb.writes,
-        width: fb.width,
-        pixels: 0,
-    };
+    let mut sink = OverSink::<IDS, COUNT>::new(fb);
     for &(_, fi) in &sort {
         if draw_face(r, scene, view, fi as usize, &mut sink, stats) {
             stats.faces_drawn += 1;
@@ -599,7 +608,7 @@ pub(crate) fn bsp_painter(
     stats: &mut FrameStats,
 ) {
     with_sink_flags!(options, bsp_painter_impl, r, scene, view, options, fb, stats);
-    stats.pixels_covered = fb.depth.iter().filter(|&&d| d > 0.0).count() as u64;
+    stats.pixels_covered = covered_pixels(fb);
 }
 
 fn bsp_painter_impl<const IDS: bool, const COUNT: bool>(
@@ -611,18 +620,11 @@ fn bsp_painter_impl<const IDS: bool, const COUNT: bool>(
     stats: &mut FrameStats,
 ) {
     let pvs = PvsRow::new(r, scene, view, options, stats);
-    let mut sink = OverSink::<IDS, COUNT> {
-        color: &mut fb.color,
-        depth: &mut fb.depth,
-        ids: &mut fb.ids,
-        writes: &mut fb.writes,
-        width: fb.width,
-        pixels: 0,
-    };
+    let mut sink = OverSink::<IDS, COUNT>::new(fb);
     let level = &scene.level;
     let mask0 = if options.cull.frustum { ALL_PLANES } else { 0 };
     let mut stack: Vec<(ChildRef, u8)> = vec![(level.root, mask0)];
-    while let Some((c, mut mask)) = stack.pop() {
+    while let Some((c, mask)) = stack.pop() {
         if c.is_leaf() {
             let li = c.index() as usize;
             let l = &level.leaves[li];
@@ -648,20 +650,7 @@ fn bsp_painter_impl<const IDS: bool, const COUNT: bool>(
             continue;
         }
         let node = &level.nodes[c.index() as usize];
-        stats.nodes_visited += 1;
-        if mask != 0 {
-            match view.cull_box(&node.bounds, mask) {
-                None => {
-                    stats.nodes_culled_frustum += 1;
-                    continue;
-                }
-                Some(m) => mask = m,
-            }
-        } else if node.bounds.is_empty() {
-            continue;
-        }
-        let behind = level.planes[node.plane as usize].distance(view.origin) < 0.0;
-        let near = usize::from(behind);
+        let Some((mask, near)) = enter_node(level, view, node, mask, stats) else { continue };
         // Stack: push the near child first so the far one is walked first.
         stack.push((node.children[near], mask));
         stack.push((node.children[near ^ 1], mask));
@@ -707,7 +696,7 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
     let level = &scene.level;
     let mask0 = if options.cull.frustum { ALL_PLANES } else { 0 };
     let mut stack: Vec<(ChildRef, u8)> = vec![(level.root, mask0)];
-    while let Some((c, mut mask)) = stack.pop() {
+    while let Some((c, mask)) = stack.pop() {
         if sink.coverage.is_full() {
             break;
         }
@@ -737,26 +726,13 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
             continue;
         }
         let node = &level.nodes[c.index() as usize];
-        stats.nodes_visited += 1;
-        if mask != 0 {
-            match view.cull_box(&node.bounds, mask) {
-                None => {
-                    stats.nodes_culled_frustum += 1;
-                    continue;
-                }
-                Some(m) => mask = m,
-            }
-        } else if node.bounds.is_empty() {
-            continue;
-        }
+        let Some((mask, near)) = enter_node(level, view, node, mask, stats) else { continue };
         // Occlusion: everything drawn so far is nearer than this subtree (BSP order), so if the
         // screen rectangle of its bounds is already covered, nothing in it can show.
         if occluded(view, &node.bounds, sink.coverage) {
             stats.nodes_culled_occlusion += 1;
             continue;
         }
-        let behind = level.planes[node.plane as usize].distance(view.origin) < 0.0;
-        let near = usize::from(behind);
         // Stack: push the far child first so the near one is walked first.
         stack.push((node.children[near ^ 1], mask));
         stack.push((node.children[near], mask));
@@ -777,14 +753,7 @@ fn front_to_back_impl<const IDS: bool, const COUNT: bool>(
 /// The depth-tested writer the passes after the world use (objects, props): no ids, so the ids
 /// keep the world face underneath.
 fn overlay_sink<const COUNT: bool>(fb: &mut Framebuffer) -> DepthSink<'_, false, COUNT> {
-    DepthSink {
-        color: &mut fb.color,
-        depth: &mut fb.depth,
-        ids: &mut fb.ids,
-        writes: &mut fb.writes,
-        width: fb.width,
-        pixels: 0,
-    }
+    DepthSink::new(fb)
 }
 
 /// Dynamic objects: each thing (but the player start) as a box of its radius and height, drawn

@@ -57,23 +57,7 @@ pub fn first_hit(
             }
             continue;
         }
-        let node = &level.nodes[c.index() as usize];
-        let plane = &level.planes[node.plane as usize];
-        let s = plane.distance(origin);
-        let dn = plane.normal.dot(dir);
-        let d0 = s + dn * t0;
-        let d1 = s + dn * t1;
-        let [front, back] = node.children;
-        if d0 >= 0.0 && d1 >= 0.0 {
-            stack.push((front, t0, t1));
-        } else if d0 < 0.0 && d1 < 0.0 {
-            stack.push((back, t0, t1));
-        } else {
-            let tm = (-s / dn).clamp(t0, t1);
-            let (near_child, far_child) = if d0 >= 0.0 { (front, back) } else { (back, front) };
-            stack.push((far_child, tm, t1));
-            stack.push((near_child, t0, tm));
-        }
+        level.push_ray_children(c.index(), origin, dir, t0, t1, stack);
     }
     None
 }

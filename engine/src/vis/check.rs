@@ -21,23 +21,7 @@ pub fn leaves_along(level: &Level, origin: DVec3, dir: DVec3, t_max: f64, out: &
             out.push(c.index());
             continue;
         }
-        let node = &level.nodes[c.index() as usize];
-        let plane = &level.planes[node.plane as usize];
-        let s = plane.distance(origin);
-        let dn = plane.normal.dot(dir);
-        let d0 = s + dn * t0;
-        let d1 = s + dn * t1;
-        let [front, back] = node.children;
-        if d0 >= 0.0 && d1 >= 0.0 {
-            stack.push((front, t0, t1));
-        } else if d0 < 0.0 && d1 < 0.0 {
-            stack.push((back, t0, t1));
-        } else {
-            let tm = (-s / dn).clamp(t0, t1);
-            let (near, far) = if d0 >= 0.0 { (front, back) } else { (back, front) };
-            stack.push((far, tm, t1));
-            stack.push((near, t0, tm));
-        }
+        level.push_ray_children(c.index(), origin, dir, t0, t1, &mut stack);
     }
 }
 
@@ -109,15 +93,7 @@ pub fn check_rays(level: &Level, rays: usize, seed: u64) -> RayCheck {
 #[must_use]
 pub fn random_points(level: &Level, n: usize, seed: u64) -> Vec<DVec3> {
     let mut rng = Rng::new(seed);
-    let open: Vec<(u32, f64)> = level
-        .leaves
-        .iter()
-        .enumerate()
-        .filter(|(i, l)| *i != 0 && l.contents.is_open() && !l.bounds.is_empty())
-        .map(|(i, l)| (i as u32, l.bounds.size().x * l.bounds.size().y * l.bounds.size().z))
-        .filter(|&(_, v)| v > 0.0)
-        .collect();
-    let total: f64 = open.iter().map(|x| x.1).sum();
+    let open = crate::render::cameras::OpenLeaves::new(level);
     let mut out = Vec::with_capacity(n);
     if open.is_empty() {
         return out;
@@ -125,16 +101,7 @@ pub fn random_points(level: &Level, n: usize, seed: u64) -> Vec<DVec3> {
     let mut attempts = 0usize;
     while out.len() < n && attempts < n * 1000 {
         attempts += 1;
-        let pick = rng.unit() * total;
-        let mut acc = 0.0;
-        let mut leaf = open[open.len() - 1].0;
-        for &(i, v) in &open {
-            acc += v;
-            if pick < acc {
-                leaf = i;
-                break;
-            }
-        }
+        let leaf = open.pick(&mut rng);
         let b = level.leaves[leaf as usize].bounds;
         let p = DVec3::new(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y), rng.range(b.min.z, b.max.z));
         if level.point_leaf(p) == leaf {
