@@ -18,7 +18,7 @@ use super::{
 use crate::geom::{Aabb, Plane};
 
 pub const MAGIC: &[u8; 4] = b"SLVL";
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 const HEADER_LEN: usize = 20;
 
 /// Why a level file could not be loaded (or saved).
@@ -79,6 +79,11 @@ impl Out {
     }
     fn f64(&mut self, v: f64) {
         self.buf.extend_from_slice(&v.to_le_bytes());
+    }
+    fn vec3f(&mut self, v: glam::Vec3) {
+        for c in v.to_array() {
+            self.buf.extend_from_slice(&c.to_le_bytes());
+        }
     }
     fn vec3(&mut self, v: DVec3) {
         self.f64(v.x);
@@ -239,20 +244,27 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
 
     // Props and their LOD chains (optional: only levels with props have the section).
     if !level.meshes.is_empty() || !level.props.is_empty() {
+        // Positions and normals as the f32 they are in memory; indices as u16 when the chain has
+        // few enough vertices (most props, every tile), else u32.
         o.u32(level.meshes.len() as u32);
         for m in &level.meshes {
             o.u32(m.positions.len() as u32);
-            for p in &m.positions {
-                for c in p.to_array() {
-                    o.f64(f64::from(c));
-                }
+            for (p, n) in m.positions.iter().zip(&m.normals) {
+                o.vec3f(*p);
+                o.vec3f(*n);
             }
+            let narrow = m.positions.len() <= usize::from(u16::MAX) + 1;
+            o.u8(u8::from(narrow));
             o.u32(m.levels.len() as u32);
             for l in &m.levels {
                 o.f64(f64::from(l.deviation));
                 o.u32(l.indices.len() as u32);
                 for &i in &l.indices {
-                    o.u32(i);
+                    if narrow {
+                        o.u16(i as u16);
+                    } else {
+                        o.u32(i);
+                    }
                 }
             }
         }
@@ -361,6 +373,20 @@ impl<'a> In<'a> {
     }
     fn vec3(&mut self) -> Result<DVec3, LoadError> {
         Ok(DVec3::new(self.f64()?, self.f64()?, self.f64()?))
+    }
+    fn f32(&mut self) -> Result<f32, LoadError> {
+        let v = f32::from_le_bytes(self.take(4)?.try_into().unwrap_or_default());
+        if !v.is_finite() {
+            return Err(LoadError::BadValue {
+                what: "value in section",
+                index: self.pos,
+                reason: format!("{} is not finite", self.section),
+            });
+        }
+        Ok(v)
+    }
+    fn vec3f(&mut self) -> Result<glam::Vec3, LoadError> {
+        Ok(glam::Vec3::new(self.f32()?, self.f32()?, self.f32()?))
     }
     fn aabb(&mut self) -> Result<Aabb, LoadError> {
         // Empty boxes store infinities; keep them representable.
@@ -626,18 +652,35 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
         let mut meshes = Vec::with_capacity(n);
         for _ in 0..n {
             let nv = s.count(24)?;
-            let positions = (0..nv)
-                .map(|_| Ok(glam::Vec3::new(s.f64()? as f32, s.f64()? as f32, s.f64()? as f32)))
-                .collect::<Result<Vec<_>, LoadError>>()?;
+            let mut positions = Vec::with_capacity(nv);
+            let mut normals = Vec::with_capacity(nv);
+            for _ in 0..nv {
+                positions.push(s.vec3f()?);
+                normals.push(s.vec3f()?);
+            }
+            let narrow = match s.u8()? {
+                0 => false,
+                1 => true,
+                v => {
+                    return Err(LoadError::BadValue {
+                        what: "mesh index width",
+                        index: meshes.len(),
+                        reason: format!("flag {v} is neither 0 nor 1"),
+                    })
+                }
+            };
             let nl = s.count(12)?;
             let mut levels = Vec::with_capacity(nl);
             for _ in 0..nl {
                 let deviation = s.f64()? as f32;
-                let ni = s.count(4)?;
-                let indices = (0..ni).map(|_| s.u32()).collect::<Result<Vec<_>, _>>()?;
+                let ni = s.count(if narrow { 2 } else { 4 })?;
+                let indices =
+                    (0..ni)
+                        .map(|_| if narrow { s.u16().map(u32::from) } else { s.u32() })
+                        .collect::<Result<Vec<_>, _>>()?;
                 levels.push(crate::lod::LodLevel { indices, deviation });
             }
-            meshes.push(crate::lod::LodChain { positions, levels });
+            meshes.push(crate::lod::LodChain { positions, normals, levels });
         }
         let n = s.count(36)?;
         let props = (0..n)
@@ -711,6 +754,16 @@ pub fn validate(level: &Level) -> Result<(), LoadError> {
     for (mi, m) in level.meshes.iter().enumerate() {
         if m.levels.is_empty() {
             return Err(LoadError::BadValue { what: "mesh", index: mi, reason: "has no levels".into() });
+        }
+        if m.normals.len() != m.positions.len()
+            || m.positions.iter().any(|p| !p.is_finite())
+            || m.normals.iter().any(|n| !(n.is_finite() && n.length() <= 1.001))
+        {
+            return Err(LoadError::BadValue {
+                what: "mesh",
+                index: mi,
+                reason: "positions or normals missing or not finite".into(),
+            });
         }
         for (k, l) in m.levels.iter().enumerate() {
             if l.indices.len() % 3 != 0 || !(l.deviation.is_finite() && l.deviation >= 0.0) {

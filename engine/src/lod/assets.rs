@@ -62,7 +62,9 @@ pub fn rock(radius: f32, rings: usize, segments: usize, seed: u64) -> Mesh {
         .map(|k| {
             let d = Vec3::new(rng.range(-1.0, 1.0) as f32, rng.range(-1.0, 1.0) as f32, rng.range(-1.0, 1.0) as f32)
                 .normalize_or_zero();
-            let freq = 1.0 + k as f32 * 0.6;
+            // Up to about 7 waves per radius: the finest bumps span some 8 of the mesh's rings, so
+            // the full mesh resolves them (finer noise would alias in the mesh itself).
+            let freq = 1.0 + k as f32 * 0.25;
             (d * freq, rng.range(0.0, std::f64::consts::TAU) as f32, 0.18 / freq)
         })
         .collect();

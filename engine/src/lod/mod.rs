@@ -15,6 +15,8 @@
 
 pub mod assets;
 pub mod obj;
+pub mod patch;
+pub mod terrain;
 
 use glam::Vec3;
 
@@ -73,10 +75,21 @@ impl LodLevel {
 #[derive(Clone, Debug, PartialEq)]
 pub struct LodChain {
     pub positions: Vec<Vec3>,
+    /// Unit vertex normals (or zero), one per position, shared by every level: a coarser level
+    /// is lit by the full surface's normals, so its shading changes little where its shape does.
+    pub normals: Vec<Vec3>,
     pub levels: Vec<LodLevel>,
 }
 
 impl LodChain {
+    /// A chain whose normals are its full-detail level's [`vertex_normals`].
+    #[must_use]
+    pub fn with_normals(positions: Vec<Vec3>, levels: Vec<LodLevel>) -> Self {
+        let mut c = Self { positions, normals: Vec::new(), levels };
+        c.normals = vertex_normals(&c);
+        c
+    }
+
     #[must_use]
     pub fn level_mesh(&self, k: usize) -> Mesh {
         Mesh { positions: self.positions.clone(), indices: self.levels[k].indices.clone() }
@@ -92,13 +105,18 @@ pub struct ChainOptions {
     pub min_triangles: usize,
     /// Sample points per triangle-area unit for the deviation measure, as a total budget.
     pub samples: usize,
+    /// Weight of the vertex normals in the simplifier's error (0: shape only).
+    pub normal_weight: f32,
 }
 
 impl Default for ChainOptions {
     fn default() -> Self {
-        Self { ratio: 0.5, min_triangles: 32, samples: 30_000 }
+        Self { ratio: 0.5, min_triangles: 32, samples: 30_000, normal_weight: NORMAL_WEIGHT }
     }
 }
+
+/// The default [`ChainOptions::normal_weight`] (see docs/lod.md for how it was chosen).
+pub const NORMAL_WEIGHT: f32 = 0.5;
 
 /// Build the LOD chain of `mesh`: level 0 is the mesh; each next level has strictly fewer
 /// triangles (levels the simplifier cannot shrink end the chain). Deviations are measured both
@@ -110,8 +128,14 @@ pub fn build_chain(mesh: &Mesh, opts: &ChainOptions) -> LodChain {
     let bytes: Vec<u8> = mesh.positions.iter().flat_map(|p| p.to_array()).flat_map(f32::to_le_bytes).collect();
     let mut levels = vec![LodLevel { indices: mesh.indices.clone(), deviation: 0.0 }];
     let full = Surface::new(mesh);
+    // The full mesh's vertex normals as attributes: the simplifier then keeps the vertices the
+    // shading needs (a bump's normals), not only its shape, since every level is lit by them.
+    let normals =
+        vertex_normals(&LodChain { positions: mesh.positions.clone(), normals: Vec::new(), levels: levels.clone() });
+    let attributes: Vec<f32> = normals.iter().flat_map(|n| n.to_array()).collect();
+    let locks = vec![false; mesh.positions.len()];
     let Ok(adapter) = meshopt::VertexDataAdapter::new(&bytes, 12, 0) else {
-        return LodChain { positions: mesh.positions.clone(), levels };
+        return LodChain::with_normals(mesh.positions.clone(), levels);
     };
     loop {
         let prev = levels.last().expect("level 0");
@@ -121,19 +145,57 @@ pub fn build_chain(mesh: &Mesh, opts: &ChainOptions) -> LodChain {
         }
         let target = ((tris as f32 * opts.ratio) as usize).max(opts.min_triangles / 2).max(1) * 3;
         // No error limit (1.0 = the whole mesh extent): the triangle target decides.
-        let indices = meshopt::simplify(&prev.indices, &adapter, target, 1.0, meshopt::SimplifyOptions::None, None);
+        // Every level from the full mesh, not from the level before: errors do not pile up.
+        let indices = meshopt::simplify_with_attributes_and_locks(
+            &mesh.indices,
+            &adapter,
+            &attributes,
+            &[opts.normal_weight; 3],
+            12,
+            &locks,
+            target,
+            1.0,
+            meshopt::SimplifyOptions::None,
+            None,
+        );
         if indices.is_empty() || indices.len() / 3 >= tris {
             break;
         }
         let level_mesh = Mesh { positions: mesh.positions.clone(), indices };
-        let (measured, spacing) = deviation(&full, &Surface::new(&level_mesh), opts.samples, 0x5EED);
-        // Sampling misses the true maximum by a little: store it with a margin (15 % and a tenth
-        // of the sample spacing), and never below the previous level's bound (the chain's error
-        // must not shrink as it coarsens, or selection would not be monotone in distance).
-        let bound = (measured * 1.15 + spacing * 0.1).max(prev.deviation);
+        let level_surface = Surface::new(&level_mesh);
+        let (measured, spacing) = deviation(&full, &level_surface, opts.samples, 0x5EED);
+        let shading = shading_deviation(&full, &level_surface, &normals, opts.samples / 2, 0x5EED ^ 7);
+        let bound = stored_bound(measured, spacing, prev.deviation).max(shading);
         levels.push(LodLevel { indices: level_mesh.indices, deviation: bound });
     }
-    LodChain { positions: mesh.positions.clone(), levels }
+    LodChain::with_normals(mesh.positions.clone(), levels)
+}
+
+/// The deviation stored for a level measured at `measured` with samples `spacing` apart:
+/// sampling misses the true maximum by a little, so it is stored with a margin (15 % and a tenth
+/// of the sample spacing), and never below the previous level's bound (a chain's error must not
+/// shrink as it coarsens, or selection would not be monotone in distance).
+#[must_use]
+pub fn stored_bound(measured: f32, spacing: f32, previous: f32) -> f32 {
+    (measured * 1.05 + spacing * 0.05).max(previous)
+}
+
+/// Vertex normals of a chain from its full-detail level: the area-weighted sum of the normals of
+/// the triangles around each vertex, normalised (zero for unused vertices). Every level indexes
+/// the same positions, so every level is lit by the full mesh's normals.
+#[must_use]
+pub fn vertex_normals(chain: &LodChain) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; chain.positions.len()];
+    if let Some(full) = chain.levels.first() {
+        for t in full.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| chain.positions[i as usize]);
+            let face = (b - a).cross(c - a);
+            for &i in t {
+                n[i as usize] += face;
+            }
+        }
+    }
+    n.iter().map(|v| v.normalize_or_zero()).collect()
 }
 
 /// A mesh with a uniform grid over its triangles, for nearest-point queries.
@@ -177,9 +239,16 @@ impl<'a> Surface<'a> {
     /// Distance from `p` to the nearest point of the surface.
     #[must_use]
     pub fn distance(&self, p: Vec3) -> f32 {
+        self.nearest(p).0
+    }
+
+    /// The distance from `p` to the surface and the triangle holding the nearest point.
+    #[must_use]
+    pub fn nearest(&self, p: Vec3) -> (f32, u32) {
         let c = |d: usize| (((p[d] - self.lo[d]) / self.cell).floor() as i64).clamp(0, self.dims[d] as i64 - 1);
         let (cx, cy, cz) = (c(0), c(1), c(2));
         let mut best = f32::INFINITY;
+        let mut best_t = 0u32;
         let max_ring = self.dims.iter().copied().max().unwrap_or(1) as i64;
         for r in 0..=max_ring {
             // Every point of ring r's cells is at least (r − 1)·cell away from p.
@@ -195,18 +264,41 @@ impl<'a> Surface<'a> {
                         let cell = &self.cells[((z as usize) * self.dims[1] + y as usize) * self.dims[0] + x as usize];
                         for &t in cell {
                             let [a, b, cc] = self.mesh.triangle(t as usize);
-                            best = best.min(point_triangle_distance(p, a, b, cc));
+                            let d = point_triangle_distance(p, a, b, cc);
+                            // Ties to the lower index: the same answer in any cell order.
+                            if d < best || (d == best && t < best_t) {
+                                (best, best_t) = (d, t);
+                            }
                         }
                     }
                 }
             }
         }
-        best
+        (best, best_t)
     }
 
-    /// `n` points on the surface, area-weighted, from a seeded generator.
+    /// `n` points on the surface, area-weighted, from a seeded generator, after every vertex the
+    /// triangles use; and the mean spacing of the area samples.
     #[must_use]
     pub fn sample(&self, n: usize, seed: u64) -> (Vec<Vec3>, f32) {
+        let mut used = vec![false; self.mesh.positions.len()];
+        for &i in &self.mesh.indices {
+            used[i as usize] = true;
+        }
+        let mut out = Vec::with_capacity(n + self.mesh.positions.len());
+        out.extend(self.mesh.positions.iter().zip(&used).filter(|(_, &u)| u).map(|(&p, _)| p));
+        let (area, spacing) = self.area_samples(n, seed);
+        out.extend(area.iter().map(|&(t, s, r)| {
+            let [a, b, c] = self.mesh.triangle(t as usize);
+            a + (b - a) * s + (c - a) * r
+        }));
+        (out, spacing)
+    }
+
+    /// `n` area-weighted points as (triangle, s, r): the point `a + (b−a)·s + (c−a)·r`; and the
+    /// mean spacing of the points on the surface (0 for a surface of no area).
+    #[must_use]
+    pub fn area_samples(&self, n: usize, seed: u64) -> (Vec<(u32, f32, f32)>, f32) {
         let mut rng = crate::rng::Rng::new(seed);
         let areas: Vec<f32> = (0..self.mesh.triangles())
             .map(|t| {
@@ -215,15 +307,8 @@ impl<'a> Surface<'a> {
             })
             .collect();
         let total: f32 = areas.iter().sum();
-        // Every vertex the triangles use, once.
-        let mut used = vec![false; self.mesh.positions.len()];
-        for &i in &self.mesh.indices {
-            used[i as usize] = true;
-        }
-        let mut out = Vec::with_capacity(n + self.mesh.positions.len());
-        out.extend(self.mesh.positions.iter().zip(&used).filter(|(_, &u)| u).map(|(&p, _)| p));
         if total <= 0.0 {
-            return (out, 0.0);
+            return (Vec::new(), 0.0);
         }
         let mut acc = 0.0;
         let cdf: Vec<f32> = areas
@@ -233,20 +318,65 @@ impl<'a> Surface<'a> {
                 acc / total
             })
             .collect();
-        for _ in 0..n {
-            let u = rng.unit() as f32;
-            let t = cdf.partition_point(|&c| c < u).min(cdf.len() - 1);
-            let [a, b, c] = self.mesh.triangle(t);
-            let (mut s, mut r) = (rng.unit() as f32, rng.unit() as f32);
-            if s + r > 1.0 {
-                (s, r) = (1.0 - s, 1.0 - r);
-            }
-            out.push(a + (b - a) * s + (c - a) * r);
-        }
-        // Mean spacing of the samples on the surface.
-        let spacing = (total / n.max(1) as f32).sqrt();
-        (out, spacing)
+        let out = (0..n)
+            .map(|_| {
+                let u = rng.unit() as f32;
+                let t = cdf.partition_point(|&c| c < u).min(cdf.len() - 1);
+                let (mut s, mut r) = (rng.unit() as f32, rng.unit() as f32);
+                if s + r > 1.0 {
+                    (s, r) = (1.0 - s, 1.0 - r);
+                }
+                (t as u32, s, r)
+            })
+            .collect();
+        (out, (total / n.max(1) as f32).sqrt())
     }
+}
+
+/// The shading deviation of a level: the largest, over `samples` points of the full surface,
+/// of `|n_full − n_level| · ℓ / 2`, where the normals are the shared vertex normals interpolated
+/// at the point and at its nearest point on the level, and `ℓ` is the width of the level's
+/// triangle there (its smallest height: a long thin triangle interpolates its normals across,
+/// not along). A normal off by `Δ` across a triangle `ℓ` wide shades like a bump of height about
+/// `Δ·ℓ/2`: this puts the light a coarser level loses (a column's flutes, a rock's
+/// small bumps, whose shape may move far less than a pixel) on the same scale as the geometric
+/// deviation, so selection keeps a level while its shading still shows.
+#[must_use]
+pub fn shading_deviation(full: &Surface<'_>, level: &Surface<'_>, normals: &[Vec3], samples: usize, seed: u64) -> f32 {
+    let normal_at = |m: &Mesh, t: u32, q: Vec3| {
+        let i = &m.indices[t as usize * 3..t as usize * 3 + 3];
+        let [a, b, c] = [i[0], i[1], i[2]].map(|k| m.positions[k as usize]);
+        let (w0, w1, w2) = barycentric(q, a, b, c);
+        (normals[i[0] as usize] * w0 + normals[i[1] as usize] * w1 + normals[i[2] as usize] * w2).normalize_or_zero()
+    };
+    let (pts, _) = full.area_samples(samples, seed);
+    use rayon::prelude::*;
+    pts.par_iter()
+        .map(|&(t, s, r)| {
+            let [a, b, c] = full.mesh.triangle(t as usize);
+            let p = a + (b - a) * s + (c - a) * r;
+            let n_full = normal_at(full.mesh, t, p);
+            let (_, lt) = level.nearest(p);
+            let [la, lb, lc] = level.mesh.triangle(lt as usize);
+            let q = closest_point_on_triangle(p, la, lb, lc);
+            let longest = (lb - la).length().max((lc - lb).length()).max((la - lc).length());
+            let ell = (lb - la).cross(lc - la).length() / longest.max(f32::MIN_POSITIVE);
+            (n_full - normal_at(level.mesh, lt, q)).length() * ell
+        })
+        .reduce(|| 0.0f32, f32::max)
+}
+
+/// Barycentric weights of `p` (on the triangle's plane) in triangle `abc`.
+fn barycentric(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> (f32, f32, f32) {
+    let (v0, v1, v2) = (b - a, c - a, p - a);
+    let (d00, d01, d11, d20, d21) = (v0.dot(v0), v0.dot(v1), v1.dot(v1), v2.dot(v0), v2.dot(v1));
+    let den = d00 * d11 - d01 * d01;
+    if den.abs() <= f32::MIN_POSITIVE {
+        return (1.0, 0.0, 0.0);
+    }
+    let v = (d11 * d20 - d01 * d21) / den;
+    let w = (d00 * d21 - d01 * d20) / den;
+    (1.0 - v - w, v, w)
 }
 
 /// The sampled two-sided Hausdorff distance between two surfaces: the largest distance from a
@@ -262,42 +392,48 @@ pub fn deviation(a: &Surface<'_>, b: &Surface<'_>, samples: usize, seed: u64) ->
     (ab.max(ba), sa.max(sb))
 }
 
-/// Distance from `p` to triangle `abc` (Ericson's closest-point regions).
+/// Distance from `p` to triangle `abc`.
 #[must_use]
 pub fn point_triangle_distance(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> f32 {
+    (p - closest_point_on_triangle(p, a, b, c)).length()
+}
+
+/// The point of triangle `abc` nearest `p` (Ericson's closest-point regions).
+#[must_use]
+pub fn closest_point_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {
-        return ap.length();
+        return a;
     }
     let bp = p - b;
     let (d3, d4) = (ab.dot(bp), ac.dot(bp));
     if d3 >= 0.0 && d4 <= d3 {
-        return bp.length();
+        return b;
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
         let v = d1 / (d1 - d3);
-        return (p - (a + ab * v)).length();
+        return a + ab * v;
     }
     let cp = p - c;
     let (d5, d6) = (ab.dot(cp), ac.dot(cp));
     if d6 >= 0.0 && d5 <= d6 {
-        return cp.length();
+        return c;
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
         let w = d2 / (d2 - d6);
-        return (p - (a + ac * w)).length();
+        return a + ac * w;
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
         let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (p - (b + (c - b) * w)).length();
+        return b + (c - b) * w;
     }
     let denom = 1.0 / (va + vb + vc);
     let (v, w) = (vb * denom, vc * denom);
-    (p - (a + ab * v + ac * w)).length()
+    a + ab * v + ac * w
 }
 
 /// Projected error in pixels of a deviation `dev` (mesh units × `scale`) at `distance`, for a

@@ -7,6 +7,22 @@ use super::shade::unpack;
 /// Colour of pixels no face covers.
 pub const BACKGROUND: u32 = 0x0010_1018;
 
+/// A colour step a viewer notices: channels differing by more than this (of 255, about 5 %)
+/// count as a visible colour difference in [`FrameDiff::colour`]. One light band of the props'
+/// shading is about a third of it; a change of face or of fog step is more.
+pub const COLOUR_TOLERANCE: u32 = 12;
+
+/// How two frames of the same view differ, as fractions of the pixels.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameDiff {
+    /// A different surface is visible (face or prop id; both frames need the ids).
+    pub coverage: f64,
+    /// Colour differs by more than [`COLOUR_TOLERANCE`] in some channel.
+    pub colour: f64,
+    /// Colour differs at all.
+    pub exact: f64,
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Framebuffer {
     pub width: usize,
@@ -23,6 +39,22 @@ pub struct Framebuffer {
 }
 
 impl Framebuffer {
+    /// How this frame differs from `other` (the same size).
+    #[must_use]
+    pub fn diff(&self, other: &Framebuffer) -> FrameDiff {
+        let n = self.color.len().max(1) as f64;
+        let coverage = self.ids.iter().zip(&other.ids).filter(|(a, b)| a != b).count();
+        let (mut colour, mut exact) = (0usize, 0usize);
+        for (&a, &b) in self.color.iter().zip(&other.color) {
+            if a != b {
+                exact += 1;
+                let d = |s: u32| ((a >> s) & 255).abs_diff((b >> s) & 255);
+                colour += usize::from(d(0).max(d(8)).max(d(16)) > COLOUR_TOLERANCE);
+            }
+        }
+        FrameDiff { coverage: coverage as f64 / n, colour: colour as f64 / n, exact: exact as f64 / n }
+    }
+
     #[must_use]
     pub fn new(width: usize, height: usize) -> Self {
         let mut fb = Self::default();

@@ -4,7 +4,7 @@
 
 use super::camera::View;
 use super::raster::{FaceShade, SpanSink};
-use super::shade::ramp_index;
+use super::shade::{ramp_index, RAMP_LEN};
 use super::{DepthFormat, DepthRange, FrameStats, Framebuffer, PainterKey, RenderOptions, Renderer, Scene};
 use crate::level::ChildRef;
 
@@ -842,14 +842,15 @@ pub(crate) fn props(
     fb: &mut Framebuffer,
     stats: &mut FrameStats,
 ) {
-    if options.count_writes {
-        props_impl::<true>(r, scene, view, options, fb, stats);
-    } else {
-        props_impl::<false>(r, scene, view, options, fb, stats);
+    match (options.count_writes, options.prop_ids && options.write_ids) {
+        (true, true) => props_impl::<true, true>(r, scene, view, options, fb, stats),
+        (true, false) => props_impl::<true, false>(r, scene, view, options, fb, stats),
+        (false, true) => props_impl::<false, true>(r, scene, view, options, fb, stats),
+        (false, false) => props_impl::<false, false>(r, scene, view, options, fb, stats),
     }
 }
 
-fn props_impl<const COUNT: bool>(
+fn props_impl<const COUNT: bool, const IDS: bool>(
     r: &mut Renderer,
     scene: &Scene,
     view: &View,
@@ -862,9 +863,11 @@ fn props_impl<const COUNT: bool>(
     if r.lod_previous.len() != level.props.len() {
         r.lod_previous = vec![u32::MAX; level.props.len()];
     }
-    let mut sink = overlay_sink::<COUNT>(fb);
+    let bands = if options.lod_tint { scene.tint_ramps() } else { scene.prop_ramps() };
+    let mut sink = LitSink::<COUNT, IDS>::new(fb, bands);
     let light = DVec3::new(0.4, 0.3, 0.866).normalize();
     let mut verts = std::mem::take(&mut r.prop_vertices);
+    let mut lit = std::mem::take(&mut r.prop_light);
     for (pi, p) in level.props.iter().enumerate() {
         let chain = &level.meshes[p.mesh as usize];
         let (lo, hi) = crate::lod::bounds(&chain.positions);
@@ -880,10 +883,24 @@ fn props_impl<const COUNT: bool>(
             stats.props_culled += 1;
             continue;
         }
-        let distance = ((centre - view.origin).length() - radius).max(view.near);
+        // The distance to the prop's box in the world (its local box turned by the yaw): no
+        // point of the prop is nearer, so the projected deviation is still an upper bound, and
+        // tighter than the bounding sphere's for long or flat props (columns, terrain tiles).
+        let (wlo, whi) = (0..8).fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(a, b), k| {
+            let c = glam::Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            let w = place(c);
+            (a.min(w), b.max(w))
+        });
+        let distance = (view.origin.clamp(wlo, whi) - view.origin).length().max(view.near);
         let previous = r.lod_previous[pi];
         let k = if options.lod_tau == 0.0 {
             0
+        } else if options.lod_hold && previous != u32::MAX {
+            previous as usize
         } else {
             crate::lod::select(
                 chain,
@@ -900,6 +917,14 @@ fn props_impl<const COUNT: bool>(
         let lv = &chain.levels[k];
         verts.clear();
         verts.extend(chain.positions.iter().map(|&v| place(v)));
+        // The light in the prop's own frame (yaw undone), so normals need no transform.
+        let l = DVec3::new(light.x * cos + light.y * sin, -light.x * sin + light.y * cos, light.z).as_vec3();
+        lit.clear();
+        if options.lod_tint {
+            lit.resize(chain.positions.len(), (k.min(bands.len() - 1) as f32 + 0.5) / bands.len() as f32);
+        } else {
+            lit.extend(chain.normals.iter().map(|n| n.dot(l) * 0.5 + 0.5));
+        }
         for t in lv.indices.chunks_exact(3) {
             stats.triangles_submitted += 1;
             let (a, b, c) = (verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]);
@@ -909,13 +934,10 @@ fn props_impl<const COUNT: bool>(
             }
             let Some(plane) = crate::geom::Plane::from_point_normal(a, n) else { continue };
             let Some((ga, gb, gc)) = view.inverse_depth_gradient(&plane) else { continue };
-            let shade = if options.lod_tint {
-                ((k * 7) / chain.levels.len().max(1)).min(7)
-            } else {
-                ((plane.normal.dot(light) * 0.5 + 0.5) * 7.99) as usize
-            };
-            let ramp = scene.prop_ramp(shade);
-            let fs = FaceShade { a: ga as f32, b: gb as f32, c: gc as f32, ramp, id: 0 };
+            let [i0, i1, i2] = [t[0], t[1], t[2]].map(|i| f64::from(lit[i as usize]));
+            sink.light = light_gradient(view, [a, b, c], n, [i0, i1, i2], (ga, gb, gc));
+            let id = super::PROP_ID | pi as u32;
+            let fs = FaceShade { a: ga as f32, b: gb as f32, c: gc as f32, ramp: &bands[0], id };
             let spans = r.raster.draw(view, [a, b, c].into_iter(), &fs, &mut sink);
             stats.spans += spans as u64;
             stats.triangles_drawn += u64::from(spans > 0);
@@ -923,4 +945,95 @@ fn props_impl<const COUNT: bool>(
     }
     stats.pixels_written += sink.pixels;
     r.prop_vertices = verts;
+    r.prop_light = lit;
+}
+
+/// The screen-space gradient of `light · w` over a triangle (`w` = inverse depth, whose gradient
+/// is `wg`), so that the light at pixel centre `(xc, yc)` is `(ia·xc + ib·yc + ic) / w`:
+/// light interpolated across the triangle in the world, perspective-correct. The light is affine
+/// on the triangle's plane, `l(P) = l0 + g·(P − a)`; on the pixel's ray `P = eye + d/w` with
+/// `d = forward + (xc − cx)/f · right − (yc − cy)/f · up`, so `l·w = (l0 + g·(eye − a))·w + g·d`,
+/// affine in the pixel. No projected vertex is needed: triangles crossing the near plane work.
+fn light_gradient(
+    view: &View,
+    [a, b, c]: [glam::DVec3; 3],
+    n: glam::DVec3,
+    l: [f64; 3],
+    wg: (f64, f64, f64),
+) -> [f32; 3] {
+    let (e1, e2) = (b - a, c - a);
+    let nn = n.length_squared();
+    let g = (e2.cross(n) * (l[1] - l[0]) + n.cross(e1) * (l[2] - l[0])) / nn;
+    let k = l[0] + g.dot(view.origin - a);
+    let f = view.focal;
+    let (gr, gu, gf) = (g.dot(view.right), g.dot(view.up), g.dot(view.forward));
+    [
+        (k * wg.0 + gr / f) as f32,
+        (k * wg.1 - gu / f) as f32,
+        (k * wg.2 + gf - gr * view.cx / f + gu * view.cy / f) as f32,
+    ]
+}
+
+/// The props' span writer: depth-tested like the objects' (no ids), its colour from the light
+/// band the interpolated vertex light falls in (the `light` gradient of the triangle being
+/// drawn, see [`light_gradient`]) and the depth-cued ramp of that band. `IDS`: write the prop's
+/// id (see [`RenderOptions::prop_ids`]).
+struct LitSink<'a, const COUNT: bool, const IDS: bool> {
+    color: &'a mut [u32],
+    ids: &'a mut [u32],
+    depth: &'a mut [f32],
+    writes: &'a mut [u16],
+    width: usize,
+    pixels: u64,
+    bands: &'a [[u32; RAMP_LEN]],
+    light: [f32; 3],
+}
+
+impl<'a, const COUNT: bool, const IDS: bool> LitSink<'a, COUNT, IDS> {
+    fn new(fb: &'a mut Framebuffer, bands: &'a [[u32; RAMP_LEN]]) -> Self {
+        Self {
+            color: &mut fb.color,
+            ids: &mut fb.ids,
+            depth: &mut fb.depth,
+            writes: &mut fb.writes,
+            width: fb.width,
+            pixels: 0,
+            bands,
+            light: [0.0; 3],
+        }
+    }
+}
+
+impl<const COUNT: bool, const IDS: bool> SpanSink for LitSink<'_, COUNT, IDS> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let [la, lb, lc] = self.light;
+        let lrow = lc + lb * (y as f32 + 0.5);
+        let base = y * self.width;
+        let top = (self.bands.len() - 1) as f32;
+        let color = &mut self.color[base + x0..base + x1];
+        let depth = &mut self.depth[base + x0..base + x1];
+        let mut xc = x0 as f32 + 0.5;
+        let mut written = 0u64;
+        for (k, (c, d)) in color.iter_mut().zip(depth.iter_mut()).enumerate() {
+            let w = row + face.a * xc;
+            let lw = lrow + la * xc;
+            xc += 1.0;
+            if !(w > *d) {
+                continue;
+            }
+            *d = w;
+            let band = ((lw / w) * (top + 1.0)).clamp(0.0, top) as usize;
+            *c = self.bands[band][ramp_index(w)];
+            if IDS {
+                self.ids[base + x0 + k] = face.id;
+            }
+            if COUNT {
+                self.writes[base + x0 + k] += 1;
+            }
+            written += 1;
+        }
+        self.pixels += written;
+    }
 }

@@ -13,6 +13,7 @@ pub mod cameras;
 pub mod debug;
 pub mod framebuffer;
 pub mod golden;
+pub mod lod_path;
 mod methods;
 pub mod overlay;
 mod portals;
@@ -240,8 +241,17 @@ pub struct RenderOptions {
     /// projected deviation is at most this many pixels; 0 = always full detail. Negative: props
     /// off.
     pub lod_tau: f32,
-    /// Tint props by their LOD level (level 0 red … coarser towards blue), to see the choice.
+    /// Tint props by their LOD level (level 0 red, 1 orange, 2 yellow, 3 green, 4 cyan, 5 blue,
+    /// 6 violet, 7 and coarser magenta), to see the choice.
     pub lod_tint: bool,
+    /// Props write [`PROP_ID`]` | prop index` into the ids where they are visible (with
+    /// `write_ids`), so the coverage of props can be compared like the world's faces. Off by
+    /// default: the ids then keep the world face under a prop, which the ray cast (world only)
+    /// is compared against.
+    pub prop_ids: bool,
+    /// Keep every prop at the level it was drawn at last frame (no selection): with the frame
+    /// before's levels, a frame shows what a level switch changes (the popping measure).
+    pub lod_hold: bool,
 }
 
 impl Default for RenderOptions {
@@ -258,6 +268,8 @@ impl Default for RenderOptions {
             objects: false,
             lod_tau: 1.0,
             lod_tint: false,
+            lod_hold: false,
+            prop_ids: false,
         }
     }
 }
@@ -313,14 +325,24 @@ pub struct FrameStats {
     pub time_ms: f64,
 }
 
+/// The id a prop writes (with its index in the low bits) when [`RenderOptions::prop_ids`] is on.
+pub const PROP_ID: u32 = 0x8000_0000;
+
+/// Light bands of the props' shading: few enough that a coarser level's slightly different
+/// interpolated light seldom crosses a band, enough to show a mesh's shape.
+pub const PROP_BANDS: usize = 32;
+
 /// A level prepared for rendering: the colour ramp of every face and face bounds.
 pub struct Scene {
     pub level: Level,
     /// The colour ramp of each thing's box (by kind).
     thing_ramps: Vec<[u32; RAMP_LEN]>,
-    /// Props: eight ramps of one stone colour, darker to brighter by how the face turns to the
-    /// light (flat shading that shows a mesh's shape).
+    /// Props: [`PROP_BANDS`] ramps of one stone colour, darker to brighter by how the surface
+    /// turns to the light (the band is chosen per pixel from the interpolated vertex light).
     prop_ramps: Vec<[u32; RAMP_LEN]>,
+    /// Props tinted by LOD level (`lod_tint`): level 0 red, then orange, yellow, green, cyan,
+    /// blue, violet, and magenta for level 7 and coarser.
+    tint_ramps: Vec<[u32; RAMP_LEN]>,
     face_ramp: Vec<u32>,
     ramps: Vec<[u32; RAMP_LEN]>,
     face_bounds: Vec<Aabb>,
@@ -367,8 +389,23 @@ impl Scene {
                 build_ramp(colour, 200, 1.0, false)
             })
             .collect();
-        let prop_ramps = (0..8).map(|k| build_ramp([170, 160, 140], 220, 0.55 + 0.09 * f64::from(k), false)).collect();
-        Self { level, thing_ramps, prop_ramps, face_ramp, ramps, face_bounds }
+        let prop_ramps = (0..PROP_BANDS)
+            .map(|k| build_ramp([170, 160, 140], 220, 0.55 + 0.63 * k as f64 / (PROP_BANDS - 1) as f64, false))
+            .collect();
+        let tint_ramps = [
+            [230, 60, 50],
+            [240, 150, 40],
+            [230, 220, 60],
+            [80, 200, 80],
+            [60, 200, 210],
+            [70, 110, 230],
+            [150, 80, 220],
+            [220, 70, 200],
+        ]
+        .iter()
+        .map(|&c| build_ramp(c, 230, 1.0, false))
+        .collect();
+        Self { level, thing_ramps, prop_ramps, tint_ramps, face_ramp, ramps, face_bounds }
     }
 
     #[must_use]
@@ -377,8 +414,13 @@ impl Scene {
     }
 
     #[must_use]
-    pub(crate) fn prop_ramp(&self, k: usize) -> &[u32; RAMP_LEN] {
-        &self.prop_ramps[k.min(self.prop_ramps.len() - 1)]
+    pub(crate) fn prop_ramps(&self) -> &[[u32; RAMP_LEN]] {
+        &self.prop_ramps
+    }
+
+    #[must_use]
+    pub(crate) fn tint_ramps(&self) -> &[[u32; RAMP_LEN]] {
+        &self.tint_ramps
     }
 
     #[must_use]
@@ -405,12 +447,27 @@ pub struct Renderer {
     pub lod_previous: Vec<u32>,
     /// Props' transformed vertices, reused.
     prop_vertices: Vec<glam::DVec3>,
+    /// Props' vertex light, reused.
+    prop_light: Vec<f32>,
     /// Portal culling: per-leaf screen rectangles and the flood's stack.
     portal_rects: Vec<[i32; 4]>,
     portal_stack: Vec<(u32, [i32; 4])>,
 }
 
 impl Renderer {
+    /// The LOD level each prop was drawn at in the last frame (`u32::MAX`: not drawn yet).
+    #[must_use]
+    pub fn lod_levels(&self) -> &[u32] {
+        &self.lod_previous
+    }
+
+    /// Set the level each prop was "drawn at last frame": with [`RenderOptions::lod_hold`] the
+    /// next frame draws exactly these (one switch at a time, for the popping measure).
+    pub fn set_lod_levels(&mut self, levels: &[u32]) {
+        self.lod_previous.clear();
+        self.lod_previous.extend_from_slice(levels);
+    }
+
     #[must_use]
     pub fn new() -> Self {
         Self::default()
