@@ -7,21 +7,25 @@
 use std::collections::BTreeMap;
 
 use sightline::render::cameras::{CameraPath, PathFrame};
-use sightline::source::map3d::{BrushContents, RonBrush, RonCuboid, RonEntity, RonMap3D, RonSide, MAP3D_VERSION};
+use sightline::source::map3d::{
+    BrushContents, RonBrush, RonCuboid, RonEntity, RonMap3D, RonPatch, RonSide, MAP3D_VERSION,
+};
 
 /// Every generated 3D map: (file name under `maps/`, map).
 pub fn all() -> Vec<(&'static str, RonMap3D)> {
     vec![("rooms.ron", rooms()), ("hall.ron", hall()), ("lod-showcase.ron", lod_showcase())]
 }
 
-/// The LOD showcase: a hall of fluted columns (mesh props) opening onto a terrain patch with
-/// rocks, under one long roof, for a camera path that flies from near to far.
+/// The LOD showcase: a hall of fluted columns (mesh props) joined by arches and roofed by a
+/// barrel vault (Bézier patches), opening onto a tiled heightfield terrain with rocks (the
+/// 51,200-triangle noise rock at several scales), spheres on the hall's axis and a pipe along
+/// its wall, all under one sky box for a camera path that flies from near to far.
 pub fn lod_showcase() -> RonMap3D {
     let mut m = Map::new();
     m.colour("WALL", (120, 115, 110));
     m.colour("FLOOR", (95, 90, 85));
     m.colour("SKY1", (110, 150, 210));
-    let (x1, y1, z1) = (4608.0, 2304.0, 640.0);
+    let (x1, y1, z1) = (SHOWCASE_X, SHOWCASE_Y, 1536.0);
     m.cuboid((-T, -T, -T), (x1 + T, y1 + T, 0.0), "FLOOR");
     m.cuboid((-T, -T, z1), (x1 + T, y1 + T, z1 + T), "SKY1");
     m.cuboid((-T, -T, 0.0), (0.0, y1 + T, z1), "WALL");
@@ -36,42 +40,128 @@ pub fn lod_showcase() -> RonMap3D {
         let keys: Vec<(&str, &str)> = keys.iter().map(|(k, v)| (*k, v.as_str())).collect();
         m.entity("prop", o, yaw, &keys);
     };
-    // Two rows of columns down the hall.
-    for i in 0..8 {
-        let x = 256.0 + i as f64 * 256.0;
-        prop(&mut m, "gen:column", (x, 768.0, 0.0), 0.0, 2.0);
-        prop(&mut m, "gen:column", (x, 1536.0, 0.0), 0.0, 2.0);
+    // Two rows of columns down the hall (2 × the generated column: 320 high, 32 in radius),
+    // arches from column to column, and a barrel vault over the nave between the rows.
+    let (ya, yb, top) = (1536.0, 2560.0, 320.0);
+    let xs: Vec<f64> = (0..8).map(|i| 256.0 + i as f64 * 256.0).collect();
+    for &x in &xs {
+        prop(&mut m, "gen:column", (x, ya, 0.0), 0.0, 2.0);
+        prop(&mut m, "gen:column", (x, yb, 0.0), 0.0, 2.0);
     }
-    // The terrain beyond, with rocks on it and spheres on plinths along the way.
-    prop(&mut m, "gen:terrain", (2304.0, 128.0, 0.0), 0.0, 1.0);
+    for w in xs.windows(2) {
+        for y in [ya, yb] {
+            m.patch(arch((w[0], y, top), (w[1], y, top), 110.0, 28.0));
+        }
+    }
+    let (x0, x7) = (xs[0], xs[xs.len() - 1]);
+    let rise = 2.0 * 340.0;
+    m.patch(RonPatch {
+        width: 3,
+        height: 3,
+        points: vec![
+            (x0, ya, top + 100.0),
+            ((x0 + x7) / 2.0, ya, top + 100.0),
+            (x7, ya, top + 100.0),
+            (x0, (ya + yb) / 2.0, top + 100.0 + rise),
+            ((x0 + x7) / 2.0, (ya + yb) / 2.0, top + 100.0 + rise),
+            (x7, (ya + yb) / 2.0, top + 100.0 + rise),
+            (x0, yb, top + 100.0),
+            ((x0 + x7) / 2.0, yb, top + 100.0),
+            (x7, yb, top + 100.0),
+        ],
+        material: "WALL".into(),
+    });
+    // A pipe along the hall's south wall: a full ring of four quarter-circle pieces (9 control
+    // points around) by 3 along its length.
+    m.patch(pipe((64.0, 1000.0, 96.0), 2048.0, 48.0));
+    // Spheres on the axis of the hall.
+    for i in 0..4 {
+        prop(&mut m, "gen:sphere", (384.0 + i as f64 * 512.0, (ya + yb) / 2.0, 96.0), 0.0, 1.5);
+    }
+    // The terrain beyond: 256 × 256 quads over 4096 (a quad every 16 units) in 8 × 8 tiles.
+    let (tx, size, amp) = (2304.0, 4096.0, 128.0);
+    let base = format!("{}", -TERRAIN_Z);
+    let keys =
+        [("heightmap", "gen:hills:256"), ("size", "4096"), ("height", "128"), ("tile", "32"), ("base", base.as_str())];
+    m.entity("terrain", (tx, 0.0, TERRAIN_Z), 0.0, &keys);
+    let hills = sightline::lod::terrain::Heightfield::hills(256, size as f32, amp as f32);
+    let ground = |x: f64, y: f64| {
+        let (i, j) = (((x - tx) / 16.0).round() as usize, (y / 16.0).round() as usize);
+        f64::from(hills.at(i.min(256), j.min(256))) + TERRAIN_Z
+    };
     for (k, &(x, y, s)) in [
-        (2600.0, 600.0, 1.5),
-        (3300.0, 1400.0, 2.0),
-        (3900.0, 900.0, 1.2),
-        (4200.0, 1900.0, 2.5),
-        (2900.0, 1900.0, 1.0),
+        (2900.0, 900.0, 1.5),
+        (3600.0, 2900.0, 2.0),
+        (4300.0, 1500.0, 1.2),
+        (5000.0, 3300.0, 3.0),
+        (3300.0, 2000.0, 1.0),
+        (5800.0, 900.0, 2.5),
     ]
     .iter()
     .enumerate()
     {
-        prop(&mut m, "gen:rock", (x, y, 120.0), k as f64 * 40.0, s);
+        prop(&mut m, "gen:rock", (x, y, ground(x, y) + 30.0 * s), k as f64 * 40.0, s);
     }
-    for i in 0..4 {
-        prop(&mut m, "gen:sphere", (384.0 + i as f64 * 512.0, 1152.0, 96.0), 0.0, 1.5);
-    }
-    m.entity("info_player_start", (96.0, 1152.0, 24.0), 0.0, &[]);
+    m.entity("info_player_start", (96.0, 2048.0, 24.0), 0.0, &[]);
     m.finish("LOD showcase")
 }
 
-/// The showcase's camera path: from among the columns out over the terrain, then back.
+/// Height of the showcase's terrain's zero above the floor: the hills (±128) stand on a plateau
+/// whose border walls reach down to the floor.
+const TERRAIN_Z: f64 = 136.0;
+
+/// The showcase's extent (x, y).
+const SHOWCASE_X: f64 = 6656.0;
+const SHOWCASE_Y: f64 = 4096.0;
+
+/// An arch from `a` to `b` (same height), rising `h` at its middle, `w` wide across.
+fn arch(a: V3, b: V3, h: f64, w: f64) -> RonPatch {
+    let mid = ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0, a.2 + 2.0 * h);
+    let across = |p: V3, d: f64| (p.0, p.1 + d, p.2);
+    let row = |d: f64| [across(a, d), across(mid, d), across(b, d)];
+    RonPatch { width: 3, height: 3, points: [row(-w / 2.0), row(0.0), row(w / 2.0)].concat(), material: "WALL".into() }
+}
+
+/// A pipe of radius `r` from `start` along +x for `length`: each ring is four quadratic pieces
+/// with their middle control points on the corners of the circumscribed square.
+fn pipe(start: V3, length: f64, r: f64) -> RonPatch {
+    let ring: [(f64, f64); 9] =
+        [(r, 0.0), (r, r), (0.0, r), (-r, r), (-r, 0.0), (-r, -r), (0.0, -r), (r, -r), (r, 0.0)];
+    let mut points = Vec::new();
+    for &(dy, dz) in &ring {
+        for k in 0..3 {
+            points.push((start.0 + length * k as f64 / 2.0, start.1 + dy, start.2 + dz));
+        }
+    }
+    RonPatch { width: 3, height: 9, points, material: "WALL".into() }
+}
+
+/// The showcase's camera path, near to far: among the columns at eye height down the hall,
+/// out over the terrain and climbing, then turning back at the far corner to look over the whole
+/// scene from high above.
 pub fn lod_showcase_path() -> CameraPath {
-    let frames = (0..48)
+    let keys: [((f64, f64, f64), f64, f64); 6] = [
+        ((160.0, 1850.0, 110.0), 5.0, -4.0),
+        ((1300.0, 1800.0, 170.0), 10.0, -6.0),
+        ((2600.0, 2048.0, 420.0), -5.0, -15.0),
+        ((4200.0, 2300.0, 900.0), 20.0, -25.0),
+        ((5800.0, 2900.0, 1250.0), 110.0, -28.0),
+        ((6450.0, 3850.0, 1480.0), 205.0, -18.0),
+    ];
+    let n = 60;
+    let frames = (0..n)
         .map(|i| {
-            let t = i as f64 / 47.0;
+            let t = i as f64 / (n - 1) as f64 * (keys.len() - 1) as f64;
+            let k = (t.floor() as usize).min(keys.len() - 2);
+            let f = t - k as f64;
+            // Smooth in and out of every key.
+            let f = f * f * (3.0 - 2.0 * f);
+            let (a, b) = (keys[k], keys[k + 1]);
+            let lerp = |p: f64, q: f64| p + (q - p) * f;
             PathFrame {
-                position: (96.0 + t * 4300.0, 1152.0 + (t * 6.0).sin() * 300.0, 80.0 + t * 400.0),
-                yaw: (t * 3.0).sin() * 25.0,
-                pitch: -8.0 - t * 10.0,
+                position: (lerp(a.0 .0, b.0 .0), lerp(a.0 .1, b.0 .1), lerp(a.0 .2, b.0 .2)),
+                yaw: lerp(a.1, b.1),
+                pitch: lerp(a.2, b.2),
             }
         })
         .collect();
@@ -358,6 +448,7 @@ type V3 = (f64, f64, f64);
 
 struct Map {
     brushes: Vec<RonBrush>,
+    patches: Vec<RonPatch>,
     entities: Vec<RonEntity>,
     materials: BTreeMap<String, (u8, u8, u8)>,
 }
@@ -371,7 +462,7 @@ struct Opening {
 
 impl Map {
     fn new() -> Self {
-        Self { brushes: Vec::new(), entities: Vec::new(), materials: BTreeMap::new() }
+        Self { brushes: Vec::new(), patches: Vec::new(), entities: Vec::new(), materials: BTreeMap::new() }
     }
 
     fn cuboid(&mut self, min: V3, max: V3, material: &str) {
@@ -437,6 +528,10 @@ impl Map {
         });
     }
 
+    fn patch(&mut self, p: RonPatch) {
+        self.patches.push(p);
+    }
+
     fn colour(&mut self, name: &str, c: (u8, u8, u8)) {
         self.materials.insert(name.into(), c);
     }
@@ -447,6 +542,7 @@ impl Map {
             name: name.into(),
             materials: self.materials,
             brushes: self.brushes,
+            patches: self.patches,
             entities: self.entities,
         }
     }

@@ -113,43 +113,74 @@ fn bad_obj_files_name_the_file_and_line() {
 #[allow(dead_code)]
 mod gen3d;
 
+/// The LOD issue's targets that do not depend on timing, at the benchmark's size along the
+/// showcase path (frame times are the benchmark's, `cargo bench --bench lod`): at τ = 1 no frame
+/// shows another surface or a visibly different colour on more than 0.5 % of its pixels, props
+/// draw at least 5× fewer triangles than at full detail, and no single level switch changes more
+/// than 0.1 % of the pixels. τ = 0 is full detail exactly; more τ, fewer triangles.
 #[test]
-fn the_showcase_draws_fewer_triangles_as_tau_grows_and_full_detail_at_tau_zero() {
+fn the_showcase_meets_the_lod_targets_along_its_path() {
     use sightline::render::cameras::CameraPath;
-    use sightline::render::{Framebuffer, RenderOptions, Renderer, Scene};
+    use sightline::render::lod_path::{options, LodRun};
+    use sightline::render::{Framebuffer, Renderer, Scene};
     let root = super::helpers::root();
     let committed = std::fs::read_to_string(root.join("maps/paths/lod-showcase.ron")).unwrap();
     assert_eq!(committed, gen3d::path_to_ron(&gen3d::lod_showcase_path(), "the camera path of lod-showcase.ron"));
     let (level, report) = super::helpers::compile(&root.join("maps/lod-showcase.ron"));
-    assert_eq!(level.props.len(), 26, "16 columns, the terrain, 5 rocks, 4 spheres");
-    assert_eq!(level.meshes.len(), 4, "one chain per model");
+    let chains = |n: usize| level.meshes.iter().filter(|m| m.levels[0].triangles() == n).count();
+    assert_eq!(chains(51_200), 1, "one chain per model: the rock");
+    assert_eq!(
+        level.props.len(),
+        16 + 6 + 4 + 64 + 14 + 2,
+        "columns, rocks, spheres, terrain tiles, arches, vault and pipe"
+    );
     assert!(report.stages_ms.contains_key("lod"));
     let cams = CameraPath::parse(&committed).unwrap().cameras();
     let scene = Scene::new(level);
-    let (w, h) = (320, 200);
+    let (w, h) = (640, 400);
     let mut full = Framebuffer::new(w, h);
-    let mut fb = Framebuffer::new(w, h);
-    let mut last_tris = u64::MAX;
-    for tau in [0.0f32, 1.0, 4.0] {
-        let (mut r0, mut r) = (Renderer::new(), Renderer::new());
-        let (mut tris, mut err) = (0u64, 0.0f64);
-        for cam in &cams {
-            r0.render(&scene, cam, &RenderOptions { lod_tau: 0.0, ..RenderOptions::default() }, &mut full);
-            let s = r.render(&scene, cam, &RenderOptions { lod_tau: tau, ..RenderOptions::default() }, &mut fb);
-            tris += s.triangles_submitted;
-            err += full.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count() as f64 / (w * h) as f64;
+    let mut r0 = Renderer::new();
+    let taus = [0.0f32, 1.0, 4.0];
+    let mut runs: Vec<LodRun> = taus.iter().map(|&t| LodRun::new(t, w, h)).collect();
+    let mut drawn = [0u64; 3];
+    let mut submitted = [0u64; 3];
+    let (mut worst_cov, mut worst_col, mut worst_pop, mut switches) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    for cam in &cams {
+        r0.render(&scene, cam, &options(0.0), &mut full);
+        for (k, run) in runs.iter_mut().enumerate() {
+            let f = run.frame(&scene, cam, &full, 1);
+            drawn[k] += f.stats.triangles_drawn;
+            submitted[k] += f.stats.triangles_submitted;
+            if k == 0 {
+                assert_eq!(f.error.exact, 0.0, "τ 0 must be full detail");
+                assert!(f.switches.is_empty());
+            }
+            if k == 1 {
+                worst_cov = worst_cov.max(f.error.coverage);
+                worst_col = worst_col.max(f.error.colour);
+                switches += f.switches.len();
+                for (_, d) in &f.switches {
+                    worst_pop = worst_pop.max(d.coverage).max(d.colour);
+                }
+            }
         }
-        if tau == 0.0 {
-            assert_eq!(err, 0.0, "tau 0 must be full detail");
-        }
-        assert!(tris < last_tris || tau == 0.0, "tau {tau}: {tris} triangles, not fewer than {last_tris}");
-        println!(
-            "tau {tau}: {tris} triangles submitted over {} frames, mean pixel error vs full detail {:.3} %",
-            cams.len(),
-            err / cams.len() as f64 * 100.0
-        );
-        last_tris = tris;
     }
+    println!(
+        "τ 1 along {} frames: worst coverage error {:.3} %, worst colour error {:.3} %, drawn {:.2}× fewer \
+         (submitted {:.2}×), {switches} switches, worst {:.3} %",
+        cams.len(),
+        worst_cov * 100.0,
+        worst_col * 100.0,
+        drawn[0] as f64 / drawn[1] as f64,
+        submitted[0] as f64 / submitted[1] as f64,
+        worst_pop * 100.0
+    );
+    assert!(worst_cov <= 0.005, "a frame shows another surface on {:.3} % of its pixels", worst_cov * 100.0);
+    assert!(worst_col <= 0.005, "a frame differs in colour on {:.3} % of its pixels", worst_col * 100.0);
+    assert!(drawn[1] * 5 <= drawn[0], "τ 1 draws {} triangles, full detail {}: not 5× fewer", drawn[1], drawn[0]);
+    assert!(switches > 20, "only {switches} level switches along a path from near to far");
+    assert!(worst_pop <= 0.001, "a level switch changed {:.3} % of the pixels", worst_pop * 100.0);
+    assert!(drawn[2] < drawn[1] && submitted[2] < submitted[1], "τ 4 does not draw fewer triangles than τ 1");
 }
 
 #[test]
@@ -172,5 +203,224 @@ fn a_prop_with_a_missing_or_bad_model_is_refused_with_the_entity_and_file() {
         std::fs::write(&p, map(model)).unwrap();
         let e = sightline::compile::compile_file(&p, &Default::default()).unwrap_err().to_string();
         assert!(e.contains("(prop)") && e.contains(want), "{model}: {e}");
+    }
+}
+
+/// Height of the first front (upward) triangle of `tris` over `(x, y)`.
+fn height_over(tris: &[[Vec3; 3]], x: f32, y: f32) -> Option<f32> {
+    tris.iter().find_map(|&[a, b, c]| {
+        let det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+        if det <= 0.0 {
+            return None;
+        }
+        let u = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / det;
+        let v = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
+        (u >= -1e-5 && v >= -1e-5 && u + v <= 1.0 + 1e-5).then(|| a.z + u * (b.z - a.z) + v * (c.z - a.z))
+    })
+}
+
+/// Where a ray first meets a triangle from its front (the renderer culls back faces).
+fn first_front_hit(tris: &[[Vec3; 3]], o: Vec3, d: Vec3) -> Option<f32> {
+    let mut best: Option<f32> = None;
+    for &[a, b, c] in tris {
+        let (e1, e2) = (b - a, c - a);
+        if e1.cross(e2).dot(d) >= 0.0 {
+            continue;
+        }
+        let p = d.cross(e2);
+        let det = e1.dot(p);
+        let t0 = o - a;
+        let u = t0.dot(p) / det;
+        let q = t0.cross(e1);
+        let v = d.dot(q) / det;
+        let t = e2.dot(q) / det;
+        if u >= -1e-4 && v >= -1e-4 && u + v <= 1.0 + 1e-4 && t > 0.0 && best.is_none_or(|b| t < b) {
+            best = Some(t);
+        }
+    }
+    best
+}
+
+#[test]
+fn terrain_tiles_store_their_exact_deviation_and_skirts_close_every_crack() {
+    use sightline::lod::terrain::{tiles, Heightfield};
+    let (n, tile) = (64usize, 16usize);
+    let hf = Heightfield::hills(n, 1024.0, 80.0);
+    let chains = tiles(&hf, tile, None).unwrap();
+    assert_eq!(chains.len(), (n / tile) * (n / tile));
+    let tops = (tile + 1) * (tile + 1);
+    let triangles = |chain: &sightline::lod::LodChain, k: usize, skirts: bool| -> Vec<[Vec3; 3]> {
+        chain.levels[k]
+            .indices
+            .chunks_exact(3)
+            .filter(|t| skirts || t.iter().all(|&i| (i as usize) < tops))
+            .map(|t| [t[0], t[1], t[2]].map(|i| chain.positions[i as usize]))
+            .collect()
+    };
+    let full: Vec<[Vec3; 3]> = {
+        let m = hf.mesh();
+        (0..m.triangles()).map(|t| m.triangle(t)).collect()
+    };
+    let mut rng = sightline::rng::Rng::new(42);
+    for (ti, chain) in chains.iter().enumerate() {
+        assert_eq!(chain.levels.len(), 5, "steps 1, 2, 4, 8, 16");
+        for w in chain.levels.windows(2) {
+            assert!(w[1].triangles() < w[0].triangles() && w[1].deviation >= w[0].deviation);
+        }
+        let (x0, y0) = ((ti % (n / tile) * tile) as f32 * hf.spacing, (ti / (n / tile) * tile) as f32 * hf.spacing);
+        let span = tile as f32 * hf.spacing;
+        for k in 1..chain.levels.len() {
+            let level = triangles(chain, k, false);
+            let mut worst = 0.0f32;
+            for _ in 0..400 {
+                let (x, y) = (x0 + rng.unit() as f32 * span, y0 + rng.unit() as f32 * span);
+                let (a, b) = (height_over(&level, x, y).unwrap(), height_over(&full, x, y).unwrap());
+                worst = worst.max((a - b).abs());
+            }
+            let stored = chain.levels[k].deviation;
+            assert!(worst <= stored + 1e-3, "tile {ti} level {k}: height off by {worst}, stored {stored}");
+        }
+    }
+    // Every tile at a random level: rays from above (grazing ones too) aimed at points on the
+    // seams must meet the terrain's front; without the skirts some slip through the cracks (the check has teeth).
+    let per = n / tile;
+    let pick: Vec<usize> = (0..chains.len()).map(|_| (rng.unit() * 5.0) as usize % 5).collect();
+    let soup = |skirts: bool| -> Vec<[Vec3; 3]> {
+        chains.iter().zip(&pick).flat_map(|(c, &k)| triangles(c, k, skirts)).collect()
+    };
+    let (with, without) = (soup(true), soup(false));
+    let (mut missed_with, mut missed_without) = (0, 0);
+    let rays = 3000;
+    for r in 0..rays {
+        let seam = (1 + r % (per - 1)) as f32 * tile as f32 * hf.spacing;
+        let along = (rng.unit() as f32 * 0.96 + 0.02) * n as f32 * hf.spacing;
+        let (x, y) = if r % 2 == 0 { (seam, along) } else { (along, seam) };
+        // Aim between the two tiles' edges there: inside the crack, if there is one.
+        let tile_of = |x: f32, y: f32| {
+            let t = tile as f32 * hf.spacing;
+            ((y / t) as usize).min(per - 1) * per + ((x / t) as usize).min(per - 1)
+        };
+        let (a, b) = if r % 2 == 0 {
+            (tile_of(x - 1.0, y), tile_of(x + 1.0, y))
+        } else {
+            (tile_of(x, y - 1.0), tile_of(x, y + 1.0))
+        };
+        let edge = |t: usize| height_over(&triangles(&chains[t], pick[t], false), x, y).unwrap();
+        let target = Vec3::new(x, y, (edge(a) + edge(b)) * 0.5);
+        // From above every hill, inside the terrain's square.
+        let size = n as f32 * hf.spacing;
+        let o = Vec3::new(rng.unit() as f32 * size, rng.unit() as f32 * size, 150.0 + rng.unit() as f32 * 100.0);
+        let reach = (target - o).length();
+        let d = (target - o) / reach;
+        // Something must be met before the ray reaches the target (a little past it: rounding).
+        let blocked = |soup: &[[Vec3; 3]]| first_front_hit(soup, o, d).is_some_and(|t| t <= reach + 1e-2);
+        missed_with += usize::from(!blocked(&with));
+        missed_without += usize::from(!blocked(&without));
+    }
+    println!("seam rays: {missed_with} of {rays} miss with skirts, {missed_without} without");
+    assert_eq!(missed_with, 0, "rays slip through a crack between tiles despite the skirts");
+    assert!(missed_without > 0, "no crack without skirts: the check cannot fail");
+}
+
+#[test]
+fn patches_tessellate_watertight_and_their_stored_deviation_bounds_a_denser_measurement() {
+    use sightline::glam::DVec3;
+    use sightline::lod::patch::{chain, Grid, SEGMENTS};
+    // Two pieces side by side (5 × 3 control points), a saddle-ish surface.
+    let points: Vec<DVec3> = (0..3)
+        .flat_map(|r| {
+            (0..5).map(move |c| DVec3::new(c as f64 * 64.0, r as f64 * 64.0, ((c * 37 + r * 53) % 7) as f64 * 24.0))
+        })
+        .collect();
+    let grid = Grid { width: 5, height: 3, points: &points };
+    // The corners are interpolated; the shared edge is the same from both pieces.
+    assert!((grid.eval(0, 0, 0.0, 0.0).0 - points[0]).length() < 1e-9);
+    assert!((grid.eval(1, 0, 1.0, 1.0).0 - points[14]).length() < 1e-9);
+    for i in 0..=10 {
+        let v = f64::from(i) / 10.0;
+        assert!((grid.eval(0, 0, 1.0, v).0 - grid.eval(1, 0, 0.0, v).0).length() < 1e-9);
+    }
+    let c = chain(&grid, 8_000);
+    assert_eq!(c.levels.len(), SEGMENTS.len());
+    for w in c.levels.windows(2) {
+        assert!(w[1].triangles() < w[0].triangles() && w[1].deviation >= w[0].deviation);
+    }
+    // Against level 0's front side, denser and with another seed.
+    let front = |k: usize| {
+        let l = &c.levels[k];
+        Mesh { positions: c.positions.clone(), indices: l.indices[..l.indices.len() / 2].to_vec() }
+    };
+    let full = front(0);
+    let full_s = Surface::new(&full);
+    for k in 1..c.levels.len() {
+        let m = front(k);
+        let (measured, _) = deviation(&full_s, &Surface::new(&m), 40_000, 77 + k as u64);
+        assert!(measured <= c.levels[k].deviation, "level {k}: measured {measured} > stored {}", c.levels[k].deviation);
+    }
+    // Both sides: every triangle has its reverse on vertices with the opposite normal.
+    let l0 = &c.levels[0].indices;
+    let half = l0.len() / 2;
+    for (f, b) in l0[..half].chunks_exact(3).zip(l0[half..].chunks_exact(3)) {
+        assert_eq!(c.positions[f[0] as usize], c.positions[b[0] as usize]);
+        assert_eq!(c.positions[f[1] as usize], c.positions[b[2] as usize]);
+        assert_eq!(c.normals[f[0] as usize], -c.normals[b[0] as usize]);
+    }
+}
+
+#[test]
+fn bad_patches_and_terrain_are_refused_with_their_location() {
+    let dir = scratch("patches");
+    let room = std::fs::read_to_string(super::helpers::root().join("maps/box.ron")).unwrap();
+    let with = |extra: &str, entity: &str| {
+        let m = room.replacen("entities: [", &format!("entities: [\n        {entity}"), 1);
+        m.replacen("brushes: [", &format!("patches: [\n        {extra}\n    ],\n    brushes: ["), 1)
+    };
+    let p = |w: usize, h: usize, n: usize| {
+        let pts: Vec<String> = (0..n).map(|i| format!("({}, 100, 50)", 100 + i)).collect();
+        format!("Patch(width: {w}, height: {h}, points: [{}]),", pts.join(", "))
+    };
+    let cases = [
+        (with(&p(4, 3, 12), ""), "patches[0]: syntax error: a patch is 4x3 control points"),
+        (with(&p(3, 3, 8), ""), "patches[0]: syntax error: a 3x3 patch needs 9 control points, it has 8"),
+        (with(&p(3, 3, 9).replace("(100, 100, 50)", "(1e12, 100, 50)"), ""), "patches[0]: coordinate 1000000000000"),
+        (with("", "Entity(classname: \"terrain\", origin: (32, 32, 8), keys: {\"heightmap\": \"gen:hills:40\", \"tile\": \"16\"}),"), "(terrain): tile size 16"),
+        (with("", "Entity(classname: \"terrain\", origin: (32, 32, 8), keys: {\"heightmap\": \"nothere.png\"}),"), "nothere.png"),
+        (with("", "Entity(classname: \"terrain\", origin: (32, 32, 8), keys: {\"heightmap\": \"wide.png\", \"tile\": \"4\"}),"), "wide.png: heightmap is 9x5"),
+    ];
+    image::ImageBuffer::<image::Luma<u16>, _>::from_fn(9, 5, |x, y| image::Luma([(x * 1000 + y * 300) as u16]))
+        .save(dir.join("wide.png"))
+        .unwrap();
+    for (text, want) in &cases {
+        let path = dir.join("m.ron");
+        std::fs::write(&path, text).unwrap();
+        let e = sightline::compile::compile_file(&path, &Default::default()).unwrap_err().to_string();
+        assert!(e.contains(want), "expected {want:?} in {e:?}");
+        if want.starts_with("patches") {
+            assert!(e.contains("m.ron:"), "no line in {e:?}");
+        }
+    }
+    // A good 17 × 17 16-bit heightmap in tiles of 8: 4 tiles, the highest white at `height`.
+    image::ImageBuffer::<image::Luma<u16>, _>::from_fn(17, 17, |x, y| image::Luma([((x * y) * 200) as u16]))
+        .save(dir.join("hill.png"))
+        .unwrap();
+    let good = with(
+        &p(3, 3, 9),
+        "Entity(classname: \"terrain\", origin: (32, 32, 0), keys: {\"heightmap\": \"hill.png\", \"size\": \"256\", \"height\": \"65.535\", \"tile\": \"8\"}),",
+    );
+    let path = dir.join("good.ron");
+    std::fs::write(&path, good).unwrap();
+    let (level, _) = sightline::compile::compile_file(&path, &Default::default()).unwrap();
+    assert_eq!(level.props.len(), 4 + 1, "four tiles and the patch");
+    let top = level.meshes.iter().take(4).flat_map(|m| m.positions.iter()).map(|p| p.z).fold(0.0f32, f32::max);
+    assert!((top - 16.0 * 16.0 * 200.0 / 1000.0).abs() < 1e-3, "highest point {top}");
+    // The PROP section reads back as written, and a cut anywhere is refused without a panic.
+    let bytes = sightline::level::io::to_bytes(&level);
+    let back = sightline::level::io::from_bytes(&bytes).unwrap();
+    assert_eq!(back.meshes, level.meshes);
+    assert_eq!(back.props, level.props);
+    let mut rng = sightline::rng::Rng::new(5);
+    for _ in 0..300 {
+        let cut = (rng.unit() * bytes.len() as f64) as usize;
+        assert!(sightline::level::io::from_bytes(&bytes[..cut]).is_err(), "a level cut to {cut} bytes loaded");
     }
 }

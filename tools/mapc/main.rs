@@ -251,6 +251,20 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
         "  level         {:>8} nodes {:>8} leaves {:>8} faces {:>6} portals  {} vertices, {} T-junctions fixed",
         r.level_nodes, r.level_leaves, r.faces, r.portals, r.vertices, r.tjunctions_fixed
     );
+    if let Some(l) = &r.lod {
+        println!(
+            "  lod           {:>8} props  {:>8} chains {:>8} levels  {} mesh props, {} patches, {} terrain tiles; {} triangles at full detail, {} coarsest; {:.1} MB",
+            l.props,
+            l.chains,
+            l.levels,
+            l.mesh_props,
+            l.patches,
+            l.terrain_tiles,
+            l.triangles_full,
+            l.triangles_coarsest,
+            l.bytes as f64 / 1e6
+        );
+    }
     if let Some(v) = &r.vis {
         println!(
             "  vis {:<9} {:>8} clusters {:>7} portals  visible per cluster {:.1} (flood {:.1}), {} bytes ({} raw), {} threads",

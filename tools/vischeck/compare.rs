@@ -2,6 +2,7 @@
 //! from the same cameras in the same run, each image compared with the ray-cast reference.
 
 use serde::Serialize;
+use sightline::render::lod_path::{self, LodRun};
 use sightline::render::{Camera, Cull, DepthFormat, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene};
 
 #[path = "../chart.rs"]
@@ -71,6 +72,8 @@ pub struct Row {
     pub median_ms: f64,
     pub p95_ms: f64,
     /// Mean over frames of the fraction of pixels whose visible face differs from `raycast`'s.
+    /// LOD rows: pixels whose colour differs from full detail by more than the tolerance
+    /// (`sightline::render::framebuffer::COLOUR_TOLERANCE`).
     pub error_rate: f64,
     pub error_rate_max: f64,
     /// Frames with any differing pixel.
@@ -85,6 +88,24 @@ pub struct Row {
     /// Faces ruled out by the PVS and by portal culling (per frame).
     pub culled_pvs: f64,
     pub culled_portals: f64,
+    /// LOD rows: mean and worst fraction of pixels showing another surface (face or prop) than
+    /// at full detail, mean fraction with any colour difference, props' triangles drawn per
+    /// frame, level switches along the cameras, and the most pixels one switch changed alone
+    /// (by coverage and by colour). Meaningful along a camera path (`--path`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lod: Option<LodMeasures>,
+}
+
+/// See [`Row::lod`].
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct LodMeasures {
+    pub coverage_error: f64,
+    pub coverage_error_max: f64,
+    pub exact_error: f64,
+    pub triangles_drawn: f64,
+    pub switches: usize,
+    pub popping_coverage_max: f64,
+    pub popping_colour_max: f64,
 }
 
 fn quantile(sorted: &[f64], q: f64) -> f64 {
@@ -108,6 +129,7 @@ struct Acc {
     pvs: f64,
     portals: f64,
     tris: f64,
+    lod: LodMeasures,
 }
 
 /// Render every camera with the reference and every configuration (`repeats` timed runs each,
@@ -133,6 +155,9 @@ pub fn run(
     }
     let mut full = Framebuffer::new(w, h);
     let mut r = Renderer::new();
+    // Each LOD configuration follows the cameras with its own renderer: its levels (and their
+    // hysteresis) carry from one camera to the next, as along a walk.
+    let mut runs: Vec<Option<LodRun>> = cfgs.iter().map(|c| c.lod.map(|t| LodRun::new(t, w, h))).collect();
     let mut reference = Framebuffer::new(w, h);
     let mut fb = Framebuffer::new(w, h);
     let mut acc: Vec<Acc> = (0..=cfgs.len()).map(|_| Acc::default()).collect();
@@ -147,15 +172,29 @@ pub fn run(
         a.pixels += s.pixels_written as f64;
         a.overdraw += s.overdraw;
         if !lod_taus.is_empty() {
-            let o = RenderOptions {
-                method: Method::FrontToBack,
-                cull: Cull::ALL,
-                lod_tau: 0.0,
-                ..RenderOptions::default()
-            };
-            r.render(scene, cam, &o, &mut full);
+            r.render(scene, cam, &lod_path::options(0.0), &mut full);
         }
         for (k, c) in cfgs.iter().enumerate() {
+            if let Some(run) = runs[k].as_mut() {
+                let f = run.frame(scene, cam, &full, repeats);
+                let a = &mut acc[k + 1];
+                a.tris += f.stats.triangles_submitted as f64;
+                a.times.push(f.stats.time_ms);
+                a.err.push(f.error.colour);
+                a.lod.coverage_error += f.error.coverage;
+                a.lod.coverage_error_max = a.lod.coverage_error_max.max(f.error.coverage);
+                a.lod.exact_error += f.error.exact;
+                a.lod.triangles_drawn += f.stats.triangles_drawn as f64;
+                a.lod.switches += f.switches.len();
+                for (_, d) in &f.switches {
+                    a.lod.popping_coverage_max = a.lod.popping_coverage_max.max(d.coverage);
+                    a.lod.popping_colour_max = a.lod.popping_colour_max.max(d.colour);
+                }
+                a.faces += f.stats.faces_drawn as f64;
+                a.pixels += f.stats.pixels_written as f64;
+                a.nodes += f.stats.nodes_visited as f64;
+                continue;
+            }
             let opts = RenderOptions {
                 method: c.method,
                 cull: c.cull,
@@ -175,11 +214,7 @@ pub fn run(
             let s = stats.expect("rendered");
             // Overdraw from one more, counted, frame (counting costs time, so not timed).
             let counted = r.render(scene, cam, &RenderOptions { count_writes: true, ..opts }, &mut fb);
-            let diff = match c.lod {
-                // LOD: colour against full detail (props write no ids).
-                Some(_) => fb.color.iter().zip(&full.color).filter(|(a, b)| a != b).count(),
-                None => fb.ids.iter().zip(&reference.ids).filter(|(a, b)| a != b).count(),
-            };
+            let diff = fb.ids.iter().zip(&reference.ids).filter(|(a, b)| a != b).count();
             let a = &mut acc[k + 1];
             a.tris += s.triangles_submitted as f64;
             a.times.push(best);
@@ -233,6 +268,12 @@ pub fn run(
                 faces_culled_frustum: a.frus / n,
                 culled_pvs: a.pvs / n,
                 culled_portals: a.portals / n,
+                lod: lod_tau.map(|_| LodMeasures {
+                    coverage_error: a.lod.coverage_error / n,
+                    exact_error: a.lod.exact_error / n,
+                    triangles_drawn: a.lod.triangles_drawn / n,
+                    ..a.lod.clone()
+                }),
             }
         })
         .collect()
@@ -242,11 +283,11 @@ pub fn run(
 #[must_use]
 pub fn csv(rows: &[Row]) -> String {
     let mut s = String::from(
-        "label,method,cull,painter_key,depth,lod_tau,triangles,frames,median_ms,p95_ms,error_rate,error_rate_max,frames_with_errors,overdraw,faces_drawn,pixels_written,nodes_visited,faces_culled_backface,faces_culled_frustum,culled_pvs,culled_portals\n",
+        "label,method,cull,painter_key,depth,lod_tau,triangles,frames,median_ms,p95_ms,error_rate,error_rate_max,frames_with_errors,overdraw,faces_drawn,pixels_written,nodes_visited,faces_culled_backface,faces_culled_frustum,culled_pvs,culled_portals,lod_coverage_error,lod_coverage_error_max,lod_exact_error,lod_triangles_drawn,lod_switches,lod_popping_coverage_max,lod_popping_colour_max\n",
     );
     for r in rows {
         s.push_str(&format!(
-            "\"{}\",{},\"{}\",{},{},{},{:.0},{},{:.4},{:.4},{:.6},{:.6},{},{:.3},{:.1},{:.0},{:.1},{:.1},{:.1},{:.1},{:.1}\n",
+            "\"{}\",{},\"{}\",{},{},{},{:.0},{},{:.4},{:.4},{:.6},{:.6},{},{:.3},{:.1},{:.0},{:.1},{:.1},{:.1},{:.1},{:.1},{}\n",
             r.label,
             r.method,
             r.cull,
@@ -267,7 +308,20 @@ pub fn csv(rows: &[Row]) -> String {
             r.faces_culled_backface,
             r.faces_culled_frustum,
             r.culled_pvs,
-            r.culled_portals
+            r.culled_portals,
+            r.lod.as_ref().map_or_else(
+                || ",,,,,,".to_string(),
+                |l| format!(
+                    "{:.6},{:.6},{:.6},{:.0},{},{:.6},{:.6}",
+                    l.coverage_error,
+                    l.coverage_error_max,
+                    l.exact_error,
+                    l.triangles_drawn,
+                    l.switches,
+                    l.popping_coverage_max,
+                    l.popping_colour_max
+                )
+            )
         ));
     }
     s

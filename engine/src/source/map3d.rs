@@ -74,11 +74,27 @@ pub struct Entity {
     pub location: Location,
 }
 
+/// A curved patch: a grid of `width` × `height` control points (both odd, at least 3), read as
+/// biquadratic Bézier pieces sharing their edge rows, as Quake III's curves. Detail geometry:
+/// never in the BSP, not solid; drawn from both sides through the depth buffer at a
+/// tessellation level chosen by screen-space error (`lod::patch`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PatchDef {
+    pub width: usize,
+    pub height: usize,
+    /// Row-major: `points[row * width + column]`.
+    pub points: Vec<DVec3>,
+    pub material: String,
+    pub location: Location,
+}
+
 /// A brush map of any source format.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Map3D {
     pub name: String,
     pub brushes: Vec<BrushDef>,
+    /// Curved patches (the native format only).
+    pub patches: Vec<PatchDef>,
     pub entities: Vec<Entity>,
     /// Colours given to material names (others get one derived from the name).
     pub colours: BTreeMap<String, [u8; 3]>,
@@ -107,8 +123,23 @@ pub struct RonMap3D {
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub materials: BTreeMap<String, (u8, u8, u8)>,
     pub brushes: Vec<RonBrush>,
+    /// Curved patches (biquadratic Bézier control grids).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub patches: Vec<RonPatch>,
     #[serde(default)]
     pub entities: Vec<RonEntity>,
+}
+
+/// `Patch(width: 3, height: 3, points: [(x, y, z), …], material: "NAME")`: `width` × `height`
+/// control points, row-major, both odd and at least 3 (see [`PatchDef`]).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, rename = "Patch")]
+pub struct RonPatch {
+    pub width: usize,
+    pub height: usize,
+    pub points: Vec<(f64, f64, f64)>,
+    #[serde(default)]
+    pub material: String,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -329,6 +360,46 @@ impl RonMap3D {
                 location: loc,
             });
         }
+        let mut patches = Vec::with_capacity(self.patches.len());
+        for (i, p) in self.patches.into_iter().enumerate() {
+            let loc = locate("patches", i);
+            let odd = |n: usize| n >= 3 && n % 2 == 1 && n <= 65;
+            if !odd(p.width) || !odd(p.height) {
+                return err(
+                    loc,
+                    Invalid::Syntax(format!(
+                        "a patch is {}x{} control points; each side must be odd, 3 to 65",
+                        p.width, p.height
+                    )),
+                );
+            }
+            if p.points.len() != p.width * p.height {
+                return err(
+                    loc,
+                    Invalid::Syntax(format!(
+                        "a {}x{} patch needs {} control points, it has {}",
+                        p.width,
+                        p.height,
+                        p.width * p.height,
+                        p.points.len()
+                    )),
+                );
+            }
+            for q in &p.points {
+                for v in [q.0, q.1, q.2] {
+                    if !finite(v) {
+                        return err(loc, Invalid::BadCoordinate { value: v, limit: MAX_COORDINATE });
+                    }
+                }
+            }
+            patches.push(PatchDef {
+                width: p.width,
+                height: p.height,
+                points: p.points.into_iter().map(v3).collect(),
+                material: p.material,
+                location: loc,
+            });
+        }
         let mut entities = Vec::with_capacity(self.entities.len() + 1);
         entities.push(Entity { classname: "worldspawn".into(), location: Location::file(path), ..Entity::default() });
         for (i, e) in self.entities.into_iter().enumerate() {
@@ -348,7 +419,7 @@ impl RonMap3D {
             });
         }
         let colours = self.materials.iter().map(|(k, &(r, g, b))| (k.clone(), [r, g, b])).collect();
-        let map = Map3D { name: self.name, brushes, entities, colours };
+        let map = Map3D { name: self.name, brushes, patches, entities, colours };
         if map.player_start().is_none() {
             let mut loc = Location::file(path).element("entities");
             loc.line_col = index.field("entities");
