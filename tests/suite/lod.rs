@@ -424,3 +424,67 @@ fn bad_patches_and_terrain_are_refused_with_their_location() {
         assert!(sightline::level::io::from_bytes(&bytes[..cut]).is_err(), "a level cut to {cut} bytes loaded");
     }
 }
+
+/// Props live in the leaves they touch: on a real map with a PVS (Quake's E1M1, the fast PVS),
+/// spheres placed in random open leaves are culled by the camera cluster's PVS on some frames,
+/// and every frame is pixel-identical with and without that culling (it only drops props no
+/// ray can see).
+#[test]
+fn props_are_culled_by_the_pvs_of_the_leaves_they_touch_without_changing_a_pixel() {
+    use sightline::glam::DVec3;
+    use sightline::render::cameras::{random_cameras, OpenLeaves};
+    use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
+    use sightline::source::Source;
+    let Some(maps) = super::brushmaps::shared_maps() else { return };
+    let path = maps.iter().find(|p| p.ends_with("id_e1m1.map")).expect("id_e1m1.map");
+    let (source, warnings) = sightline::source::load_file(path).unwrap();
+    let opts = sightline::compile::CompileOptions::default();
+    let (plain, _) = sightline::compile::compile(&source, path, &opts, warnings.clone()).unwrap();
+    let Source::Map3D(mut map) = source else { panic!("not a brush map") };
+    let open = OpenLeaves::new(&plain);
+    let mut rng = sightline::rng::Rng::new(11);
+    let mut placed = 0;
+    while placed < 40 {
+        let leaf = open.pick(&mut rng);
+        let b = &plain.leaves[leaf as usize].bounds;
+        let c = (b.min + b.max) * 0.5;
+        if plain.point_leaf(c) != leaf {
+            continue;
+        }
+        map.entities.push(sightline::source::map3d::Entity {
+            classname: "prop".into(),
+            origin: Some(c - DVec3::new(0.0, 0.0, 8.0)),
+            keys: [("model".to_string(), "gen:sphere".to_string()), ("scale".to_string(), "0.25".to_string())]
+                .into_iter()
+                .collect(),
+            ..Default::default()
+        });
+        placed += 1;
+    }
+    let (level, _) = sightline::compile::compile(&Source::Map3D(map), path, &opts, warnings).unwrap();
+    assert_eq!(level.props.len(), 40);
+    assert!(level.props.iter().all(|p| p.cluster_count > 0), "a prop in open space has no cluster");
+    let scene = Scene::new(level);
+    let cams = random_cameras(&scene.level, 60, 3);
+    let (mut a, mut b) = (Framebuffer::new(320, 200), Framebuffer::new(320, 200));
+    let mut r = Renderer::new();
+    let (mut culled, mut drawn) = (0, 0);
+    for (i, cam) in cams.iter().enumerate() {
+        let with = RenderOptions {
+            method: Method::FrontToBack,
+            cull: Cull::ALL,
+            write_ids: true,
+            prop_ids: true,
+            lod_tau: 0.0,
+            ..RenderOptions::default()
+        };
+        let s = r.render(&scene, cam, &with, &mut a);
+        r.render(&scene, cam, &RenderOptions { cull: Cull { pvs: false, ..Cull::ALL }, ..with }, &mut b);
+        culled += s.props_culled_pvs;
+        drawn += s.props_drawn;
+        let d = a.diff(&b);
+        assert_eq!((d.coverage, d.exact), (0.0, 0.0), "camera {i}: PVS culling of props changed the frame");
+    }
+    println!("{} cameras: {culled} props culled by the PVS, {drawn} drawn", cams.len());
+    assert!(culled > 0, "the PVS never culled a prop: the check cannot fail");
+}

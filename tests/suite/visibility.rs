@@ -187,4 +187,9 @@ fn vischeck_compare_and_chart_report_every_configuration() {
     let lod_row = |t: f64| rows.iter().find(|r| r["lod_tau"].as_f64() == Some(t)).expect("a LOD row");
     assert_eq!(lod_row(0.0)["error_rate"].as_f64(), Some(0.0));
     assert!(lod_row(4.0)["triangles"].as_f64().unwrap() < lod_row(0.0)["triangles"].as_f64().unwrap());
+    let lod4 = &lod_row(4.0)["lod"];
+    for key in ["coverage_error", "coverage_error_max", "exact_error", "triangles_drawn", "popping_coverage_max"] {
+        assert!(lod4[key].is_number(), "LOD measure {key} missing");
+    }
+    assert_eq!(lod_row(0.0)["lod"]["switches"].as_u64(), Some(0), "full detail never switches");
 }

@@ -128,6 +128,8 @@ pub fn compile(
         Source::Map2D(map) => compile_2d(map, file, options, &mut warnings)?,
         Source::Map3D(map) => compile_3d(map, file, options, &mut warnings)?,
     };
+    // Props live in the leaves they touch: their clusters, for PVS culling.
+    level.assign_prop_clusters();
     report.warnings = warnings.len();
     report.warning_list = warnings;
     if options.vis != crate::vis::VisMode::None {
@@ -455,6 +457,7 @@ impl LevelBuilder {
             materials: self.materials,
             things: self.things,
             props: self.props,
+            prop_clusters: Vec::new(),
             meshes: self.meshes,
             player_start: self.player_start,
             root: self.root,
@@ -774,7 +777,7 @@ fn compile_3d(
                 id
             }
         };
-        lb.props.push(crate::level::Prop { mesh, origin: o, scale, yaw: e.angle });
+        lb.props.push(crate::level::Prop::new(mesh, o, scale, e.angle));
     }
     let mesh_props = lb.props.len();
     // Terrain: `terrain` entities (a heightmap, `gen:hills` or a greyscale PNG next to the map)
@@ -823,7 +826,7 @@ fn compile_3d(
         for chain in crate::lod::terrain::tiles(&hf, tile, base).map_err(fail)? {
             lb.meshes.push(chain);
             let mesh = (lb.meshes.len() - 1) as u32;
-            lb.props.push(crate::level::Prop { mesh, origin: o, scale: 1.0, yaw: 0.0 });
+            lb.props.push(crate::level::Prop::new(mesh, o, 1.0, 0.0));
         }
     }
     // Patches: each its own chain of tessellations, placed at its control points' lowest corner.
@@ -831,13 +834,13 @@ fn compile_3d(
         let grid = crate::lod::patch::Grid { width: p.width, height: p.height, points: &p.points };
         lb.meshes.push(crate::lod::patch::chain(&grid, 8_000));
         let mesh = (lb.meshes.len() - 1) as u32;
-        lb.props.push(crate::level::Prop { mesh, origin: grid.origin(), scale: 1.0, yaw: 0.0 });
+        lb.props.push(crate::level::Prop::new(mesh, grid.origin(), 1.0, 0.0));
     }
     if !lb.props.is_empty() {
         let chain_of = |p: &crate::level::Prop| &lb.meshes[p.mesh as usize];
         report.lod = Some(LodStats {
             props: lb.props.len(),
-            mesh_props: mesh_props,
+            mesh_props,
             patches: map.patches.len(),
             terrain_tiles: lb.props.len() - mesh_props - map.patches.len(),
             chains: lb.meshes.len(),

@@ -274,6 +274,12 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
             o.vec3(p.origin);
             o.f64(p.scale);
             o.f64(p.yaw);
+            o.u32(p.first_cluster);
+            o.u32(p.cluster_count);
+        }
+        o.u32(level.prop_clusters.len() as u32);
+        for &c in &level.prop_clusters {
+            o.u32(c);
         }
         sections.push((*b"PROP", std::mem::take(&mut o.buf)));
     }
@@ -362,7 +368,11 @@ impl<'a> In<'a> {
     }
     fn f64(&mut self) -> Result<f64, LoadError> {
         let v = f64::from_le_bytes(self.take(8)?.try_into().unwrap_or_default());
-        if !v.is_finite() {
+        self.finite(v)
+    }
+    /// `v` if it is finite, else the error naming the section.
+    fn finite<T: Copy + Into<f64>>(&self, v: T) -> Result<T, LoadError> {
+        if !v.into().is_finite() {
             return Err(LoadError::BadValue {
                 what: "value in section",
                 index: self.pos,
@@ -376,14 +386,7 @@ impl<'a> In<'a> {
     }
     fn f32(&mut self) -> Result<f32, LoadError> {
         let v = f32::from_le_bytes(self.take(4)?.try_into().unwrap_or_default());
-        if !v.is_finite() {
-            return Err(LoadError::BadValue {
-                what: "value in section",
-                index: self.pos,
-                reason: format!("{} is not finite", self.section),
-            });
-        }
-        Ok(v)
+        self.finite(v)
     }
     fn vec3f(&mut self) -> Result<glam::Vec3, LoadError> {
         Ok(glam::Vec3::new(self.f32()?, self.f32()?, self.f32()?))
@@ -646,7 +649,7 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     };
 
     // Props are optional too.
-    let (meshes, props) = if dir.iter().any(|d| &d.0 == b"PROP") {
+    let (meshes, props, prop_clusters) = if dir.iter().any(|d| &d.0 == b"PROP") {
         let mut s = section("PROP")?;
         let n = s.count(8)?;
         let mut meshes = Vec::with_capacity(n);
@@ -682,18 +685,30 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
             }
             meshes.push(crate::lod::LodChain { positions, normals, levels });
         }
-        let n = s.count(36)?;
+        let n = s.count(44)?;
         let props = (0..n)
-            .map(|_| Ok(crate::level::Prop { mesh: s.u32()?, origin: s.vec3()?, scale: s.f64()?, yaw: s.f64()? }))
+            .map(|_| {
+                Ok(crate::level::Prop {
+                    mesh: s.u32()?,
+                    origin: s.vec3()?,
+                    scale: s.f64()?,
+                    yaw: s.f64()?,
+                    first_cluster: s.u32()?,
+                    cluster_count: s.u32()?,
+                })
+            })
             .collect::<Result<Vec<_>, LoadError>>()?;
-        (meshes, props)
+        let n = s.count(4)?;
+        let clusters = (0..n).map(|_| s.u32()).collect::<Result<Vec<_>, _>>()?;
+        (meshes, props, clusters)
     } else {
-        (Vec::new(), Vec::new())
+        (Vec::new(), Vec::new(), Vec::new())
     };
 
     let level = Level {
         meshes,
         props,
+        prop_clusters,
         pvs,
         brushes,
         brush_planes,
@@ -778,8 +793,13 @@ pub fn validate(level: &Level) -> Result<(), LoadError> {
             }
         }
     }
+    let clusters = level.cluster_count() as u64;
+    for (i, &c) in level.prop_clusters.iter().enumerate() {
+        check("prop cluster", i, "cluster", u64::from(c), clusters)?;
+    }
     for (pi, p) in level.props.iter().enumerate() {
         check("prop", pi, "mesh", u64::from(p.mesh), level.meshes.len() as u64)?;
+        check_range("prop", pi, "clusters", p.first_cluster, p.cluster_count, level.prop_clusters.len())?;
         if !(p.scale > 0.0 && p.scale < 1e4) {
             return Err(LoadError::BadValue {
                 what: "prop",

@@ -253,6 +253,40 @@ pub struct Prop {
     pub scale: f64,
     /// Degrees about +Z.
     pub yaw: f64,
+    /// The clusters of the open leaves its box touches, `Level::prop_clusters[first..first +
+    /// count]`; a prop is drawn only when one of them is in the camera's PVS. Count 0: no
+    /// clusters known (a prop entirely in solid, or a level without clusters): never PVS-culled.
+    pub first_cluster: u32,
+    pub cluster_count: u32,
+}
+
+impl Prop {
+    /// A prop at `origin`, not yet placed in clusters.
+    #[must_use]
+    pub fn new(mesh: u32, origin: DVec3, scale: f64, yaw: f64) -> Self {
+        Self { mesh, origin, scale, yaw, first_cluster: 0, cluster_count: 0 }
+    }
+
+    /// Its box in the world: the chain's box scaled and turned by the yaw (conservative: the
+    /// box of the turned box's corners).
+    #[must_use]
+    pub fn world_box(&self, chain: &crate::lod::LodChain) -> crate::geom::Aabb {
+        let (lo, hi) = crate::lod::bounds(&chain.positions);
+        let (sin, cos) = self.yaw.to_radians().sin_cos();
+        let mut b = crate::geom::Aabb { min: DVec3::splat(f64::INFINITY), max: DVec3::splat(f64::NEG_INFINITY) };
+        for k in 0..8 {
+            let c = glam::Vec3::new(
+                if k & 1 == 0 { lo.x } else { hi.x },
+                if k & 2 == 0 { lo.y } else { hi.y },
+                if k & 4 == 0 { lo.z } else { hi.z },
+            );
+            let q = c.as_dvec3() * self.scale;
+            let w = self.origin + DVec3::new(q.x * cos - q.y * sin, q.x * sin + q.y * cos, q.z);
+            b.min = b.min.min(w);
+            b.max = b.max.max(w);
+        }
+        b
+    }
 }
 
 /// Where the player starts: the eye position and the yaw in degrees.
@@ -294,6 +328,8 @@ pub struct Level {
     pub things: Vec<Thing>,
     /// Mesh props (never in the BSP: drawn through the depth buffer) and their LOD chains.
     pub props: Vec<Prop>,
+    /// The props' cluster lists (see [`Prop::first_cluster`]).
+    pub prop_clusters: Vec<u32>,
     pub meshes: Vec<crate::lod::LodChain>,
     pub player_start: PlayerStart,
     pub root: ChildRef,
@@ -401,6 +437,59 @@ impl Level {
             }
         }
         (max, if count == 0 { 0.0 } else { sum as f64 / count as f64 })
+    }
+
+    /// The open leaves a box touches (descending the tree on the side or sides it lies on).
+    #[must_use]
+    pub fn box_leaves(&self, b: &crate::geom::Aabb) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut stack = vec![self.root];
+        while let Some(c) = stack.pop() {
+            if c.is_leaf() {
+                if self.leaves[c.index() as usize].contents.is_open() {
+                    out.push(c.index());
+                }
+                continue;
+            }
+            let n = &self.nodes[c.index() as usize];
+            let pl = &self.planes[n.plane as usize];
+            // The box's corners farthest along and against the normal.
+            let pick = |toward: bool| {
+                DVec3::new(
+                    if (pl.normal.x >= 0.0) == toward { b.max.x } else { b.min.x },
+                    if (pl.normal.y >= 0.0) == toward { b.max.y } else { b.min.y },
+                    if (pl.normal.z >= 0.0) == toward { b.max.z } else { b.min.z },
+                )
+            };
+            if pl.distance(pick(true)) >= 0.0 {
+                stack.push(n.children[0]);
+            }
+            if pl.distance(pick(false)) < 0.0 {
+                stack.push(n.children[1]);
+            }
+        }
+        out
+    }
+
+    /// Give every prop the clusters of the open leaves its box touches (the compiler does this
+    /// once the tree and its clusters exist).
+    pub fn assign_prop_clusters(&mut self) {
+        self.prop_clusters.clear();
+        for pi in 0..self.props.len() {
+            let b = self.props[pi].world_box(&self.meshes[self.props[pi].mesh as usize]);
+            let mut cl: Vec<u32> = self
+                .box_leaves(&b)
+                .into_iter()
+                .map(|l| self.leaves[l as usize].cluster)
+                .filter(|&c| c != u32::MAX)
+                .collect();
+            cl.sort_unstable();
+            cl.dedup();
+            let p = &mut self.props[pi];
+            p.first_cluster = self.prop_clusters.len() as u32;
+            p.cluster_count = cl.len() as u32;
+            self.prop_clusters.extend(cl);
+        }
     }
 
     /// Whether cluster `to` may be visible from cluster `from` (true without a PVS).

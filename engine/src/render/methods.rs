@@ -868,34 +868,34 @@ fn props_impl<const COUNT: bool, const IDS: bool>(
     let light = DVec3::new(0.4, 0.3, 0.866).normalize();
     let mut verts = std::mem::take(&mut r.prop_vertices);
     let mut lit = std::mem::take(&mut r.prop_light);
+    // The camera cluster's PVS row, when PVS culling is on and there is one.
+    let pvs_row = level.pvs.as_ref().filter(|_| options.cull.pvs).and_then(|pvs| {
+        let c = level.leaves[level.point_leaf(view.origin) as usize].cluster;
+        (c != u32::MAX).then(|| pvs.row(c))
+    });
     for (pi, p) in level.props.iter().enumerate() {
         let chain = &level.meshes[p.mesh as usize];
-        let (lo, hi) = crate::lod::bounds(&chain.positions);
         let (sin, cos) = p.yaw.to_radians().sin_cos();
         let place = |v: glam::Vec3| -> DVec3 {
             let q = v.as_dvec3() * p.scale;
             p.origin + DVec3::new(q.x * cos - q.y * sin, q.x * sin + q.y * cos, q.z)
         };
-        let centre = place((lo + hi) * 0.5);
-        let radius = f64::from((hi - lo).length()) * 0.5 * p.scale;
-        let b = crate::geom::Aabb { min: centre - DVec3::splat(radius), max: centre + DVec3::splat(radius) };
-        if view.cull_box(&b, ALL_PLANES).is_none() {
+        let b = scene.prop_box(pi);
+        if view.cull_box(b, ALL_PLANES).is_none() {
             stats.props_culled += 1;
             continue;
         }
-        // The distance to the prop's box in the world (its local box turned by the yaw): no
-        // point of the prop is nearer, so the projected deviation is still an upper bound, and
-        // tighter than the bounding sphere's for long or flat props (columns, terrain tiles).
-        let (wlo, whi) = (0..8).fold((DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)), |(a, b), k| {
-            let c = glam::Vec3::new(
-                if k & 1 == 0 { lo.x } else { hi.x },
-                if k & 2 == 0 { lo.y } else { hi.y },
-                if k & 4 == 0 { lo.z } else { hi.z },
-            );
-            let w = place(c);
-            (a.min(w), b.max(w))
-        });
-        let distance = (view.origin.clamp(wlo, whi) - view.origin).length().max(view.near);
+        if let Some(row) = &pvs_row {
+            let cl = &level.prop_clusters[p.first_cluster as usize..(p.first_cluster + p.cluster_count) as usize];
+            if !cl.is_empty() && !cl.iter().any(|&c| row.contains(c as usize)) {
+                stats.props_culled_pvs += 1;
+                continue;
+            }
+        }
+        // The distance to the prop's box in the world: no point of the prop is nearer, so the
+        // projected deviation is still an upper bound, and tighter than a bounding sphere's for
+        // long or flat props (columns, terrain tiles).
+        let distance = (view.origin.clamp(b.min, b.max) - view.origin).length().max(view.near);
         let previous = r.lod_previous[pi];
         let k = if options.lod_tau == 0.0 {
             0

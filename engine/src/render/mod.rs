@@ -306,6 +306,8 @@ pub struct FrameStats {
     /// (after back-face culling), and the sum of the chosen level numbers (mean = sum / drawn).
     pub props_drawn: u64,
     pub props_culled: u64,
+    /// Props whose clusters are all outside the camera's PVS (with PVS culling on).
+    pub props_culled_pvs: u64,
     pub triangles_submitted: u64,
     pub triangles_drawn: u64,
     pub lod_level_sum: u64,
@@ -343,6 +345,8 @@ pub struct Scene {
     /// Props tinted by LOD level (`lod_tint`): level 0 red, then orange, yellow, green, cyan,
     /// blue, violet, and magenta for level 7 and coarser.
     tint_ramps: Vec<[u32; RAMP_LEN]>,
+    /// Each prop's box in the world.
+    prop_boxes: Vec<Aabb>,
     face_ramp: Vec<u32>,
     ramps: Vec<[u32; RAMP_LEN]>,
     face_bounds: Vec<Aabb>,
@@ -405,7 +409,8 @@ impl Scene {
         .iter()
         .map(|&c| build_ramp(c, 230, 1.0, false))
         .collect();
-        Self { level, thing_ramps, prop_ramps, tint_ramps, face_ramp, ramps, face_bounds }
+        let prop_boxes = level.props.iter().map(|p| p.world_box(&level.meshes[p.mesh as usize])).collect();
+        Self { level, thing_ramps, prop_ramps, tint_ramps, prop_boxes, face_ramp, ramps, face_bounds }
     }
 
     #[must_use]
@@ -416,6 +421,11 @@ impl Scene {
     #[must_use]
     pub(crate) fn prop_ramps(&self) -> &[[u32; RAMP_LEN]] {
         &self.prop_ramps
+    }
+
+    #[must_use]
+    pub(crate) fn prop_box(&self, prop: usize) -> &Aabb {
+        &self.prop_boxes[prop]
     }
 
     #[must_use]
