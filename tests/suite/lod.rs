@@ -203,6 +203,7 @@ fn a_prop_with_a_missing_or_bad_model_is_refused_with_the_entity_and_file() {
         std::fs::write(&p, map(model)).unwrap();
         let e = sightline::compile::compile_file(&p, &Default::default()).unwrap_err().to_string();
         assert!(e.contains("(prop)") && e.contains(want), "{model}: {e}");
+        assert!(e.contains("m.ron:") && e.contains("entities[0]"), "{model}: no line or element in {e}");
     }
 }
 
@@ -395,9 +396,11 @@ fn bad_patches_and_terrain_are_refused_with_their_location() {
         std::fs::write(&path, text).unwrap();
         let e = sightline::compile::compile_file(&path, &Default::default()).unwrap_err().to_string();
         assert!(e.contains(want), "expected {want:?} in {e:?}");
-        if want.starts_with("patches") {
-            assert!(e.contains("m.ron:"), "no line in {e:?}");
-        }
+        // The patch's or the entity's line in the map.
+        assert!(
+            e.split("m.ron:").nth(1).is_some_and(|t| t.starts_with(|c: char| c.is_ascii_digit())),
+            "no line in {e:?}"
+        );
     }
     // A good 17 × 17 16-bit heightmap in tiles of 8: 4 tiles, the highest white at `height`.
     image::ImageBuffer::<image::Luma<u16>, _>::from_fn(17, 17, |x, y| image::Luma([((x * y) * 200) as u16]))

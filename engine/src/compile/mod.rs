@@ -117,6 +117,16 @@ pub enum CompileError {
     Leak { file: String, entity: usize, classname: String, origin: DVec3, opening: DVec3, pointfile: String },
 }
 
+/// Where an entity was written: its file, line and element when the reader knew them, else the
+/// file and the entity's index.
+fn entity_location(file: &Path, loc: &crate::diag::Location, index: usize) -> String {
+    if loc.line_col.is_some() {
+        loc.to_string()
+    } else {
+        format!("{}: entity {index}", file.display())
+    }
+}
+
 /// Compile a validated source into a level.
 pub fn compile(
     source: &Source,
@@ -748,8 +758,8 @@ fn compile_3d(
             continue;
         }
         let fail = |message: String| CompileError::Failed {
-            file: file.display().to_string(),
-            message: format!("entity {ei} (prop): {message}"),
+            file: entity_location(file, &e.location, ei),
+            message: format!("(prop): {message}"),
         };
         let Some(o) = e.origin else { return Err(fail("no origin".into())) };
         let model = e.keys.get("model").ok_or_else(|| fail("no \"model\" key".into()))?;
@@ -787,8 +797,8 @@ fn compile_3d(
             continue;
         }
         let fail = |message: String| CompileError::Failed {
-            file: file.display().to_string(),
-            message: format!("entity {ei} (terrain): {message}"),
+            file: entity_location(file, &e.location, ei),
+            message: format!("(terrain): {message}"),
         };
         let Some(o) = e.origin else { return Err(fail("no origin".into())) };
         let number = |key: &str, default: f64, lo: f64, hi: f64| -> Result<f64, CompileError> {
@@ -815,8 +825,11 @@ fn compile_3d(
             } else {
                 n.trim_start_matches(':').parse().map_err(|_| fail(format!("bad generated heightmap {map_name:?}")))?
             };
-            if !(2..=4096).contains(&n) {
-                return Err(fail(format!("generated heightmap of {n} quads: 2..4096")));
+            if !(2..=crate::lod::terrain::MAX_QUADS).contains(&n) {
+                return Err(fail(format!(
+                    "generated heightmap of {n} quads: 2 to {} a side",
+                    crate::lod::terrain::MAX_QUADS
+                )));
             }
             crate::lod::terrain::Heightfield::hills(n, size, height)
         } else {

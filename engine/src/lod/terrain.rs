@@ -16,6 +16,9 @@ use glam::Vec3;
 
 use super::{LodChain, LodLevel};
 
+/// The largest heightfield, quads a side (4.2 M vertices: some 200 MB of chains).
+pub const MAX_QUADS: usize = 2048;
+
 /// Heights on a square grid of `n` × `n` quads, `spacing` apart, row-major (`j·(n+1) + i`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Heightfield {
@@ -49,8 +52,12 @@ impl Heightfield {
     pub fn from_png(path: &std::path::Path, size: f32, height: f32) -> Result<Self, String> {
         let img = image::open(path).map_err(|e| format!("{}: {e}", path.display()))?.to_luma16();
         let (w, h) = img.dimensions();
-        if w != h || w < 3 {
-            return Err(format!("{}: heightmap is {w}x{h}; it must be square and at least 3 pixels", path.display()));
+        if w != h || w < 3 || w as usize > MAX_QUADS + 1 {
+            return Err(format!(
+                "{}: heightmap is {w}x{h}; it must be square, 3 to {} pixels a side",
+                path.display(),
+                MAX_QUADS + 1
+            ));
         }
         let n = (w - 1) as usize;
         let heights = img.pixels().map(|p| f32::from(p.0[0]) / 65535.0 * height).collect();
