@@ -7,6 +7,7 @@
 pub mod brushes;
 pub mod bsp3d;
 pub mod collision;
+pub mod detail;
 pub mod extrude;
 pub mod faces3d;
 pub mod nodes2d;
@@ -41,24 +42,6 @@ pub struct CompileOptions {
     /// Go on past a leak (warn, keep the pointfile in the report, fill nothing outside), as
     /// Quake's qbsp does without `-leaktest`: the level is then viewable with its leak drawn.
     pub allow_leak: bool,
-}
-
-/// What the LOD stage built (`mapc build --json` key `lod`).
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
-pub struct LodStats {
-    /// Placed objects: mesh props, patches and terrain tiles.
-    pub props: usize,
-    pub mesh_props: usize,
-    pub patches: usize,
-    pub terrain_tiles: usize,
-    /// Chains built (one per distinct model, per patch, per tile) and their levels.
-    pub chains: usize,
-    pub levels: usize,
-    /// Triangles of every placed object at full detail, and at each one's coarsest level.
-    pub triangles_full: usize,
-    pub triangles_coarsest: usize,
-    /// Bytes of the PROP section's chains (positions, normals, levels).
-    pub bytes: usize,
 }
 
 /// Everything a compile reports: per-stage statistics, the level's counts, warnings.
@@ -99,7 +82,7 @@ pub struct CompileReport {
     pub vis: Option<crate::vis::VisStats>,
     /// Detail geometry with LOD chains (mesh props, patches, terrain tiles), when there is any.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub lod: Option<LodStats>,
+    pub lod: Option<detail::LodStats>,
     /// Wall-clock time of each stage and of the whole compile, milliseconds.
     pub stages_ms: BTreeMap<String, f64>,
     pub time_ms: f64,
@@ -115,16 +98,6 @@ pub enum CompileError {
     /// The map is open to the void. `pointfile` is the path out (`NAME.pts` text).
     #[error("{file}: leak: {classname} (entity {entity}) at ({:.0}, {:.0}, {:.0}) reaches the void; the map opens near ({:.0}, {:.0}, {:.0})", origin.x, origin.y, origin.z, opening.x, opening.y, opening.z)]
     Leak { file: String, entity: usize, classname: String, origin: DVec3, opening: DVec3, pointfile: String },
-}
-
-/// Where an entity was written: its file, line and element when the reader knew them, else the
-/// file and the entity's index.
-fn entity_location(file: &Path, loc: &crate::diag::Location, index: usize) -> String {
-    if loc.line_col.is_some() {
-        loc.to_string()
-    } else {
-        format!("{}: entity {index}", file.display())
-    }
 }
 
 /// Compile a validated source into a level.
@@ -749,127 +722,11 @@ fn compile_3d(
     }
     report.stages_ms.insert("collision".into(), t_col.elapsed().as_secs_f64() * 1e3);
 
-    // Props: `prop` entities with a `model` (an OBJ file next to the map, or `gen:NAME` for a
-    // generated mesh) get their LOD chain built here, once per model.
-    let t_props = Instant::now();
-    let mut chains: std::collections::BTreeMap<String, u32> = std::collections::BTreeMap::new();
-    for (ei, e) in map.entities.iter().enumerate() {
-        if e.classname != "prop" {
-            continue;
-        }
-        let fail = |message: String| CompileError::Failed {
-            file: entity_location(file, &e.location, ei),
-            message: format!("(prop): {message}"),
-        };
-        let Some(o) = e.origin else { return Err(fail("no origin".into())) };
-        let model = e.keys.get("model").ok_or_else(|| fail("no \"model\" key".into()))?;
-        let scale: f64 = match e.keys.get("scale") {
-            None => 1.0,
-            Some(v) => v
-                .parse()
-                .ok()
-                .filter(|s: &f64| s.is_finite() && *s > 0.0 && *s < 1e4)
-                .ok_or_else(|| fail(format!("scale {v:?} is not a positive number")))?,
-        };
-        let mesh = match chains.get(model) {
-            Some(&m) => m,
-            None => {
-                let mesh = crate::lod::assets::by_name(model).map_or_else(
-                    || {
-                        let path = file.parent().unwrap_or(Path::new(".")).join(model);
-                        crate::lod::obj::load(&path).map_err(|e| fail(e.to_string()))
-                    },
-                    Ok,
-                )?;
-                lb.meshes.push(crate::lod::build_chain(&mesh, &crate::lod::ChainOptions::default()));
-                let id = (lb.meshes.len() - 1) as u32;
-                chains.insert(model.clone(), id);
-                id
-            }
-        };
-        lb.props.push(crate::level::Prop::new(mesh, o, scale, e.angle));
-    }
-    let mesh_props = lb.props.len();
-    // Terrain: `terrain` entities (a heightmap, `gen:hills` or a greyscale PNG next to the map)
-    // become one prop per tile, each with its own chain and skirts (lod::terrain).
-    for (ei, e) in map.entities.iter().enumerate() {
-        if e.classname != "terrain" {
-            continue;
-        }
-        let fail = |message: String| CompileError::Failed {
-            file: entity_location(file, &e.location, ei),
-            message: format!("(terrain): {message}"),
-        };
-        let Some(o) = e.origin else { return Err(fail("no origin".into())) };
-        let number = |key: &str, default: f64, lo: f64, hi: f64| -> Result<f64, CompileError> {
-            match e.keys.get(key) {
-                None => Ok(default),
-                Some(v) => v
-                    .parse()
-                    .ok()
-                    .filter(|s: &f64| s.is_finite() && *s >= lo && *s <= hi)
-                    .ok_or_else(|| fail(format!("{key} {v:?} is not a number in {lo}..{hi}"))),
-            }
-        };
-        let size = number("size", 2048.0, 1.0, 1e6)? as f32;
-        let height = number("height", 256.0, 0.0, 1e6)? as f32;
-        let tile = number("tile", 32.0, 2.0, 1024.0)? as usize;
-        let base = match e.keys.get("base") {
-            None => None,
-            Some(_) => Some(number("base", 0.0, -1e6, 1e6)? as f32),
-        };
-        let map_name = e.keys.get("heightmap").ok_or_else(|| fail("no \"heightmap\" key".into()))?;
-        let hf = if let Some(n) = map_name.strip_prefix("gen:hills") {
-            let n: usize = if n.is_empty() {
-                256
-            } else {
-                n.trim_start_matches(':').parse().map_err(|_| fail(format!("bad generated heightmap {map_name:?}")))?
-            };
-            if !(2..=crate::lod::terrain::MAX_QUADS).contains(&n) {
-                return Err(fail(format!(
-                    "generated heightmap of {n} quads: 2 to {} a side",
-                    crate::lod::terrain::MAX_QUADS
-                )));
-            }
-            crate::lod::terrain::Heightfield::hills(n, size, height)
-        } else {
-            let path = file.parent().unwrap_or(Path::new(".")).join(map_name);
-            crate::lod::terrain::Heightfield::from_png(&path, size, height).map_err(fail)?
-        };
-        for chain in crate::lod::terrain::tiles(&hf, tile, base).map_err(fail)? {
-            lb.meshes.push(chain);
-            let mesh = (lb.meshes.len() - 1) as u32;
-            lb.props.push(crate::level::Prop::new(mesh, o, 1.0, 0.0));
-        }
-    }
-    // Patches: each its own chain of tessellations, placed at its control points' lowest corner.
-    for p in &map.patches {
-        let grid = crate::lod::patch::Grid { width: p.width, height: p.height, points: &p.points };
-        lb.meshes.push(crate::lod::patch::chain(&grid, 8_000));
-        let mesh = (lb.meshes.len() - 1) as u32;
-        lb.props.push(crate::level::Prop::new(mesh, grid.origin(), 1.0, 0.0));
-    }
-    if !lb.props.is_empty() {
-        let chain_of = |p: &crate::level::Prop| &lb.meshes[p.mesh as usize];
-        report.lod = Some(LodStats {
-            props: lb.props.len(),
-            mesh_props,
-            patches: map.patches.len(),
-            terrain_tiles: lb.props.len() - mesh_props - map.patches.len(),
-            chains: lb.meshes.len(),
-            levels: lb.meshes.iter().map(|m| m.levels.len()).sum(),
-            triangles_full: lb.props.iter().map(|p| chain_of(p).levels[0].triangles()).sum(),
-            triangles_coarsest: lb.props.iter().map(|p| chain_of(p).levels.last().map_or(0, |l| l.triangles())).sum(),
-            bytes: lb
-                .meshes
-                .iter()
-                .map(|m| {
-                    let index = if m.positions.len() <= 65_536 { 2 } else { 4 };
-                    m.positions.len() * 24 + m.levels.iter().map(|l| 12 + l.indices.len() * index).sum::<usize>()
-                })
-                .sum(),
-        });
-        report.stages_ms.insert("lod".into(), t_props.elapsed().as_secs_f64() * 1e3);
+    // Detail geometry (mesh props, terrain tiles, patches): LOD chains, never in the BSP.
+    let t_detail = Instant::now();
+    if let Some(stats) = detail::build(map, file, &mut lb.meshes, &mut lb.props)? {
+        report.lod = Some(stats);
+        report.stages_ms.insert("lod".into(), t_detail.elapsed().as_secs_f64() * 1e3);
     }
 
     // Entities: point entities become things; the player's eye is 22 above a Quake origin.

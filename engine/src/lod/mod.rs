@@ -85,9 +85,10 @@ impl LodChain {
     /// A chain whose normals are its full-detail level's [`vertex_normals`].
     #[must_use]
     pub fn with_normals(positions: Vec<Vec3>, levels: Vec<LodLevel>) -> Self {
-        let mut c = Self { positions, normals: Vec::new(), levels };
-        c.normals = vertex_normals(&c);
-        c
+        let normals = levels
+            .first()
+            .map_or_else(|| vec![Vec3::ZERO; positions.len()], |full| vertex_normals(&positions, &full.indices));
+        Self { positions, normals, levels }
     }
 
     #[must_use]
@@ -130,8 +131,7 @@ pub fn build_chain(mesh: &Mesh, opts: &ChainOptions) -> LodChain {
     let full = Surface::new(mesh);
     // The full mesh's vertex normals as attributes: the simplifier then keeps the vertices the
     // shading needs (a bump's normals), not only its shape, since every level is lit by them.
-    let normals =
-        vertex_normals(&LodChain { positions: mesh.positions.clone(), normals: Vec::new(), levels: levels.clone() });
+    let normals = vertex_normals(&mesh.positions, &mesh.indices);
     let attributes: Vec<f32> = normals.iter().flat_map(|n| n.to_array()).collect();
     let locks = vec![false; mesh.positions.len()];
     let Ok(adapter) = meshopt::VertexDataAdapter::new(&bytes, 12, 0) else {
@@ -180,19 +180,17 @@ pub fn stored_bound(measured: f32, spacing: f32, previous: f32) -> f32 {
     (measured * 1.05 + spacing * 0.05).max(previous)
 }
 
-/// Vertex normals of a chain from its full-detail level: the area-weighted sum of the normals of
-/// the triangles around each vertex, normalised (zero for unused vertices). Every level indexes
-/// the same positions, so every level is lit by the full mesh's normals.
+/// Vertex normals of a triangle list: the area-weighted sum of the normals of the triangles
+/// around each vertex, normalised (zero for unused vertices). A chain's are its full-detail
+/// level's, shared by every level, so every level is lit by the full mesh's normals.
 #[must_use]
-pub fn vertex_normals(chain: &LodChain) -> Vec<Vec3> {
-    let mut n = vec![Vec3::ZERO; chain.positions.len()];
-    if let Some(full) = chain.levels.first() {
-        for t in full.indices.chunks_exact(3) {
-            let [a, b, c] = [t[0], t[1], t[2]].map(|i| chain.positions[i as usize]);
-            let face = (b - a).cross(c - a);
-            for &i in t {
-                n[i as usize] += face;
-            }
+pub fn vertex_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; positions.len()];
+    for t in indices.chunks_exact(3) {
+        let [a, b, c] = [t[0], t[1], t[2]].map(|i| positions[i as usize]);
+        let face = (b - a).cross(c - a);
+        for &i in t {
+            n[i as usize] += face;
         }
     }
     n.iter().map(|v| v.normalize_or_zero()).collect()

@@ -842,15 +842,12 @@ pub(crate) fn props(
     fb: &mut Framebuffer,
     stats: &mut FrameStats,
 ) {
-    match (options.count_writes, options.prop_ids && options.write_ids) {
-        (true, true) => props_impl::<true, true>(r, scene, view, options, fb, stats),
-        (true, false) => props_impl::<true, false>(r, scene, view, options, fb, stats),
-        (false, true) => props_impl::<false, true>(r, scene, view, options, fb, stats),
-        (false, false) => props_impl::<false, false>(r, scene, view, options, fb, stats),
-    }
+    // Props write ids only when asked for theirs (else the world face under them stays).
+    let flags = RenderOptions { write_ids: options.write_ids && options.prop_ids, ..*options };
+    with_sink_flags!(flags, props_impl, r, scene, view, options, fb, stats);
 }
 
-fn props_impl<const COUNT: bool, const IDS: bool>(
+fn props_impl<const IDS: bool, const COUNT: bool>(
     r: &mut Renderer,
     scene: &Scene,
     view: &View,
@@ -864,7 +861,7 @@ fn props_impl<const COUNT: bool, const IDS: bool>(
         r.lod_previous = vec![u32::MAX; level.props.len()];
     }
     let bands = if options.lod_tint { scene.tint_ramps() } else { scene.prop_ramps() };
-    let mut sink = LitSink::<COUNT, IDS>::new(fb, bands);
+    let mut sink = LitSink::<IDS, COUNT>::new(fb, bands);
     let light = DVec3::new(0.4, 0.3, 0.866).normalize();
     let mut verts = std::mem::take(&mut r.prop_vertices);
     let mut lit = std::mem::take(&mut r.prop_light);
@@ -978,7 +975,7 @@ fn light_gradient(
 /// band the interpolated vertex light falls in (the `light` gradient of the triangle being
 /// drawn, see [`light_gradient`]) and the depth-cued ramp of that band. `IDS`: write the prop's
 /// id (see [`RenderOptions::prop_ids`]).
-struct LitSink<'a, const COUNT: bool, const IDS: bool> {
+struct LitSink<'a, const IDS: bool, const COUNT: bool> {
     color: &'a mut [u32],
     ids: &'a mut [u32],
     depth: &'a mut [f32],
@@ -989,7 +986,7 @@ struct LitSink<'a, const COUNT: bool, const IDS: bool> {
     light: [f32; 3],
 }
 
-impl<'a, const COUNT: bool, const IDS: bool> LitSink<'a, COUNT, IDS> {
+impl<'a, const IDS: bool, const COUNT: bool> LitSink<'a, IDS, COUNT> {
     fn new(fb: &'a mut Framebuffer, bands: &'a [[u32; RAMP_LEN]]) -> Self {
         Self {
             color: &mut fb.color,
@@ -1004,7 +1001,7 @@ impl<'a, const COUNT: bool, const IDS: bool> LitSink<'a, COUNT, IDS> {
     }
 }
 
-impl<const COUNT: bool, const IDS: bool> SpanSink for LitSink<'_, COUNT, IDS> {
+impl<const IDS: bool, const COUNT: bool> SpanSink for LitSink<'_, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
         let row = face.row(y);
