@@ -17,8 +17,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-#[path = "../tools/chart.rs"]
-mod chart;
+use sightline_tools::chart;
 
 use sightline::render::cameras::CameraPath;
 use sightline::render::framebuffer::{FrameDiff, COLOUR_TOLERANCE};

@@ -18,11 +18,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-#[path = "../tools/chart.rs"]
-mod chart;
+use sightline_tools::chart;
 
+use sightline::compile::export_wad::export_map;
 use sightline::compile::NodeOptions;
-use sightline::source::wad::export::export_map;
 use sightline::source::wad::{ShippedNodes, Wad};
 
 #[derive(Clone, Copy, Default)]

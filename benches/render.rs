@@ -8,6 +8,7 @@
 //! 2. 1920x1080: the same, against the machine's own depth-tested span fill for the same pixel
 //!    count (a tight loop writing colour and depth with a depth test, measured in this run).
 //! 3. The largest Freedoom map: `front-to-back` + culling against `zbuffer` with no culling.
+//!
 //! Every configuration renders the same cameras interleaved, so they share the machine's state.
 
 use std::fmt::Write as _;

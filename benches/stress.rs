@@ -12,11 +12,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-#[path = "../tools/chart.rs"]
-mod chart;
-#[path = "../maps/gen3d.rs"]
-#[allow(dead_code)]
-mod gen3d;
+use sightline_mapgen::gen3d;
+use sightline_tools::chart;
 
 use sightline::compile::{compile, CompileOptions};
 use sightline::level::Level;

@@ -21,7 +21,9 @@ use sightline::vis::check::tightness;
 use sightline::vis::VisMode;
 
 /// ericw-tools on the machine, 2 threads: (map, brushes, qbsp s, vis full s).
-const ANCHORS: [(&str, &str, Option<f64>, Option<(f64, f64)>); 5] = [
+/// (map, brushes, qbsp seconds, vis seconds (low, high)).
+type Anchor = (&'static str, &'static str, Option<f64>, Option<(f64, f64)>);
+const ANCHORS: [Anchor; 5] = [
     ("id_e1m1", "1,257", Some(2.40), Some((3.95, 3.95))),
     ("id_e3m5", "2,012", Some(4.29), Some((8.67, 8.67))),
     ("lq_lqdm13", "246", None, Some((21.0, 21.0))),

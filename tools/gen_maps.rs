@@ -1,10 +1,7 @@
-//! Rewrite the generated maps in `maps/` from their descriptions in `maps/gen.rs` (2D) and
-//! `maps/gen3d.rs` (3D brush maps). Run: `cargo run --example gen-maps`.
+//! Rewrite the generated maps in `maps/` from their generators in `tools/mapgen` (2D and 3D
+//! brush maps, stress scenes, camera paths). Run: `cargo run --example gen-maps`.
 
-#[path = "../maps/gen.rs"]
-mod gen;
-#[path = "../maps/gen3d.rs"]
-mod gen3d;
+use sightline_mapgen::{gen2d as gen, gen3d};
 
 fn main() -> anyhow::Result<()> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("maps");

@@ -1,17 +1,29 @@
 //! sightline: a BSP/portal level compiler and software renderer.
 //!
-//! - [`source`]: map formats (native 2D RON maps), parsed and validated with locations.
-//! - [`compile`]: the compiler stages (node builder, subsectors, extrusion, T-junctions).
-//! - [`level`]: the compiled level and its file format.
-//! - [`render`]: camera, rasterizer, visibility methods, the ray-cast reference.
-//! - [`vis`]: the potentially-visible set (portal flood and portal flow), on any level.
-//! - [`geom`]: planes, windings, the epsilon policy; also the world conventions
-//!   (right-handed, Z up, map units, yaw 0 = +X counterclockwise).
+//! The data flows one way (`docs/architecture.md` draws it):
+//! - [`source`]: map formats — native RON maps (2D floor plans and 3D brush maps), Doom WADs,
+//!   Quake `.map` files — parsed and validated, every error with its file, line and element.
+//! - [`compile`]: the compiler's stages. 2D: node builder → subsectors → extrusion to prism
+//!   cells. 3D: brushes → BSP → portals → outside flood (leak check) → faces. Both: T-junctions,
+//!   collision brushes, LOD chains, then the PVS. Also the vanilla WAD export of our nodes.
+//! - [`vis`]: the potentially-visible set (portal flood and portal flow) over any level, and
+//!   the checks that hold it to rays.
+//! - [`level`]: the compiled level (one format for 2D and 3D maps), its file format, the tree
+//!   queries (point, box, ray) and seeded sampling every layer above uses.
+//! - [`render`]: camera, visible-leaf decision, the five visibility methods over one BSP walk and
+//!   one rasterizer, dynamic objects and LOD props.
+//! - [`collide`]: swept-box traces through the level's brushes and player movement.
+//! - [`lod`]: meshes, patches and terrain with their LOD chains and selection.
+//! - [`geom`] (planes, windings, 2D lines and polygons, the epsilon policy and the world
+//!   conventions: right-handed, Z up, map units, yaw 0 = +X counterclockwise), [`atomic`]
+//!   (output files written whole or not at all), [`diag`], [`bits`], [`rng`].
 //!
 //! The engine has no window, command line or process exit: every failure is a typed error.
 
 pub use glam;
 
+pub mod atomic;
+pub mod bits;
 pub mod collide;
 pub mod compile;
 pub mod diag;
@@ -34,16 +46,30 @@ pub enum Error {
     Compile(#[from] compile::CompileError),
     #[error(transparent)]
     Level(#[from] level::io::LoadError),
+    #[error(transparent)]
+    Write(#[from] atomic::WriteError),
     #[error("image: {0}")]
     Image(String),
 }
 
-/// Load a level from a compiled `.lvl` file, or compile a map source (a RON map, or map `map`
-/// of a WAD) in memory.
+/// Load a level from a compiled `.lvl` file, or compile a map source (a RON map, a `.map`, or
+/// map `map` of a WAD) in memory.
 pub fn load_level(
     path: &Path,
     map: Option<&str>,
+    import: &source::ImportOptions,
     options: &compile::CompileOptions,
+) -> Result<(level::Level, Option<compile::CompileReport>), Error> {
+    load_level_with(path, map, import, options, &compile::Quiet)
+}
+
+/// [`load_level`], telling `observer` what the compile reports.
+pub fn load_level_with(
+    path: &Path,
+    map: Option<&str>,
+    import: &source::ImportOptions,
+    options: &compile::CompileOptions,
+    observer: &dyn compile::CompileObserver,
 ) -> Result<(level::Level, Option<compile::CompileReport>), Error> {
     let is_level = std::fs::File::open(path)
         .and_then(|mut f| {
@@ -55,7 +81,7 @@ pub fn load_level(
     if is_level || path.extension().is_some_and(|e| e == "lvl") {
         return Ok((level::io::load(path)?, None));
     }
-    let (source, warnings) = source::load_map_with(path, map, options.doors)?;
-    let (level, report) = compile::compile(&source, path, options, warnings)?;
+    let (source, warnings) = source::load_map_with(path, map, import)?;
+    let (level, report) = compile::compile_with(&source, path, options, warnings, observer)?;
     Ok((level, Some(report)))
 }

@@ -6,18 +6,16 @@ use std::path::{Path, PathBuf};
 
 use sightline::compile::{compile, compile_file, CompileError, CompileOptions};
 use sightline::glam::DVec3;
+use sightline::level::query::Ray;
 use sightline::level::{Contents, Level};
 use sightline::render::cameras::random_cameras;
-use sightline::render::raycast::first_hit;
 use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
 use sightline::source::{load_file, Source};
 use sightline::vis::VisMode;
 
 use super::helpers::{root, run, scratch};
 
-#[path = "../../maps/gen3d.rs"]
-#[allow(dead_code)] // the LOD showcase's path is checked in lod.rs
-mod gen3d;
+use sightline_mapgen::gen3d;
 
 /// The shared Quake maps (`../shared/quake3d/maps`, or `SIGHTLINE_QUAKE_MAPS`). Missing maps
 /// fail the test with instructions, unless `SIGHTLINE_SKIP_QUAKE_MAPS=1` says to skip them: then
@@ -110,7 +108,8 @@ fn contents_at(level: &Level, p: DVec3) -> Contents {
 /// The material name of the first face a ray from `o` along `dir` meets, and the distance.
 fn face_along(level: &Level, o: DVec3, dir: DVec3) -> Option<(String, f64)> {
     let mut stack = Vec::new();
-    first_hit(level, o, dir, 0.0, 1e6, dir, f64::NEG_INFINITY, &mut stack)
+    level
+        .first_hit(&Ray::segment(o, dir, 1e6), &mut stack)
         .map(|(f, t)| (level.materials[level.faces[f as usize].material as usize].name.clone(), t))
 }
 
@@ -196,7 +195,8 @@ fn a_leak_stops_the_compile_with_its_coordinates_and_a_pointfile() {
     let text = leaking_room();
     assert!(text.matches("WALL").count() > room("").matches("WALL").count(), "the hole was cut");
     match compile_text(&text, "leak.map") {
-        Err(CompileError::Leak { classname, origin, opening, pointfile, .. }) => {
+        Err(CompileError::Leak(leak)) => {
+            let sightline::compile::LeakError { classname, origin, opening, pointfile, .. } = *leak;
             assert_eq!(classname, "info_player_start");
             assert_eq!(origin, DVec3::new(0.0, 0.0, 24.0));
             assert!(opening.x >= 60.0 && opening.y.abs() <= 8.0, "the opening {opening} is at the hole");
@@ -249,7 +249,11 @@ fn our_brush_maps_compile_and_answer_queries() {
     for (file, map) in gen3d::all() {
         let path = root().join("maps").join(file);
         let committed = std::fs::read_to_string(&path).unwrap();
-        assert_eq!(committed, map.to_ron(), "{file} differs from maps/gen3d.rs: run `cargo run --example gen-maps`");
+        assert_eq!(
+            committed,
+            map.to_ron(),
+            "{file} differs from tools/mapgen/src/gen3d.rs: run `cargo run --example gen-maps`"
+        );
     }
     for (name, map, path) in gen3d::stress() {
         let dir = root().join("maps/stress");
@@ -257,11 +261,11 @@ fn our_brush_maps_compile_and_answer_queries() {
         assert_eq!(
             committed,
             map.to_ron(),
-            "stress/{name}.ron differs from maps/gen3d.rs: run `cargo run --example gen-maps`"
+            "stress/{name}.ron differs from tools/mapgen/src/gen3d.rs: run `cargo run --example gen-maps`"
         );
         let committed = std::fs::read_to_string(dir.join(format!("{name}.path.ron"))).unwrap();
         let generated = gen3d::path_to_ron(&path, &format!("the camera path of {name}.ron"));
-        assert_eq!(committed, generated, "stress/{name}.path.ron differs from maps/gen3d.rs");
+        assert_eq!(committed, generated, "stress/{name}.path.ron differs from tools/mapgen/src/gen3d.rs");
         sightline::render::cameras::CameraPath::parse(&committed)
             .unwrap_or_else(|e| panic!("stress/{name}.path.ron:{e}"));
     }
@@ -403,7 +407,8 @@ fn q1_mountain_seals_and_leaks_once_a_terrain_brush_is_gone() {
     let terrain = map.brushes.iter().position(|b| b.entity == 2).expect("a terrain brush");
     map.brushes.remove(terrain);
     match compile(&Source::Map3D(map), path, &opts(VisMode::None), w) {
-        Err(CompileError::Leak { classname, pointfile, .. }) => {
+        Err(CompileError::Leak(leak)) => {
+            let sightline::compile::LeakError { classname, pointfile, .. } = *leak;
             assert_eq!(classname, "info_player_start");
             assert!(pointfile.lines().count() >= 2);
         }

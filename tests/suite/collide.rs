@@ -86,7 +86,8 @@ fn bsp_traces_agree_with_brute_force_on_freedoom() {
         let path = freedoom(which);
         let wad = sightline::source::wad::Wad::open(&path).unwrap();
         for (k, name) in wad.map_names().iter().enumerate() {
-            let (level, _) = sightline::load_level(&path, Some(name), &Default::default()).unwrap();
+            let (level, _) =
+                sightline::load_level(&path, Some(name), &Default::default(), &Default::default()).unwrap();
             check_agreement(&level, &format!("{which} {name}"), 10_000, 900 + k as u64);
         }
     }
@@ -160,7 +161,8 @@ fn random_movement_never_ends_in_solid_or_outside_the_map() {
     }
     // Freedoom: a map from each WAD, the same number of steps.
     for (which, map) in [("freedoom1", "E1M1"), ("freedoom2", "MAP01")] {
-        let (level, _) = sightline::load_level(&freedoom(which), Some(map), &Default::default()).unwrap();
+        let (level, _) =
+            sightline::load_level(&freedoom(which), Some(map), &Default::default(), &Default::default()).unwrap();
         escape_test(&level, &format!("{which} {map}"), 100_000, 5);
     }
 }

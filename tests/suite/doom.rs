@@ -4,10 +4,10 @@
 
 use std::process::{Command, Stdio};
 
+use sightline::compile::export_wad::{export_map, write_pwad};
 use sightline::compile::{compile, CompileOptions, NodeOptions};
 use sightline::render::cameras::random_cameras;
 use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
-use sightline::source::wad::export::{export_map, write_pwad};
 use sightline::source::wad::{import::import, Wad, WadErrorKind};
 use sightline::source::Source;
 
@@ -114,12 +114,14 @@ fn malformed_wads_give_typed_errors() {
     let (map, _) = import(&wad, &wad.read_map("MAP01").unwrap()).unwrap();
     assert_eq!(map.lines.len(), 4);
 
-    let with = |f: &dyn Fn(&mut Vec<(&'static str, Vec<u8>)>)| {
+    type Lumps = Vec<(&'static str, Vec<u8>)>;
+    type Case<'a> = (&'a str, Vec<u8>, fn(&WadErrorKind) -> bool);
+    let with = |f: &dyn Fn(&mut Lumps)| {
         let mut l = room_lumps();
         f(&mut l);
         tiny_wad(&l)
     };
-    let mut cases: Vec<(&str, Vec<u8>, fn(&WadErrorKind) -> bool)> = vec![
+    let mut cases: Vec<Case> = vec![
         ("truncated header", good[..7].to_vec(), |k| matches!(k, WadErrorKind::Truncated { what: "header", .. })),
         ("truncated directory", good[..good.len() - 10].to_vec(), |k| {
             matches!(k, WadErrorKind::Truncated { what: "directory", .. })

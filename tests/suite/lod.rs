@@ -109,9 +109,7 @@ fn bad_obj_files_name_the_file_and_line() {
     assert_eq!(again, m);
 }
 
-#[path = "../../maps/gen3d.rs"]
-#[allow(dead_code)]
-mod gen3d;
+use sightline_mapgen::gen3d;
 
 /// The LOD issue's targets that do not depend on timing, at the benchmark's size along the
 /// showcase path (frame times are the benchmark's, `cargo bench --bench lod`): at τ = 1 no frame
@@ -216,7 +214,7 @@ fn height_over(tris: &[[Vec3; 3]], x: f32, y: f32) -> Option<f32> {
         }
         let u = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / det;
         let v = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
-        (u >= -1e-5 && v >= -1e-5 && u + v <= 1.0 + 1e-5).then(|| a.z + u * (b.z - a.z) + v * (c.z - a.z))
+        (u >= -1e-5 && v >= -1e-5 && u + v <= 1.0 + 1e-5).then_some(a.z + u * (b.z - a.z) + v * (c.z - a.z))
     })
 }
 

@@ -9,8 +9,7 @@ use sightline::source::{load_file, Source};
 
 use super::helpers::{assert_leaves_convex, compile, map_files, root, run, scratch};
 
-#[path = "../../maps/gen.rs"]
-mod gen;
+use sightline_mapgen::gen2d as gen;
 
 const EPS: f64 = 1e-6;
 #[test]
@@ -127,7 +126,11 @@ fn generated_maps_match_their_generator() {
     for (file, map) in gen::all() {
         let path = root().join("maps").join(file);
         let committed = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert_eq!(committed, map.to_ron(), "{file} differs from maps/gen.rs: run `cargo run --example gen-maps`");
+        assert_eq!(
+            committed,
+            map.to_ron(),
+            "{file} differs from tools/mapgen/src/gen2d.rs: run `cargo run --example gen-maps`"
+        );
     }
 }
 
@@ -153,4 +156,20 @@ fn mapc_json_has_the_documented_keys() {
     let ps = i["player_start"].as_array().expect("array");
     assert_eq!(ps.len(), 4);
     assert_eq!(ps[2].as_f64(), Some(41.0), "eye height above a floor at 0");
+}
+
+#[test]
+fn the_level_format_doc_states_the_record_sizes_the_code_uses() {
+    let doc = std::fs::read_to_string(root().join("docs/level-format.md")).unwrap();
+    let version = format!("version {}", sightline::level::io::VERSION);
+    assert!(doc.lines().next().unwrap().contains(&version), "docs/level-format.md's title does not say {version}");
+    for (tag, size) in sightline::level::io::records::RECORD_SIZES {
+        let row = doc
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{tag}` |")))
+            .unwrap_or_else(|| panic!("docs/level-format.md has no row for section {tag}"));
+        let stated = row.trim_end_matches('|').rsplit('|').next().unwrap().trim();
+        let stated = stated.trim_start_matches("≥ ");
+        assert_eq!(stated, size.to_string(), "docs/level-format.md: section {tag} says {stated}, the code uses {size}");
+    }
 }

@@ -1,9 +1,6 @@
 //! mapc: the map compiler. `mapc build MAP` compiles a map source (a native `.ron` map, or maps
 //! of a Doom WAD) into `.lvl` files; `mapc info LEVEL` prints a compiled level's statistics.
 
-#[path = "../common.rs"]
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -11,46 +8,16 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use serde_json::json;
 use sightline::compile::{CompileOptions, CompileReport, NodeOptions};
-use sightline::source::wad::import::Doors;
-use sightline::source::{self, Source};
+use sightline::source::{self, ImportOptions, Source};
 use sightline::vis::VisMode;
+use sightline_tools::cli::{self, ImportArgs, NodeArgs, ThreadArgs};
+use sightline_tools::progress::Progress;
 
 #[derive(Parser)]
 #[command(name = "mapc", version, about = "sightline map compiler: map source -> BSP/portal level (.lvl)")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-#[derive(clap::Args, Clone, Copy)]
-struct NodeArgs {
-    /// Node builder: cost of one seg split.
-    #[arg(long, default_value_t = NodeOptions::default().split_weight)]
-    split_weight: f64,
-    /// Node builder: cost of one seg of imbalance between the two sides.
-    #[arg(long, default_value_t = NodeOptions::default().balance_weight)]
-    balance_weight: f64,
-    /// Node builder: diagonal candidate partitions tried per node on large seg sets.
-    #[arg(long, default_value_t = NodeOptions::default().max_candidates)]
-    candidates: usize,
-    /// Node builder: largest share of a node's segs either side may hold (0 = no constraint).
-    #[arg(long, default_value_t = NodeOptions::default().max_side_ratio)]
-    max_side_ratio: f64,
-    /// Node builder: do not try partitions through vertices that no seg lies on.
-    #[arg(long)]
-    no_vertex_lines: bool,
-}
-
-impl NodeArgs {
-    fn options(self) -> NodeOptions {
-        NodeOptions {
-            split_weight: self.split_weight,
-            balance_weight: self.balance_weight,
-            max_candidates: self.candidates,
-            max_side_ratio: self.max_side_ratio,
-            vertex_lines: !self.no_vertex_lines,
-        }
-    }
 }
 
 #[derive(Subcommand)]
@@ -71,15 +38,13 @@ enum Command {
         /// Print the statistics as JSON: one object per map, one per line.
         #[arg(long)]
         json: bool,
-        /// Draw a WAD's doors shut, as in the map, instead of open.
-        #[arg(long)]
-        closed_doors: bool,
+        #[command(flatten)]
+        import: ImportArgs,
         /// The PVS: `full` (portal flow, tight), `fast` (portal flood, loose, quick) or `none`.
-        #[arg(long, default_value = "full", value_parser = parse_vis)]
+        #[arg(long, default_value = "full", value_parser = cli::named(&VisMode::ALL, VisMode::name))]
         vis: VisMode,
-        /// Worker threads for the PVS (default: one per core). The output does not depend on it.
-        #[arg(short, long)]
-        threads: Option<usize>,
+        #[command(flatten)]
+        threads: ThreadArgs,
         /// Also write the cluster graph as a Quake portal file, OUTPUT with the extension .prt.
         #[arg(long)]
         prt: bool,
@@ -99,15 +64,14 @@ enum Command {
         /// One map (E1M1, MAP01, ...); default: every map.
         #[arg(long)]
         map: Option<String>,
-        /// Every map (the default).
+        /// Every map (the default when --map is not given).
         #[arg(long, conflicts_with = "map")]
         all: bool,
         /// One JSON object per map on stdout.
         #[arg(long)]
         json: bool,
-        /// Worker threads (default: one per core). The output does not depend on it.
-        #[arg(short, long)]
-        jobs: Option<usize>,
+        #[command(flatten)]
+        threads: ThreadArgs,
         #[command(flatten)]
         nodes: NodeArgs,
     },
@@ -121,30 +85,34 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    common::run("mapc", || match cli.command {
-        Command::Build { input, output, map, all, json, closed_doors, vis, threads, prt, allow_leak, nodes } => {
-            let doors = if closed_doors { Doors::AsDrawn } else { Doors::Open };
-            let options = CompileOptions { nodes: nodes.options(), doors, vis, allow_leak };
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
-            pool.install(|| {
-                if all {
-                    build_all(&input, output, json, prt, &options)
-                } else {
-                    let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
-                    let (source, warnings) = source::load_map_with(&input, map.as_deref(), doors)?;
-                    build_one(&input, &source, warnings, &output, json, prt, &options)
-                }
-            })
+    cli::run("mapc", || match cli.command {
+        Command::Build { input, output, map, all, json, import, vis, threads, prt, allow_leak, nodes } => {
+            let threads = threads.count("mapc");
+            let options = CompileOptions { nodes: nodes.options(), vis, allow_leak, threads };
+            let import = import.options();
+            if all {
+                build_all(&input, output, json, prt, &import, &options)
+            } else {
+                let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
+                let (source, warnings) = source::load_map_with(&input, map.as_deref(), &import).map_err(map_hint)?;
+                build_one(&input, &source, warnings, &output, json, prt, &options)
+            }
         }
-        Command::ExportWad { input, output, map, all: _, json, jobs, nodes } => {
-            export_wad(&input, &output, map.as_deref(), json, jobs, &nodes.options())
+        Command::ExportWad { input, output, map, all, json, threads, nodes } => {
+            // --all and no --map mean the same: every map.
+            let map = if all { None } else { map };
+            export_wad(&input, &output, map.as_deref(), json, threads.count("mapc"), &nodes.options())
         }
         Command::Info { level, json } => info(&level, json),
     })
 }
 
-fn parse_vis(s: &str) -> std::result::Result<VisMode, String> {
-    VisMode::parse(s).ok_or_else(|| format!("{s:?} is not one of none, fast, full"))
+/// A WAD needs a map named: say how, on the command line.
+fn map_hint(e: source::SourceError) -> anyhow::Error {
+    match e {
+        e @ source::SourceError::WadNeedsMap { .. } => anyhow::anyhow!("{e}; use --map NAME or --all"),
+        e => e.into(),
+    }
 }
 
 fn default_output(input: &Path, map: Option<&str>) -> PathBuf {
@@ -157,7 +125,14 @@ fn default_output(input: &Path, map: Option<&str>) -> PathBuf {
     }
 }
 
-fn build_all(input: &Path, output: Option<PathBuf>, json: bool, prt: bool, options: &CompileOptions) -> Result<()> {
+fn build_all(
+    input: &Path,
+    output: Option<PathBuf>,
+    json: bool,
+    prt: bool,
+    import: &ImportOptions,
+    options: &CompileOptions,
+) -> Result<()> {
     if !source::is_wad(input) {
         bail!("{}: --all needs a WAD file", input.display());
     }
@@ -172,7 +147,7 @@ fn build_all(input: &Path, output: Option<PathBuf>, json: bool, prt: bool, optio
     let t0 = std::time::Instant::now();
     for (k, name) in maps.iter().enumerate() {
         let dm = wad.read_map(name)?;
-        let (m, warnings) = source::wad::import::import_with(&wad, &dm, options.doors)?;
+        let (m, warnings) = source::wad::import::import_with(&wad, &dm, import.doors)?;
         let out = dir.join(format!("{stem}-{name}.lvl"));
         if json {
             eprintln!("[{}/{}] {name}", k + 1, maps.len());
@@ -195,38 +170,29 @@ fn build_one(
     prt: bool,
     options: &CompileOptions,
 ) -> Result<()> {
-    // The PVS runs here rather than inside the compile, so that it can show its progress.
-    let no_vis = CompileOptions { vis: VisMode::None, ..options.clone() };
-    let (mut level, mut report) = match sightline::compile::compile(source, input, &no_vis, warnings) {
+    let progress = Progress::new(&format!("vis {}", options.vis.name()));
+    let compiled = sightline::compile::compile_with(source, input, options, warnings, &progress);
+    progress.finish();
+    let (level, report) = match compiled {
         Ok(r) => r,
-        Err(e @ sightline::compile::CompileError::Leak { .. }) => {
+        Err(sightline::compile::CompileError::Leak(leak)) => {
             // As Quake tools do: write the path from the entity to the void for the editor (and
             // `walk --pointfile`), and no level.
-            let sightline::compile::CompileError::Leak { pointfile, .. } = &e else { unreachable!() };
             let pts = output.with_extension("pts");
-            sightline::level::io::write_atomic(&pts, pointfile.as_bytes())?;
-            eprintln!("error: {e}");
-            bail!("leak path written to {} (no level written)", pts.display());
+            sightline::atomic::write(&pts, leak.pointfile.as_bytes())?;
+            bail!("{leak}; leak path written to {} (no level written)", pts.display());
         }
         Err(e) => return Err(e.into()),
     };
     if let Some(pointfile) = &report.leak_pointfile {
         let pts = output.with_extension("pts");
-        sightline::level::io::write_atomic(&pts, pointfile.as_bytes())?;
+        sightline::atomic::write(&pts, pointfile.as_bytes())?;
         eprintln!("mapc: warning: the map leaks; leak path written to {}", pts.display());
-    }
-    if options.vis != VisMode::None {
-        let progress = common::Progress::new(&format!("vis {}", options.vis.name()));
-        sightline::compile::run_vis(&mut level, &mut report, options.vis, &|d, t| progress.update(d, t));
-        progress.finish();
-    }
-    for w in &report.warning_list {
-        eprintln!("{w}");
     }
     sightline::level::io::save(&level, output)?;
     if prt {
         let path = output.with_extension("prt");
-        sightline::level::io::write_atomic(&path, sightline::vis::portal_file(&level).as_bytes())?;
+        sightline::atomic::write(&path, sightline::vis::portal_file(&level).as_bytes())?;
     }
     if json {
         let mut v = serde_json::to_value(&report)?;
@@ -290,11 +256,11 @@ fn export_wad(
     output: &Path,
     map: Option<&str>,
     json: bool,
-    jobs: Option<usize>,
+    threads: Option<usize>,
     options: &NodeOptions,
 ) -> Result<()> {
     use rayon::prelude::*;
-    use source::wad::export::{export_map, write_pwad};
+    use sightline::compile::export_wad::{export_map, write_pwad};
     let t0 = std::time::Instant::now();
     let wad = source::wad::Wad::open(input)?;
     let maps = match map {
@@ -304,7 +270,7 @@ fn export_wad(
     if maps.is_empty() {
         bail!("{}: the WAD has no maps", input.display());
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.unwrap_or(0)).build()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
     let results: Vec<_> = pool.install(|| {
         maps.par_iter().map(|name| wad.read_map(name).and_then(|dm| export_map(&wad, &dm, options))).collect()
     });
@@ -361,8 +327,8 @@ fn info(path: &Path, json: bool) -> Result<()> {
         "name": level.name,
         "source": b.source,
         "family": format!("{:?}", level.family),
-        "nodes": b.nodes_2d,
-        "leaves": b.subsectors,
+        "nodes": b.tree_nodes,
+        "leaves": b.tree_leaves,
         "segs": b.segs,
         "splits": b.splits,
         "depth_max": b.depth_max,

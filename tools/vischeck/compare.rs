@@ -5,8 +5,7 @@ use serde::Serialize;
 use sightline::render::lod_path::{self, LodRun};
 use sightline::render::{Camera, Cull, DepthFormat, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene};
 
-#[path = "../chart.rs"]
-pub mod chart;
+use sightline_tools::chart;
 
 /// One configuration: a method, its culling stages, and (for the painter) its sort key.
 #[derive(Clone, Debug)]

@@ -1,19 +1,20 @@
 //! vischeck: headless rendering and visibility checks. `vischeck render` draws one frame of a
 //! level (or a map source, compiled in memory) with a chosen method and writes a PNG.
 
-#[path = "../common.rs"]
-mod common;
 mod compare;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{anyhow, Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Parser, Subcommand, ValueEnum};
 use sightline::compile::CompileOptions;
 use sightline::render::{
     Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene,
 };
+use sightline::vis::VisMode;
+use sightline_tools::cli::{self, ImportArgs, Size};
+use sightline_tools::progress::Progress;
 
 #[derive(Parser)]
 #[command(name = "vischeck", version, about = "sightline headless renderer and visibility checks")]
@@ -26,50 +27,27 @@ struct Cli {
 enum Command {
     /// Render one frame to a PNG.
     Render {
-        /// A compiled level (.lvl) or a map source (.ron, or a WAD with --map).
+        /// A compiled level (.lvl) or a map source (.ron, .map, or a WAD with --map).
         level: PathBuf,
         /// The map to use from a WAD (E1M1, MAP01, ...).
         #[arg(long)]
         map: Option<String>,
+        #[command(flatten)]
+        import: ImportArgs,
         /// X,Y,Z,YAW,PITCH in map units and degrees, or `start`.
         #[arg(long, default_value = "start", allow_hyphen_values = true)]
         camera: String,
-        /// Horizontal field of view, degrees.
-        #[arg(long, default_value_t = 90.0)]
+        /// Horizontal field of view, degrees (1 to 179).
+        #[arg(long, default_value = "90", value_parser = cli::parse_fov)]
         fov: f64,
-        #[arg(long, default_value = "640x480")]
-        size: String,
-        /// zbuffer | front-to-back | raycast | painter | bsp-painter
-        #[arg(long, default_value = "front-to-back")]
-        method: String,
-        /// The painter's sort key: far | centroid | near.
-        #[arg(long, default_value = "far")]
-        painter_key: String,
-        /// Culling stages: comma list of frustum,backface,pvs, or `all`, or `none`.
-        #[arg(long, default_value = "all")]
-        cull: String,
-        /// The z-buffer's depth format: inv-w (1/z f32, default) | f32 | d24 | d16 | rev-f32.
-        #[arg(long, default_value = "inv-w")]
-        depth: String,
-        /// Near and far planes of the depth formats: `fit` (to the level and view) or NEAR,FAR.
-        #[arg(long, default_value = "fit")]
-        depth_range: String,
-        /// Near clip distance (map units).
-        #[arg(long, default_value_t = 0.5)]
-        near: f64,
-        /// Draw the things (Doom things, Quake point entities) as boxes through the depth buffer.
-        #[arg(long)]
-        objects: bool,
-        /// Props' LOD: the largest projected deviation allowed, pixels (0 = full detail; -1 = no
-        /// props).
-        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
-        lod_tau: f32,
-        /// Shade props by their LOD level instead of by light.
-        #[arg(long)]
-        lod_tint: bool,
-        /// Debug view: none | overdraw (heat map of writes per pixel) | cells (a colour per leaf).
-        #[arg(long, default_value = "none")]
-        view: String,
+        /// Frame size, WIDTHxHEIGHT.
+        #[arg(long, default_value = "640x480", value_parser = cli::parse_size)]
+        size: Size,
+        #[command(flatten)]
+        render: RenderArgs,
+        /// Debug view of the frame.
+        #[arg(long, value_enum, default_value_t = DebugView::None)]
+        view: DebugView,
         #[arg(short, long)]
         output: PathBuf,
         /// Print the frame statistics as one JSON object.
@@ -104,8 +82,8 @@ enum Command {
         #[arg(long)]
         map: Option<String>,
         /// The PVS to compute for a map source: fast or full (a .lvl keeps its own).
-        #[arg(long, default_value = "full")]
-        vis: String,
+        #[arg(long, default_value = "full", value_parser = cli::named(&[VisMode::Fast, VisMode::Full], VisMode::name))]
+        vis: VisMode,
         #[arg(long, default_value_t = 10_000)]
         rays: usize,
         #[arg(long, default_value_t = 1)]
@@ -118,31 +96,96 @@ enum Command {
     },
 }
 
+/// How a frame is drawn (`RenderOptions`).
+#[derive(clap::Args)]
+struct RenderArgs {
+    /// The visibility method.
+    #[arg(long, default_value = "front-to-back", value_parser = cli::named(&Method::ALL, Method::name))]
+    method: Method,
+    /// The painter's sort key.
+    #[arg(long, default_value = "far", value_parser = cli::named(&PainterKey::ALL, PainterKey::name))]
+    painter_key: PainterKey,
+    /// Culling stages: a comma list of frustum, backface, pvs, portals; or `all`, or `none`.
+    #[arg(long, default_value = "all", value_parser = cli::parse_cull)]
+    cull: Cull,
+    /// The z-buffer's depth format (inv-w: 1/z as f32).
+    #[arg(long, default_value = "inv-w", value_parser = cli::named(&DepthFormat::ALL, DepthFormat::name))]
+    depth: DepthFormat,
+    /// Near and far planes of the depth formats: `fit` (to the level and view) or NEAR,FAR.
+    #[arg(long, default_value = "fit", value_parser = parse_depth_range)]
+    depth_range: DepthRange,
+    /// Near clip distance (map units).
+    #[arg(long, default_value_t = 0.5, value_parser = parse_near)]
+    near: f64,
+    /// Draw the things (Doom things, Quake point entities) as boxes through the depth buffer.
+    #[arg(long)]
+    objects: bool,
+    /// Props' LOD: the largest projected deviation allowed, pixels (0 = full detail; negative =
+    /// no props).
+    #[arg(long, default_value = "1", allow_hyphen_values = true, value_parser = cli::parse_lod_tau)]
+    lod_tau: f32,
+    /// Shade props by their LOD level instead of by light.
+    #[arg(long)]
+    lod_tint: bool,
+}
+
+impl RenderArgs {
+    fn options(&self, view: DebugView) -> RenderOptions {
+        RenderOptions {
+            method: self.method,
+            cull: self.cull,
+            painter_key: self.painter_key,
+            depth: self.depth,
+            depth_range: self.depth_range,
+            near: self.near,
+            objects: self.objects,
+            lod_tau: self.lod_tau,
+            lod_tint: self.lod_tint,
+            count_writes: view == DebugView::Overdraw,
+            ..RenderOptions::default()
+        }
+    }
+}
+
+/// `vischeck render --view`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum DebugView {
+    /// The frame as rendered.
+    None,
+    /// A heat map of writes per pixel.
+    Overdraw,
+    /// A colour per leaf.
+    Cells,
+}
+
 #[derive(clap::Args)]
 struct CompareArgs {
     /// A compiled level (.lvl) or a map source (.ron, .map, or a WAD with --map).
     level: PathBuf,
     #[arg(long)]
     map: Option<String>,
+    #[command(flatten)]
+    import: ImportArgs,
     /// N seeded random cameras in open space, or a camera path (.ron, see docs/visibility.md).
     #[arg(long, default_value = "16")]
     cameras: String,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    #[arg(long, default_value = "640x400")]
-    size: String,
+    /// Frame size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "640x400", value_parser = cli::parse_size)]
+    size: Size,
     /// Timed renders per camera and configuration (the fastest is kept).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
     /// Also compare props' LOD at these τ (pixels), e.g. 0,0.5,1,2,4,8: front-to-back with all
     /// culling, each against full detail (τ = 0).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', value_parser = cli::parse_lod_tau)]
     lod_tau: Vec<f32>,
 }
 
 fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::Row>)> {
-    let (w, h) = common::parse_size(&a.size)?;
-    let (lvl, _) = common::load_level(&a.level, a.map.as_deref(), &CompileOptions::default())?;
+    let (w, h) = (a.size.width, a.size.height);
+    let (lvl, _) = cli::load_level(&a.level, a.map.as_deref(), &a.import.options(), &CompileOptions::default())?;
     let cams = match a.cameras.parse::<usize>() {
         Ok(n) => {
             let c = sightline::render::cameras::random_cameras(&lvl, n, a.seed);
@@ -162,7 +205,7 @@ fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::
         None => a.level.display().to_string(),
     };
     let scene = Scene::new(lvl);
-    let progress = common::Progress::new("compare");
+    let progress = Progress::new("compare");
     let total = cams.len();
     if a.lod_tau.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
         return Err(anyhow!("--lod-tau values must be non-negative pixels"));
@@ -174,11 +217,11 @@ fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    common::run("vischeck", || match cli.command {
+    cli::run("vischeck", || match cli.command {
         Command::Compare { args, json, csv } => {
             let (name, (w, h), rows) = run_compare(&args)?;
             if let Some(p) = &csv {
-                sightline::level::io::write_atomic(p, compare::csv(&rows).as_bytes())?;
+                sightline::atomic::write(p, compare::csv(&rows).as_bytes())?;
             }
             if json {
                 println!(
@@ -203,67 +246,17 @@ fn main() -> ExitCode {
             println!("wrote {}", output.display());
             Ok(())
         }
-        Command::Render {
-            level,
-            map,
-            camera,
-            fov,
-            size,
-            method,
-            painter_key,
-            cull,
-            depth,
-            depth_range,
-            near,
-            objects,
-            lod_tau,
-            lod_tint,
-            view,
-            output,
-            json,
-        } => {
-            let depth = DepthFormat::parse(&depth).ok_or_else(|| {
-                anyhow!(
-                    "unknown depth format {depth:?} (choose from: {})",
-                    DepthFormat::ALL.map(|d| d.name()).join(", ")
-                )
-            })?;
-            let depth_range = parse_depth_range(&depth_range)?;
-            if !(near.is_finite() && near > 0.0) {
-                return Err(anyhow!("--near {near} must be a positive distance"));
-            }
-            let method = Method::parse(&method).ok_or_else(|| {
-                anyhow!("unknown method {method:?} (choose from: {})", Method::ALL.map(|m| m.name()).join(", "))
-            })?;
-            let painter_key = PainterKey::parse(&painter_key)
-                .ok_or_else(|| anyhow!("unknown painter key {painter_key:?} (far, centroid, near)"))?;
-            let cull = parse_cull(&cull)?;
-            let (w, h) = common::parse_size(&size)?;
-            let (lvl, _) = common::load_level(&level, map.as_deref(), &CompileOptions::default())?;
-            let cam = common::parse_camera(&camera, &lvl, fov)?;
+        Command::Render { level, map, import, camera, fov, size, render, view, output, json } => {
+            let (w, h) = (size.width, size.height);
+            let (lvl, _) = cli::load_level(&level, map.as_deref(), &import.options(), &CompileOptions::default())?;
+            let cam = cli::parse_camera(&camera, &lvl, fov)?;
             let scene = Scene::new(lvl);
             let mut fb = Framebuffer::new(w, h);
-            if !["none", "overdraw", "cells"].contains(&view.as_str()) {
-                return Err(anyhow!("unknown view {view:?} (none, overdraw, cells)"));
-            }
-            let options = RenderOptions {
-                method,
-                cull,
-                painter_key,
-                depth,
-                depth_range,
-                near,
-                objects,
-                lod_tau,
-                lod_tint,
-                count_writes: view == "overdraw",
-                ..RenderOptions::default()
-            };
-            let stats = Renderer::new().render(&scene, &cam, &options, &mut fb);
-            match view.as_str() {
-                "overdraw" => sightline::render::debug::overdraw_heat(&mut fb),
-                "cells" => sightline::render::debug::cell_view(&scene, &mut fb),
-                _ => {}
+            let stats = Renderer::new().render(&scene, &cam, &render.options(view), &mut fb);
+            match view {
+                DebugView::Overdraw => sightline::render::debug::overdraw_heat(&mut fb),
+                DebugView::Cells => sightline::render::debug::cell_view(&scene, &mut fb),
+                DebugView::None => {}
             }
             fb.save_png(&output).with_context(|| format!("writing {}", output.display()))?;
             if json {
@@ -284,9 +277,8 @@ fn main() -> ExitCode {
             Ok(())
         }
         Command::Pvs { level, map, vis, rays, seed, cameras, json } => {
-            let mode = sightline::vis::VisMode::parse(&vis).ok_or_else(|| anyhow!("--vis {vis:?}: fast or full"))?;
-            let options = CompileOptions { vis: mode, ..CompileOptions::default() };
-            let (lvl, _) = common::load_level(&level, map.as_deref(), &options)?;
+            let options = CompileOptions { vis, ..CompileOptions::default() };
+            let (lvl, _) = cli::load_level(&level, map.as_deref(), &Default::default(), &options)?;
             let Some(pvs) = &lvl.pvs else {
                 return Err(anyhow!("{}: the level has no PVS (compiled with --vis none)", level.display()));
             };
@@ -328,19 +320,25 @@ fn main() -> ExitCode {
     })
 }
 
-fn parse_depth_range(s: &str) -> Result<DepthRange> {
+/// `--depth-range`: `fit`, or `NEAR,FAR` with 0 < near < far.
+fn parse_depth_range(s: &str) -> Result<DepthRange, String> {
     if s == "fit" {
         return Ok(DepthRange::Fitted);
     }
-    let (n, f) = s.split_once(',').ok_or_else(|| anyhow!("--depth-range {s:?}: `fit` or NEAR,FAR"))?;
-    let near: f64 = n.trim().parse().with_context(|| format!("bad near in {s:?}"))?;
-    let far: f64 = f.trim().parse().with_context(|| format!("bad far in {s:?}"))?;
+    let (n, f) = s.split_once(',').ok_or_else(|| format!("{s:?}: `fit` or NEAR,FAR"))?;
+    let near: f64 = n.trim().parse().map_err(|_| format!("bad near in {s:?}"))?;
+    let far: f64 = f.trim().parse().map_err(|_| format!("bad far in {s:?}"))?;
     if !(near > 0.0 && far > near && far.is_finite()) {
-        return Err(anyhow!("--depth-range {s:?}: need 0 < near < far"));
+        return Err(format!("{s:?}: need 0 < near < far"));
     }
     Ok(DepthRange::Given { near, far })
 }
 
-fn parse_cull(s: &str) -> Result<Cull> {
-    Cull::parse(s).map_err(|e| anyhow!(e))
+/// `--near`: a positive finite distance.
+fn parse_near(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("{s} must be a positive distance"));
+    }
+    Ok(v)
 }

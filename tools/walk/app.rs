@@ -157,7 +157,7 @@ impl App {
                 let up = matches!(code, KeyCode::BracketRight);
                 let t = g.options.lod_tau;
                 g.options.lod_tau = if up {
-                    (t * 2.0).max(0.25).min(64.0)
+                    (t * 2.0).clamp(0.25, 64.0)
                 } else if t <= 0.25 {
                     0.0
                 } else {

@@ -2,9 +2,6 @@
 //! F1 lists the controls (also in the README). `--script` replays timed inputs; `--headless`
 //! runs without a window and prints a JSON summary.
 
-#[path = "../common.rs"]
-mod common;
-
 mod app;
 mod game;
 mod script;
@@ -18,7 +15,7 @@ use clap::Parser;
 use sightline::compile::CompileOptions;
 use sightline::level::Level;
 use sightline::render::{Camera, Framebuffer, Method, RenderOptions, Renderer, Scene};
-use sightline::source::wad::import::Doors;
+use sightline_tools::cli::{self, ImportArgs, Size};
 
 /// The map `walk` opens when given none (built into the binary).
 const DEFAULT_MAP: &str = include_str!("../../maps/courtyard.ron");
@@ -44,14 +41,14 @@ struct Cli {
     /// No window: simulate and render offscreen, then print one JSON line.
     #[arg(long)]
     headless: bool,
-    /// zbuffer | front-to-back | raycast
-    #[arg(long, default_value = "front-to-back")]
-    method: String,
-    /// Window (or headless frame) size.
-    #[arg(long, default_value = "960x600")]
-    size: String,
-    /// Horizontal field of view, degrees.
-    #[arg(long, default_value_t = 90.0)]
+    /// The visibility method (keys 1 to 5 switch it while walking).
+    #[arg(long, default_value = "front-to-back", value_parser = cli::named(&Method::ALL, Method::name))]
+    method: Method,
+    /// Window (or headless frame) size, WIDTHxHEIGHT.
+    #[arg(long, default_value = "960x600", value_parser = cli::parse_size)]
+    size: Size,
+    /// Horizontal field of view, degrees (1 to 179).
+    #[arg(long, default_value = "90", value_parser = cli::parse_fov)]
     fov: f64,
     /// Frame rate cap (frames per second); 0 = the display's refresh rate, or 120 if unknown.
     #[arg(long, default_value_t = 0.0)]
@@ -62,9 +59,8 @@ struct Cli {
     /// Start with noclip (fly through walls).
     #[arg(long)]
     noclip: bool,
-    /// Draw a WAD's doors shut, as in the map.
-    #[arg(long)]
-    closed_doors: bool,
+    #[command(flatten)]
+    import: ImportArgs,
     /// A leak's pointfile to draw (F7). Default: INPUT.pts when it exists, or the leak found
     /// when compiling a leaking map in memory.
     #[arg(long)]
@@ -73,11 +69,9 @@ struct Cli {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    common::run("walk", || {
-        let method = Method::parse(&cli.method).ok_or_else(|| {
-            anyhow!("unknown method {:?} (choose from: {})", cli.method, Method::ALL.map(|m| m.name()).join(", "))
-        })?;
-        let size = common::parse_size(&cli.size)?;
+    cli::run("walk", || {
+        let method = cli.method;
+        let size = (cli.size.width, cli.size.height);
         if !(cli.tick_rate.is_finite() && (10.0..=1000.0).contains(&cli.tick_rate)) {
             bail!("--tick-rate {} must be between 10 and 1000", cli.tick_rate);
         }
@@ -111,15 +105,11 @@ fn main() -> ExitCode {
 
 /// The level, its display name, and the pointfile of a leak the in-memory compile went past.
 fn load(cli: &Cli) -> Result<(Level, String, Option<String>)> {
-    let options = CompileOptions {
-        doors: if cli.closed_doors { Doors::AsDrawn } else { Doors::Open },
-        // A leaking map is still shown, with its leak path drawn, as in Quake's engines.
-        allow_leak: true,
-        ..CompileOptions::default()
-    };
+    // A leaking map is still shown, with its leak path drawn, as in Quake's engines.
+    let options = CompileOptions { allow_leak: true, ..CompileOptions::default() };
     match &cli.input {
         Some(path) => {
-            let (level, report) = common::load_level(path, cli.map.as_deref(), &options)?;
+            let (level, report) = cli::load_level(path, cli.map.as_deref(), &cli.import.options(), &options)?;
             let name = match &cli.map {
                 Some(m) => format!("{} {m}", path.display()),
                 None => path.display().to_string(),

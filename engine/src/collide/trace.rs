@@ -11,9 +11,7 @@ use glam::DVec3;
 
 use crate::level::{Brush, ChildRef, Contents, Level};
 
-/// Traces stop this far (map units) in front of the surface they hit, so the box never rests
-/// exactly on a plane and the next move starts cleanly outside.
-pub const SURFACE_EPSILON: f64 = 1.0 / 32.0;
+pub use crate::geom::epsilon::SURFACE_EPSILON;
 
 /// A box relative to the moving point: `mins`..`maxs`.
 #[derive(Clone, Copy, Debug, PartialEq)]

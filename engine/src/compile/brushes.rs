@@ -14,16 +14,14 @@ use crate::diag::Warning;
 use crate::geom::{Aabb, Plane, Side, Winding, PLANE_EPSILON};
 use crate::source::map3d::{BrushContents, Map3D};
 
-/// Planes equal within this normal difference and distance are the same plane.
-const NORMAL_EPSILON: f64 = 1e-6;
-const DIST_EPSILON: f64 = 1e-4;
+use crate::geom::epsilon::{PLANE_DIST_EPSILON as DIST_EPSILON, PLANE_NORMAL_EPSILON as NORMAL_EPSILON};
 /// Brushes reaching beyond this are unbounded (a side is missing).
 const WORLD_LIMIT: f64 = 1.0e8;
 
 /// Every plane of a compile, stored in pairs: `id ^ 1` is the same plane facing the other way.
 #[derive(Default)]
-pub struct PlaneSet {
-    pub planes: Vec<Plane>,
+pub(crate) struct PlaneSet {
+    pub(crate) planes: Vec<Plane>,
     lookup: HashMap<(i64, i64, i64, i64), Vec<u32>>,
 }
 
@@ -34,7 +32,7 @@ impl PlaneSet {
     }
 
     /// The id of `p` (added, with its flip, if new).
-    pub fn find(&mut self, p: Plane) -> u32 {
+    pub(crate) fn find(&mut self, p: Plane) -> u32 {
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
@@ -63,41 +61,41 @@ impl PlaneSet {
     }
 
     #[must_use]
-    pub fn get(&self, id: u32) -> &Plane {
+    pub(crate) fn get(&self, id: u32) -> &Plane {
         &self.planes[id as usize]
     }
 }
 
 /// A brush side during the compile.
 #[derive(Clone, Debug)]
-pub struct CSide {
-    pub plane: u32,
-    pub winding: Winding,
+pub(crate) struct BrushSide {
+    pub(crate) plane: u32,
+    pub(crate) winding: Winding,
     /// Index into the level's materials.
-    pub material: u32,
-    pub visible: bool,
+    pub(crate) material: u32,
+    pub(crate) visible: bool,
     /// Already used as a partition on the way down the tree.
-    pub tested: bool,
+    pub(crate) tested: bool,
     /// False for sides made by splitting.
-    pub original: bool,
+    pub(crate) original: bool,
     /// May partition the tree: every side on the first build; on the second only the sides that
     /// border open space (see [`super::bsp3d`]).
-    pub exposed: bool,
+    pub(crate) exposed: bool,
 }
 
 /// A convex brush (or a fragment of one) during the compile.
 #[derive(Clone, Debug)]
-pub struct CBrush {
-    pub sides: Vec<CSide>,
-    pub bounds: Aabb,
-    pub contents: BrushContents,
-    pub detail: bool,
-    pub seals: bool,
+pub(crate) struct Brush {
+    pub(crate) sides: Vec<BrushSide>,
+    pub(crate) bounds: Aabb,
+    pub(crate) contents: BrushContents,
+    pub(crate) detail: bool,
+    pub(crate) seals: bool,
     /// Index of the brush in the map (after repairs).
-    pub original: u32,
+    pub(crate) original: u32,
 }
 
-impl CBrush {
+impl Brush {
     fn update_bounds(&mut self) {
         let mut b = Aabb::EMPTY;
         for s in &self.sides {
@@ -110,7 +108,7 @@ impl CBrush {
 
     /// Which side of `plane` the brush lies on.
     #[must_use]
-    pub fn side_of(&self, plane: &Plane) -> Side {
+    pub(crate) fn side_of(&self, plane: &Plane) -> Side {
         // Quick: the box's extent along the normal.
         let c = self.bounds.center();
         let e = self.bounds.size() * 0.5;
@@ -154,7 +152,7 @@ impl CBrush {
     /// Split by plane `id` of `planes` into the parts in front and behind. The new sides on the
     /// plane are marked tested and invisible; sides already on it are marked tested.
     #[must_use]
-    pub fn split(&self, planes: &PlaneSet, id: u32) -> (Option<CBrush>, Option<CBrush>) {
+    pub(crate) fn split(&self, planes: &PlaneSet, id: u32) -> (Option<Brush>, Option<Brush>) {
         let plane = *planes.get(id);
         let (mut front, mut back) = (self.clone(), self.clone());
         front.sides.clear();
@@ -162,10 +160,10 @@ impl CBrush {
         for s in &self.sides {
             let (f, b) = s.winding.split(&plane);
             if let Some(f) = f {
-                front.sides.push(CSide { winding: f, ..s.clone() });
+                front.sides.push(BrushSide { winding: f, ..s.clone() });
             }
             if let Some(b) = b {
-                back.sides.push(CSide { winding: b, ..s.clone() });
+                back.sides.push(BrushSide { winding: b, ..s.clone() });
             }
         }
         // The cap: the plane's square clipped inside every side of the brush.
@@ -181,7 +179,7 @@ impl CBrush {
             if let Some(cw) = &cap {
                 // The front part's cap faces back (out of the front part), and vice versa.
                 let w = if k == 0 { cw.reversed() } else { cw.clone() };
-                part.sides.push(CSide {
+                part.sides.push(BrushSide {
                     plane: cap_plane,
                     winding: w,
                     material: 0,
@@ -204,14 +202,14 @@ impl CBrush {
 }
 
 /// A brush counts only if it has some volume (sliver fragments from rounding are dropped).
-fn volume_ok(b: &CBrush) -> bool {
+fn volume_ok(b: &Brush) -> bool {
     let s = b.bounds.size();
     s.min_element() > PLANE_EPSILON * 4.0
 }
 
 /// The square of half-size `extent` on `plane`, centred on the projection of `centre`.
 #[must_use]
-pub fn centred_base(plane: &Plane, extent: f64, centre: DVec3) -> Winding {
+pub(crate) fn centred_base(plane: &Plane, extent: f64, centre: DVec3) -> Winding {
     let mut w = Winding::base_for_plane(plane, extent);
     let offset = centre - plane.normal * plane.distance(centre) - plane.normal * plane.dist;
     for p in &mut w.points {
@@ -221,16 +219,16 @@ pub fn centred_base(plane: &Plane, extent: f64, centre: DVec3) -> Winding {
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct BrushStats {
-    pub brushes_in: usize,
-    pub brushes: usize,
-    pub sides: usize,
-    pub dropped: usize,
-    pub time_ms: f64,
+pub(crate) struct BrushStats {
+    pub(crate) brushes_in: usize,
+    pub(crate) brushes: usize,
+    pub(crate) sides: usize,
+    pub(crate) dropped: usize,
+    pub(crate) time_ms: f64,
 }
 
 /// Material lookup for brush sides (the level builder's table).
-pub trait MaterialTable {
+pub(crate) trait MaterialTable {
     fn material(&mut self, name: &str) -> u32;
 }
 
@@ -241,12 +239,12 @@ impl MaterialTable for super::LevelBuilder {
 }
 
 /// Windings for every brush; repairs as the module says. Clip brushes are kept (for collision).
-pub fn make_brushes(
+pub(crate) fn make_brushes(
     map: &Map3D,
     planes: &mut PlaneSet,
     materials: &mut dyn MaterialTable,
     warnings: &mut Vec<crate::diag::Warning>,
-) -> (Vec<CBrush>, BrushStats) {
+) -> (Vec<Brush>, BrushStats) {
     let t0 = Instant::now();
     let mut stats = BrushStats { brushes_in: map.brushes.len(), ..BrushStats::default() };
     let mut out = Vec::with_capacity(map.brushes.len());
@@ -288,7 +286,7 @@ pub fn make_brushes(
             stats.dropped += 1;
             continue;
         }
-        let mut brush = CBrush {
+        let mut brush = Brush {
             sides: Vec::with_capacity(ids.len()),
             bounds: Aabb::EMPTY,
             contents: b.contents,
@@ -311,7 +309,7 @@ pub fn make_brushes(
             let Some(w) = w.filter(|w| w.area() > PLANE_EPSILON) else { continue };
             let side = &b.sides[si];
             let material = materials.material(&side.material);
-            brush.sides.push(CSide {
+            brush.sides.push(BrushSide {
                 plane: id,
                 winding: w,
                 material,

@@ -15,51 +15,51 @@
 
 use std::time::Instant;
 
-use super::brushes::{CBrush, PlaneSet};
+use super::brushes::{Brush, PlaneSet};
 use crate::geom::{Aabb, Side, PLANE_EPSILON};
 use crate::level::Contents;
 use crate::source::map3d::BrushContents;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TChild {
+pub(crate) enum TreeChild {
     Node(u32),
     Leaf(u32),
 }
 
 #[derive(Clone, Copy, Debug)]
-pub struct TNode {
-    pub plane: u32,
+pub(crate) struct TreeNode {
+    pub(crate) plane: u32,
     /// `[front, back]`.
-    pub children: [TChild; 2],
+    pub(crate) children: [TreeChild; 2],
 }
 
 #[derive(Clone, Debug)]
-pub struct TLeaf {
-    pub contents: Contents,
+pub(crate) struct TreeLeaf {
+    pub(crate) contents: Contents,
     /// The map brushes filling this leaf.
-    pub brushes: Vec<u32>,
-    pub cluster: u32,
+    pub(crate) brushes: Vec<u32>,
+    pub(crate) cluster: u32,
     /// Filled by a sealing solid or sky brush (a leak cannot pass).
-    pub sealing: bool,
+    pub(crate) sealing: bool,
 }
 
-pub struct Tree {
-    pub nodes: Vec<TNode>,
-    pub leaves: Vec<TLeaf>,
-    pub root: TChild,
-    pub clusters: u32,
-    pub bounds: Aabb,
+pub(crate) struct Tree {
+    pub(crate) nodes: Vec<TreeNode>,
+    pub(crate) leaves: Vec<TreeLeaf>,
+    pub(crate) root: TreeChild,
+    pub(crate) clusters: u32,
+    pub(crate) bounds: Aabb,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct BspStats {
-    pub nodes: usize,
-    pub leaves: usize,
-    pub clusters: usize,
-    pub brush_splits: usize,
-    pub depth_max: usize,
-    pub depth_avg: f64,
-    pub time_ms: f64,
+pub(crate) struct BspStats {
+    pub(crate) nodes: usize,
+    pub(crate) leaves: usize,
+    pub(crate) clusters: usize,
+    pub(crate) brush_splits: usize,
+    pub(crate) depth_max: usize,
+    pub(crate) depth_avg: f64,
+    pub(crate) time_ms: f64,
 }
 
 /// Contents priority: what fills a leaf that several brushes overlap.
@@ -87,15 +87,15 @@ fn leaf_contents(c: Option<BrushContents>) -> Contents {
 
 struct Builder<'a> {
     planes: &'a PlaneSet,
-    nodes: Vec<TNode>,
-    leaves: Vec<TLeaf>,
+    nodes: Vec<TreeNode>,
+    leaves: Vec<TreeLeaf>,
     clusters: u32,
     splits: usize,
 }
 
 impl Builder<'_> {
     /// The best partition among the untested sides (structural brushes only if `structural`).
-    fn choose(&self, brushes: &[CBrush], structural: bool) -> Option<u32> {
+    fn choose(&self, brushes: &[Brush], structural: bool) -> Option<u32> {
         let n = brushes.len();
         let mut cands: Vec<u32> = Vec::new();
         for b in brushes {
@@ -171,7 +171,7 @@ impl Builder<'_> {
         best.map(|b| b.1).or(Some(cands[0]))
     }
 
-    fn build(&mut self, brushes: Vec<CBrush>, cluster: Option<u32>) -> TChild {
+    fn build(&mut self, brushes: Vec<Brush>, cluster: Option<u32>) -> TreeChild {
         let (cluster, structural) = match cluster {
             Some(c) => (c, false),
             None => match self.choose(&brushes, true) {
@@ -215,15 +215,15 @@ impl Builder<'_> {
             }
         }
         let idx = self.nodes.len() as u32;
-        self.nodes.push(TNode { plane: id, children: [TChild::Leaf(0); 2] });
+        self.nodes.push(TreeNode { plane: id, children: [TreeChild::Leaf(0); 2] });
         let next = if structural { None } else { Some(cluster) };
         let f = self.build(front, next);
         let b = self.build(back, next);
         self.nodes[idx as usize].children = [f, b];
-        TChild::Node(idx)
+        TreeChild::Node(idx)
     }
 
-    fn leaf(&mut self, brushes: &[CBrush], cluster: u32) -> TChild {
+    fn leaf(&mut self, brushes: &[Brush], cluster: u32) -> TreeChild {
         let mut top: Option<BrushContents> = None;
         let mut sealing = false;
         let mut list: Vec<u32> = Vec::new();
@@ -237,16 +237,16 @@ impl Builder<'_> {
         list.sort_unstable();
         list.dedup();
         let idx = self.leaves.len() as u32;
-        self.leaves.push(TLeaf { contents: leaf_contents(top), brushes: list, cluster, sealing });
-        TChild::Leaf(idx)
+        self.leaves.push(TreeLeaf { contents: leaf_contents(top), brushes: list, cluster, sealing });
+        TreeChild::Leaf(idx)
     }
 }
 
 /// Build the tree of the visual brushes (clip brushes are for collision only).
 #[must_use]
-pub fn build_tree(brushes: &[CBrush], planes: &PlaneSet) -> (Tree, BspStats) {
+pub(crate) fn build_tree(brushes: &[Brush], planes: &PlaneSet) -> (Tree, BspStats) {
     let t0 = Instant::now();
-    let visual: Vec<CBrush> = brushes.iter().filter(|b| b.contents != BrushContents::Clip).cloned().collect();
+    let visual: Vec<Brush> = brushes.iter().filter(|b| b.contents != BrushContents::Clip).cloned().collect();
     let mut bounds = Aabb::EMPTY;
     for b in &visual {
         bounds = bounds.union(&b.bounds);
@@ -270,17 +270,17 @@ pub fn build_tree(brushes: &[CBrush], planes: &PlaneSet) -> (Tree, BspStats) {
 impl Tree {
     /// (max, average) depth of the leaves.
     #[must_use]
-    pub fn depth(&self) -> (usize, f64) {
+    pub(crate) fn depth(&self) -> (usize, f64) {
         let mut stack = vec![(self.root, 0usize)];
         let (mut max, mut sum, mut n) = (0, 0, 0);
         while let Some((c, d)) = stack.pop() {
             match c {
-                TChild::Leaf(_) => {
+                TreeChild::Leaf(_) => {
                     max = max.max(d);
                     sum += d;
                     n += 1;
                 }
-                TChild::Node(i) => {
+                TreeChild::Node(i) => {
                     for ch in self.nodes[i as usize].children {
                         stack.push((ch, d + 1));
                     }
@@ -292,12 +292,12 @@ impl Tree {
 
     /// The leaf containing a point.
     #[must_use]
-    pub fn point_leaf(&self, planes: &PlaneSet, p: glam::DVec3) -> u32 {
+    pub(crate) fn point_leaf(&self, planes: &PlaneSet, p: glam::DVec3) -> u32 {
         let mut c = self.root;
         loop {
             match c {
-                TChild::Leaf(l) => return l,
-                TChild::Node(i) => {
+                TreeChild::Leaf(l) => return l,
+                TreeChild::Node(i) => {
                     let n = &self.nodes[i as usize];
                     c = n.children[usize::from(planes.get(n.plane).distance(p) < 0.0)];
                 }

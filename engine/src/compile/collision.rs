@@ -1,37 +1,39 @@
-//! Stage: collision brushes. The solid space of a level is tiled exactly by the convex regions
-//! of its solid leaves, so each solid leaf's region becomes a brush: its face planes, plus the
-//! axial and edge bevel planes that make box sweeps exact at edges and corners. The region is
-//! found by splitting the world box down the tree. Entry point: [`build_collision`].
-//!
-//! (Brush maps will add their own brushes — clip brushes among them — to the leaves they touch;
-//! the trace in [`crate::collide`] reads both the same way.)
+//! Stage: collision brushes, with the axial and edge bevel planes that make box sweeps exact at
+//! edges and corners. The trace in [`crate::collide`] reads both kinds the same way.
+//! - 2D maps ([`build_2d`]): solid space is tiled exactly by the convex regions of the solid
+//!   leaves, so each solid leaf's region (the world box split down the tree) becomes a brush.
+//! - Brush maps ([`build_3d`]): the map's own solid, sky and clip brushes, each listed in every
+//!   leaf it reaches.
 
 use std::time::Instant;
 
 use glam::DVec3;
 
+use super::brushes::{Brush as MapBrush, PlaneSet};
+use super::bsp3d::{Tree, TreeChild};
 use super::LevelBuilder;
 use crate::geom::{Aabb, Plane, Side, Winding, PLANE_EPSILON};
 use crate::level::{Brush, ChildRef, Contents};
+use crate::source::map3d::BrushContents;
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct CollisionStats {
-    pub brushes: usize,
-    pub planes: usize,
-    pub bevels: usize,
-    pub time_ms: f64,
+pub(crate) struct CollisionStats {
+    pub(crate) brushes: usize,
+    pub(crate) planes: usize,
+    pub(crate) bevels: usize,
+    pub(crate) time_ms: f64,
 }
 
 /// A convex polytope as its faces: each plane's normal points out of the polytope.
 #[derive(Clone, Debug, Default)]
-pub struct Polytope {
-    pub faces: Vec<(Plane, Winding)>,
+pub(crate) struct Polytope {
+    pub(crate) faces: Vec<(Plane, Winding)>,
 }
 
 impl Polytope {
     /// The box `b` as a polytope.
     #[must_use]
-    pub fn from_box(b: &Aabb) -> Polytope {
+    pub(crate) fn from_box(b: &Aabb) -> Polytope {
         let mut faces = Vec::with_capacity(6);
         for axis in 0..3 {
             for (sign, d) in [(1.0, b.max[axis]), (-1.0, -b.min[axis])] {
@@ -51,12 +53,12 @@ impl Polytope {
     }
 
     #[must_use]
-    pub fn is_empty(&self) -> bool {
+    pub(crate) fn is_empty(&self) -> bool {
         self.faces.len() < 4
     }
 
     #[must_use]
-    pub fn bounds(&self) -> Aabb {
+    pub(crate) fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
         for (_, w) in &self.faces {
             for &p in &w.points {
@@ -68,7 +70,7 @@ impl Polytope {
 
     /// The parts in front of and behind `plane` (either may be empty).
     #[must_use]
-    pub fn split(&self, plane: &Plane) -> (Polytope, Polytope) {
+    pub(crate) fn split(&self, plane: &Plane) -> (Polytope, Polytope) {
         let (mut any_front, mut any_back) = (false, false);
         for (_, w) in &self.faces {
             match w.classify(plane) {
@@ -129,7 +131,7 @@ fn face_winding(plane: &Plane, planes: &[Plane], extent: f64, centre: DVec3) -> 
 
 /// The planes of a brush for polytope `poly`: its faces plus axial and edge bevels.
 #[must_use]
-pub fn brush_planes(poly: &Polytope) -> (Vec<Plane>, usize) {
+pub(crate) fn brush_planes(poly: &Polytope) -> (Vec<Plane>, usize) {
     let mut planes: Vec<Plane> = poly.faces.iter().map(|(p, _)| *p).collect();
     let has = |planes: &[Plane], n: DVec3, d: f64| {
         planes.iter().any(|p| (p.normal - n).length() < 1e-9 && (p.dist - d).abs() < PLANE_EPSILON)
@@ -171,7 +173,7 @@ pub fn brush_planes(poly: &Polytope) -> (Vec<Plane>, usize) {
 }
 
 /// Give every solid leaf of the tree a brush: its region, split down from the world box.
-pub fn build_collision(lb: &mut LevelBuilder) -> CollisionStats {
+pub(crate) fn build_2d(lb: &mut LevelBuilder) -> CollisionStats {
     let t0 = Instant::now();
     let mut stats = CollisionStats::default();
     let mut world = Aabb::EMPTY;
@@ -227,6 +229,56 @@ pub fn build_collision(lb: &mut LevelBuilder) -> CollisionStats {
     stats.brushes = lb.brushes.len();
     stats.planes = lb.brush_planes.len();
     stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    stats
+}
+
+/// Brush maps: the map's own brushes that stop movement (solid, sky, clip; liquids do not),
+/// with bevels, each listed in every leaf of the tree it reaches.
+pub(crate) fn build_3d(brushes: &[MapBrush], planes: &PlaneSet, tree: &Tree, lb: &mut LevelBuilder) -> CollisionStats {
+    let mut stats = CollisionStats::default();
+    let mut leaf_lists: Vec<Vec<u32>> = vec![Vec::new(); lb.leaves.len()];
+    for b in brushes {
+        if b.contents.is_liquid() {
+            continue;
+        }
+        let poly = Polytope { faces: b.sides.iter().map(|s| (*planes.get(s.plane), s.winding.clone())).collect() };
+        let (bp, bevels) = brush_planes(&poly);
+        stats.bevels += bevels;
+        let id = lb.brushes.len() as u32;
+        let first = lb.brush_planes.len() as u32;
+        lb.brush_planes.extend_from_slice(&bp);
+        let contents = match b.contents {
+            BrushContents::Clip => Contents::Clip,
+            BrushContents::Sky => Contents::Sky,
+            _ => Contents::Solid,
+        };
+        lb.brushes.push(Brush { first_plane: first, plane_count: bp.len() as u32, contents, bounds: b.bounds });
+        let mut stack = vec![tree.root];
+        while let Some(child) = stack.pop() {
+            match child {
+                TreeChild::Leaf(l) => leaf_lists[l as usize + 1].push(id),
+                TreeChild::Node(n) => {
+                    let node = &tree.nodes[n as usize];
+                    match b.side_of(planes.get(node.plane)) {
+                        Side::Front | Side::On => stack.push(node.children[0]),
+                        Side::Back => stack.push(node.children[1]),
+                        Side::Spanning => {
+                            stack.push(node.children[0]);
+                            stack.push(node.children[1]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    for (i, list) in leaf_lists.into_iter().enumerate() {
+        let l = &mut lb.leaves[i];
+        l.first_brush = lb.leaf_brushes.len() as u32;
+        l.brush_count = list.len() as u32;
+        lb.leaf_brushes.extend(list);
+    }
+    stats.brushes = lb.brushes.len();
+    stats.planes = lb.brush_planes.len();
     stats
 }
 

@@ -143,10 +143,10 @@ fn number_key(e: &Entity, key: &str, default: f64, ok: impl Fn(f64) -> bool, wha
 /// The error of entity `index` (`e.classname` in brackets), at its line and element when the
 /// reader knew them, else the file and the entity's index.
 fn entity_error(file: &Path, e: &Entity, index: usize, message: String) -> CompileError {
-    let file = if e.location.line_col.is_some() {
-        e.location.to_string()
+    let location = if e.location.line_col.is_some() {
+        e.location.clone()
     } else {
-        format!("{}: entity {index}", file.display())
+        crate::diag::Location::file(file).element(format!("entity {index}"))
     };
-    CompileError::Failed { file, message: format!("({}): {message}", e.classname) }
+    CompileError::Entity { location: Box::new(location), classname: e.classname.clone(), message }
 }

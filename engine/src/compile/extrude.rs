@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use glam::{DVec2, DVec3};
 
-use super::nodes2d::{Bsp2, Child2};
+use super::nodes2d::{PartitionChild, PartitionTree};
 use super::subsectors::{EdgeKind, SubsectorPolygon};
 use super::LevelBuilder;
 use crate::diag::{Location, Warning};
@@ -21,19 +21,19 @@ use crate::source::map2d::ThingKind;
 use crate::source::Map2D;
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct ExtrudeStats {
-    pub cells: usize,
-    pub closed_subsectors: usize,
-    pub faces: usize,
-    pub portals: usize,
-    pub unmatched_edges: usize,
-    pub time_ms: f64,
+pub(crate) struct ExtrudeStats {
+    pub(crate) cells: usize,
+    pub(crate) closed_subsectors: usize,
+    pub(crate) faces: usize,
+    pub(crate) portals: usize,
+    pub(crate) unmatched_edges: usize,
+    pub(crate) time_ms: f64,
 }
 
 /// Build the 3D level from the 2D BSP and subsector polygons.
-pub fn extrude(
+pub(crate) fn extrude(
     map: &Map2D,
-    bsp: &Bsp2,
+    bsp: &PartitionTree,
     polys: &[SubsectorPolygon],
     file: &std::path::Path,
     warnings: &mut Vec<Warning>,
@@ -223,7 +223,7 @@ pub fn extrude(
 
     // The 3D tree: the 2D partitions, then each subsector's chain.
     if let Some(root) = bsp.root {
-        let r = emit(&mut lb, map, bsp, polys, &leaf_of, &open, &heights, root);
+        let r = emit(&mut lb, bsp, polys, &leaf_of, &open, &heights, root);
         lb.root = r;
     }
 
@@ -232,7 +232,7 @@ pub fn extrude(
         let p = DVec2::new(t.x, t.y);
         let z = map.sector_at(p).map_or(0.0, |s| map.sectors[s].floor);
         lb.things.push(crate::level::Thing {
-            kind: t.kind as u8,
+            kind: t.kind,
             position: DVec3::new(t.x, t.y, z),
             angle: t.angle,
             radius: t.radius,
@@ -249,7 +249,7 @@ pub fn extrude(
     (lb, stats)
 }
 
-fn map_is_two_sided(map: &Map2D, bsp: &Bsp2, e: EdgeKind) -> bool {
+fn map_is_two_sided(map: &Map2D, bsp: &PartitionTree, e: EdgeKind) -> bool {
     match e {
         EdgeKind::Seg(si) => map.lines[bsp.segs[si as usize].line as usize].back.is_some(),
         EdgeKind::Miniseg => false,
@@ -263,25 +263,24 @@ fn is_sky(name: &str) -> bool {
 #[allow(clippy::too_many_arguments)]
 fn emit(
     lb: &mut LevelBuilder,
-    map: &Map2D,
-    bsp: &Bsp2,
+    bsp: &PartitionTree,
     polys: &[SubsectorPolygon],
     leaf_of: &[u32],
     open: &dyn Fn(u32) -> bool,
     heights: &dyn Fn(u32) -> (f64, f64),
-    child: Child2,
+    child: PartitionChild,
 ) -> ChildRef {
     match child {
-        Child2::Node(n) => {
+        PartitionChild::Node(n) => {
             let node = bsp.nodes[n as usize];
             let plane = lb.plane(node.line.plane());
             let idx = lb.reserve_node(plane);
-            let f = emit(lb, map, bsp, polys, leaf_of, open, heights, node.children[0]);
-            let b = emit(lb, map, bsp, polys, leaf_of, open, heights, node.children[1]);
+            let f = emit(lb, bsp, polys, leaf_of, open, heights, node.children[0]);
+            let b = emit(lb, bsp, polys, leaf_of, open, heights, node.children[1]);
             lb.finish_node(idx, [f, b]);
             ChildRef::node(idx)
         }
-        Child2::Subsector(s) => {
+        PartitionChild::Subsector(s) => {
             if !open(s) {
                 return lb.solid_leaf();
             }

@@ -7,25 +7,25 @@
 
 use std::time::Instant;
 
-use super::brushes::CBrush;
+use super::brushes::Brush;
 use super::bsp3d::Tree;
-use super::portals3d::{Elem, Portals};
+use super::portals3d::{PortalSide, Portals};
 use crate::geom::{Plane, Winding};
 use crate::level::Contents;
 
 /// A face to add to the level: in `leaf` (tree index), facing into it.
-pub struct NewFace {
-    pub leaf: u32,
-    pub plane: Plane,
-    pub winding: Winding,
-    pub material: u32,
+pub(crate) struct NewFace {
+    pub(crate) leaf: u32,
+    pub(crate) plane: Plane,
+    pub(crate) winding: Winding,
+    pub(crate) material: u32,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct FaceStats {
-    pub faces: usize,
-    pub skipped: usize,
-    pub time_ms: f64,
+pub(crate) struct FaceStats {
+    pub(crate) faces: usize,
+    pub(crate) skipped: usize,
+    pub(crate) time_ms: f64,
 }
 
 /// Open leaves rank by how much they hide: 0 empty, 1 water, 2 slime, 3 lava; closed leaves are `None`.
@@ -41,7 +41,7 @@ fn open_rank(c: Contents) -> Option<u8> {
 
 /// The material and visibility of the brush side on plane `want` (pointing out of the brush)
 /// among the brushes `list`.
-fn side_material(brushes: &[CBrush], list: &[u32], want: u32) -> Option<(u32, bool)> {
+fn side_material(brushes: &[Brush], list: &[u32], want: u32) -> Option<(u32, bool)> {
     list.iter().find_map(|&b| {
         brushes[b as usize].sides.iter().find(|s| s.original && s.plane == want).map(|s| (s.material, s.visible))
     })
@@ -51,10 +51,10 @@ fn side_material(brushes: &[CBrush], list: &[u32], want: u32) -> Option<(u32, bo
 /// portal between an open leaf and a more closed one (skip sides included: they still bound the
 /// open space).
 #[must_use]
-pub fn exposed_sides(
+pub(crate) fn exposed_sides(
     tree: &Tree,
     portals: &Portals,
-    brushes: &[CBrush],
+    brushes: &[Brush],
     contents: &[Contents],
 ) -> std::collections::HashSet<(u32, u32)> {
     let mut out = std::collections::HashSet::new();
@@ -66,7 +66,7 @@ pub fn exposed_sides(
         }
     };
     for p in &portals.portals {
-        let [Elem::Leaf(a), Elem::Leaf(b)] = p.sides else { continue };
+        let [PortalSide::Leaf(a), PortalSide::Leaf(b)] = p.sides else { continue };
         if p.plane_id == u32::MAX {
             continue;
         }
@@ -87,17 +87,17 @@ pub fn exposed_sides(
 /// Faces of every portal between an open leaf and a more closed one. `contents[l]` is each tree
 /// leaf's contents after the outside fill.
 #[must_use]
-pub fn make_faces(
+pub(crate) fn make_faces(
     tree: &Tree,
     portals: &Portals,
-    brushes: &[CBrush],
+    brushes: &[Brush],
     contents: &[Contents],
 ) -> (Vec<NewFace>, FaceStats) {
     let t0 = Instant::now();
     let mut out = Vec::new();
     let mut stats = FaceStats::default();
     for p in &portals.portals {
-        let [Elem::Leaf(a), Elem::Leaf(b)] = p.sides else { continue };
+        let [PortalSide::Leaf(a), PortalSide::Leaf(b)] = p.sides else { continue };
         if p.plane_id == u32::MAX {
             continue;
         }

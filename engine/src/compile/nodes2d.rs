@@ -1,3 +1,6 @@
+//! (Why this file is long: the node builder is one algorithm — partition candidates, their cost,
+//! the split — sharing one work-seg representation; its tests sit with it.)
+//!
 //! Stage: the 2D node builder. Lines become segs; partitions are chosen by a cost that weighs
 //! splits against balance; segs are split at exact (f64) intersections; the leaves are convex
 //! sets of segs (subsectors). Entry point: [`build_nodes`].
@@ -7,7 +10,7 @@ use std::time::Instant;
 
 use glam::DVec2;
 
-use super::subsectors::VertexGrid;
+use crate::geom::grid::VertexGrid;
 use crate::geom::{classify, Line2, Side, PLANE_EPSILON};
 use crate::source::Map2D;
 
@@ -55,16 +58,16 @@ pub struct Seg {
 
 /// A child of a node: another node or a subsector.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Child2 {
+pub enum PartitionChild {
     Node(u32),
     Subsector(u32),
 }
 
 /// A partition: `children[0]` is the front (right of `line.dir`), `children[1]` the back.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Node2 {
+pub struct PartitionNode {
     pub line: Line2,
-    pub children: [Child2; 2],
+    pub children: [PartitionChild; 2],
 }
 
 /// A convex set of segs.
@@ -89,16 +92,16 @@ pub struct NodeStats {
 /// The 2D BSP: vertices (the map's, then split points), segs grouped by subsector, nodes with
 /// the root last (as Doom stores them), subsectors.
 #[derive(Clone, Debug, Default)]
-pub struct Bsp2 {
+pub struct PartitionTree {
     pub vertices: Vec<DVec2>,
     pub segs: Vec<Seg>,
-    pub nodes: Vec<Node2>,
+    pub nodes: Vec<PartitionNode>,
     pub subsectors: Vec<Subsector>,
-    pub root: Option<Child2>,
+    pub root: Option<PartitionChild>,
     pub stats: NodeStats,
 }
 
-impl Bsp2 {
+impl PartitionTree {
     /// Depth of every subsector (root = depth 1 for a one-node tree's leaves).
     #[must_use]
     pub fn subsector_depths(&self) -> Vec<usize> {
@@ -109,8 +112,8 @@ impl Bsp2 {
         }
         while let Some((c, d)) = stack.pop() {
             match c {
-                Child2::Subsector(s) => depths[s as usize] = d,
-                Child2::Node(n) => {
+                PartitionChild::Subsector(s) => depths[s as usize] = d,
+                PartitionChild::Node(n) => {
                     for ch in self.nodes[n as usize].children {
                         stack.push((ch, d + 1));
                     }
@@ -123,7 +126,7 @@ impl Bsp2 {
 
 /// Build the 2D BSP of a validated map.
 #[must_use]
-pub fn build_nodes(map: &Map2D, options: &NodeOptions) -> Bsp2 {
+pub fn build_nodes(map: &Map2D, options: &NodeOptions) -> PartitionTree {
     let t0 = Instant::now();
     let mut b = Builder {
         map,
@@ -180,7 +183,7 @@ pub fn build_nodes(map: &Map2D, options: &NodeOptions) -> Bsp2 {
         }
     }
     let root = b.build(segs);
-    let mut bsp = Bsp2 {
+    let mut bsp = PartitionTree {
         vertices: b.vertices,
         segs: b.out_segs,
         nodes: b.nodes,
@@ -214,7 +217,7 @@ struct Builder<'a> {
     options: NodeOptions,
     vertices: Vec<DVec2>,
     out_segs: Vec<Seg>,
-    nodes: Vec<Node2>,
+    nodes: Vec<PartitionNode>,
     subsectors: Vec<Subsector>,
     splits: usize,
     /// Every vertex by position, so a split point that coincides with an existing vertex (both
@@ -531,7 +534,7 @@ impl Builder<'_> {
         v
     }
 
-    fn build(&mut self, segs: Vec<WorkSeg>) -> Child2 {
+    fn build(&mut self, segs: Vec<WorkSeg>) -> PartitionChild {
         let mut ext = std::mem::take(&mut self.extents);
         let chosen = self.choose(&segs, &mut ext);
         self.extents = ext;
@@ -565,11 +568,11 @@ impl Builder<'_> {
         let f = self.build(front);
         let b = self.build(back);
         let idx = self.nodes.len() as u32;
-        self.nodes.push(Node2 { line, children: [f, b] });
-        Child2::Node(idx)
+        self.nodes.push(PartitionNode { line, children: [f, b] });
+        PartitionChild::Node(idx)
     }
 
-    fn make_subsector(&mut self, segs: Vec<WorkSeg>) -> Child2 {
+    fn make_subsector(&mut self, segs: Vec<WorkSeg>) -> PartitionChild {
         let first = self.out_segs.len() as u32;
         // Order segs around the subsector (clockwise, by angle about the centroid) so that
         // consumers see a boundary walk, as Doom's subsectors do.
@@ -592,7 +595,7 @@ impl Builder<'_> {
         }
         let idx = self.subsectors.len() as u32;
         self.subsectors.push(Subsector { first_seg: first, seg_count: segs.len() as u32, sector });
-        Child2::Subsector(idx)
+        PartitionChild::Subsector(idx)
     }
 }
 

@@ -11,12 +11,12 @@ use glam::DVec3;
 
 use super::brushes::PlaneSet;
 use super::bsp3d::Tree;
-use super::portals3d::{Elem, Portals};
+use super::portals3d::{PortalSide, Portals};
 use crate::source::map3d::Map3D;
 
 /// A leak: which entity, where the map opens to the void, and the path out.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Leak {
+pub(crate) struct Leak {
     pub entity: usize,
     pub classname: String,
     pub origin: DVec3,
@@ -27,13 +27,13 @@ pub struct Leak {
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct OutsideStats {
+pub(crate) struct OutsideStats {
     pub outside_leaves: usize,
     pub time_ms: f64,
 }
 
 /// Flood from outside; `Err` on a leak. On success returns which leaves are outside.
-pub fn flood(
+pub(crate) fn flood(
     tree: &Tree,
     planes: &PlaneSet,
     portals: &Portals,
@@ -47,7 +47,7 @@ pub fn flood(
     let mut queue = VecDeque::new();
     let passable = |l: u32| !tree.leaves[l as usize].sealing;
     for (pid, p) in portals.portals.iter().enumerate() {
-        if let [Elem::Leaf(l), Elem::Outside] | [Elem::Outside, Elem::Leaf(l)] = p.sides {
+        if let [PortalSide::Leaf(l), PortalSide::Outside] | [PortalSide::Outside, PortalSide::Leaf(l)] = p.sides {
             if passable(l) && !outside[l as usize] {
                 outside[l as usize] = true;
                 via[l as usize] = Some(pid as u32);
@@ -58,8 +58,8 @@ pub fn flood(
     while let Some(l) = queue.pop_front() {
         for &pid in &portals.leaf_portals[l as usize] {
             let p = &portals.portals[pid as usize];
-            let other = if p.sides[0] == Elem::Leaf(l) { p.sides[1] } else { p.sides[0] };
-            let Elem::Leaf(o) = other else { continue };
+            let other = if p.sides[0] == PortalSide::Leaf(l) { p.sides[1] } else { p.sides[0] };
+            let PortalSide::Leaf(o) = other else { continue };
             if passable(o) && !outside[o as usize] {
                 outside[o as usize] = true;
                 via[o as usize] = Some(pid);
@@ -86,9 +86,9 @@ pub fn flood(
             let p = &portals.portals[pid as usize];
             let c = p.winding.center();
             path.push(c);
-            let other = if p.sides[0] == Elem::Leaf(l) { p.sides[1] } else { p.sides[0] };
+            let other = if p.sides[0] == PortalSide::Leaf(l) { p.sides[1] } else { p.sides[0] };
             match other {
-                Elem::Leaf(o2) => l = o2,
+                PortalSide::Leaf(o2) => l = o2,
                 _ => {
                     opening = c;
                     // One step beyond the world box, so the last point is outside.
@@ -116,7 +116,7 @@ pub fn flood(
 
 /// The pointfile text: one point per line, as Quake tools write `NAME.pts`.
 #[must_use]
-pub fn pointfile(leak: &Leak) -> String {
+pub(crate) fn pointfile(leak: &Leak) -> String {
     let mut s = String::new();
     for p in &leak.path {
         s.push_str(&format!("{} {} {}\n", p.x, p.y, p.z));

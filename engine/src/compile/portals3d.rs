@@ -6,68 +6,68 @@
 use std::time::Instant;
 
 use super::brushes::{centred_base, PlaneSet};
-use super::bsp3d::{TChild, Tree};
+use super::bsp3d::{Tree, TreeChild};
 use crate::geom::{Aabb, Plane, Winding, PLANE_EPSILON};
 
 /// One side of a portal: a tree node, a leaf, or the outside.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Elem {
+pub(crate) enum PortalSide {
     Node(u32),
     Leaf(u32),
     Outside,
 }
 
-impl From<TChild> for Elem {
-    fn from(c: TChild) -> Elem {
+impl From<TreeChild> for PortalSide {
+    fn from(c: TreeChild) -> PortalSide {
         match c {
-            TChild::Node(n) => Elem::Node(n),
-            TChild::Leaf(l) => Elem::Leaf(l),
+            TreeChild::Node(n) => PortalSide::Node(n),
+            TreeChild::Leaf(l) => PortalSide::Leaf(l),
         }
     }
 }
 
 /// A portal: `sides[0]` is in front of `plane`, `sides[1]` behind.
 #[derive(Clone, Debug)]
-pub struct TPortal {
-    pub plane: Plane,
+pub(crate) struct TreePortal {
+    pub(crate) plane: Plane,
     /// The node plane it lies on (`u32::MAX` for the world box's sides).
-    pub plane_id: u32,
-    pub winding: Winding,
-    pub sides: [Elem; 2],
+    pub(crate) plane_id: u32,
+    pub(crate) winding: Winding,
+    pub(crate) sides: [PortalSide; 2],
 }
 
-pub struct Portals {
-    pub portals: Vec<TPortal>,
+pub(crate) struct Portals {
+    pub(crate) portals: Vec<TreePortal>,
     /// Portal ids touching each leaf.
-    pub leaf_portals: Vec<Vec<u32>>,
+    pub(crate) leaf_portals: Vec<Vec<u32>>,
     /// The world box the head portals bound (the brushes' bounds with a margin).
-    pub world: Aabb,
+    pub(crate) world: Aabb,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct PortalStats {
-    pub portals: usize,
-    pub time_ms: f64,
+pub(crate) struct PortalStats {
+    pub(crate) portals: usize,
+    pub(crate) time_ms: f64,
 }
 
 struct Work<'a> {
     tree: &'a Tree,
     planes: &'a PlaneSet,
-    portals: Vec<Option<TPortal>>,
+    portals: Vec<Option<TreePortal>>,
     node_portals: Vec<Vec<u32>>,
     leaf_portals: Vec<Vec<u32>>,
 }
 
 impl Work<'_> {
-    fn list(&mut self, e: Elem) -> Option<&mut Vec<u32>> {
+    fn list(&mut self, e: PortalSide) -> Option<&mut Vec<u32>> {
         match e {
-            Elem::Node(n) => Some(&mut self.node_portals[n as usize]),
-            Elem::Leaf(l) => Some(&mut self.leaf_portals[l as usize]),
-            Elem::Outside => None,
+            PortalSide::Node(n) => Some(&mut self.node_portals[n as usize]),
+            PortalSide::Leaf(l) => Some(&mut self.leaf_portals[l as usize]),
+            PortalSide::Outside => None,
         }
     }
 
-    fn add(&mut self, p: TPortal) -> u32 {
+    fn add(&mut self, p: TreePortal) -> u32 {
         let id = self.portals.len() as u32;
         for e in p.sides {
             if let Some(l) = self.list(e) {
@@ -78,7 +78,7 @@ impl Work<'_> {
         id
     }
 
-    fn remove(&mut self, id: u32) -> TPortal {
+    fn remove(&mut self, id: u32) -> TreePortal {
         let p = self.portals[id as usize].take().expect("live portal");
         for e in p.sides {
             if let Some(l) = self.list(e) {
@@ -88,11 +88,11 @@ impl Work<'_> {
         p
     }
 
-    fn walk(&mut self, child: TChild, region_extent: f64) {
-        let TChild::Node(n) = child else { return };
+    fn walk(&mut self, child: TreeChild, region_extent: f64) {
+        let TreeChild::Node(n) = child else { return };
         let node = self.tree.nodes[n as usize];
         let plane = *self.planes.get(node.plane);
-        let me = Elem::Node(n);
+        let me = PortalSide::Node(n);
         // The node's own portal: its plane clipped by the portals around it.
         let around = self.node_portals[n as usize].clone();
         let centre = self.region_centre(&around);
@@ -104,13 +104,13 @@ impl Work<'_> {
             let keep = if p.sides[0] == me { p.plane } else { p.plane.flipped() };
             w = ww.clip_front(&keep);
         }
-        let [front, back] = node.children.map(Elem::from);
+        let [front, back] = node.children.map(PortalSide::from);
         // Split the surrounding portals between the children.
         for pid in around {
             let p = self.remove(pid);
             let at = usize::from(p.sides[1] == me);
             let (f, b) = p.winding.split(&plane);
-            let put = |w: Winding, child: Elem| {
+            let put = |w: Winding, child: PortalSide| {
                 let mut q = p.clone();
                 q.winding = w;
                 q.sides[at] = child;
@@ -135,7 +135,7 @@ impl Work<'_> {
             }
         }
         if let Some(w) = w.filter(|w| w.area() > PLANE_EPSILON) {
-            self.add(TPortal { plane, plane_id: node.plane, winding: w, sides: [front, back] });
+            self.add(TreePortal { plane, plane_id: node.plane, winding: w, sides: [front, back] });
         }
         self.walk(node.children[0], region_extent);
         self.walk(node.children[1], region_extent);
@@ -160,7 +160,7 @@ impl Work<'_> {
 
 /// Portals of every leaf, and the world box.
 #[must_use]
-pub fn make_portals(tree: &Tree, planes: &PlaneSet) -> (Portals, PortalStats) {
+pub(crate) fn make_portals(tree: &Tree, planes: &PlaneSet) -> (Portals, PortalStats) {
     let t0 = Instant::now();
     let world = tree.bounds.expanded(64.0);
     let mut w = Work {
@@ -170,7 +170,7 @@ pub fn make_portals(tree: &Tree, planes: &PlaneSet) -> (Portals, PortalStats) {
         node_portals: vec![Vec::new(); tree.nodes.len()],
         leaf_portals: vec![Vec::new(); tree.leaves.len()],
     };
-    let root: Elem = tree.root.into();
+    let root: PortalSide = tree.root.into();
     let extent = world.size().max_element() * 2.0;
     // Head portals: the six sides of the world box, facing in.
     for axis in 0..3 {
@@ -193,7 +193,7 @@ pub fn make_portals(tree: &Tree, planes: &PlaneSet) -> (Portals, PortalStats) {
             }
             if let Some(win) = win {
                 // Front (inside the box) is the tree; behind is outside.
-                w.add(TPortal { plane, plane_id: u32::MAX, winding: win, sides: [root, Elem::Outside] });
+                w.add(TreePortal { plane, plane_id: u32::MAX, winding: win, sides: [root, PortalSide::Outside] });
             }
         }
     }
@@ -203,7 +203,7 @@ pub fn make_portals(tree: &Tree, planes: &PlaneSet) -> (Portals, PortalStats) {
     for p in w.portals.into_iter().flatten() {
         let id = portals.len() as u32;
         for e in p.sides {
-            if let Elem::Leaf(l) = e {
+            if let PortalSide::Leaf(l) = e {
                 leaf_portals[l as usize].push(id);
             }
         }

@@ -5,12 +5,12 @@
 //! vertex lying on another polygon's edge is inserted into it, so neighbouring polygons share
 //! exact edges (no T-junctions). Entry point: [`build_subsectors`].
 
-use std::collections::HashMap;
+use crate::geom::grid::VertexGrid;
 use std::time::Instant;
 
 use glam::DVec2;
 
-use super::nodes2d::{Bsp2, Child2};
+use super::nodes2d::{PartitionChild, PartitionTree};
 use crate::geom::{Line2, Polygon2, PLANE_EPSILON};
 
 /// What an edge of a subsector polygon is.
@@ -44,7 +44,7 @@ pub struct SubsectorStats {
 }
 
 /// Compute every subsector's polygon. Appends new vertices to `bsp.vertices`.
-pub fn build_subsectors(bsp: &mut Bsp2) -> (Vec<SubsectorPolygon>, SubsectorStats) {
+pub fn build_subsectors(bsp: &mut PartitionTree) -> (Vec<SubsectorPolygon>, SubsectorStats) {
     let t0 = Instant::now();
     let mut stats = SubsectorStats::default();
     let mut polys = vec![SubsectorPolygon::default(); bsp.subsectors.len()];
@@ -61,18 +61,18 @@ pub fn build_subsectors(bsp: &mut Bsp2) -> (Vec<SubsectorPolygon>, SubsectorStat
         grid.insert(*v, i as u32);
     }
 
-    let mut stack: Vec<(Child2, Polygon2)> = Vec::new();
+    let mut stack: Vec<(PartitionChild, Polygon2)> = Vec::new();
     if let Some(root) = bsp.root {
         stack.push((root, world));
     }
     while let Some((child, region)) = stack.pop() {
         match child {
-            Child2::Node(n) => {
+            PartitionChild::Node(n) => {
                 let node = bsp.nodes[n as usize];
                 stack.push((node.children[1], region.clip_back(&node.line)));
                 stack.push((node.children[0], region.clip_front(&node.line)));
             }
-            Child2::Subsector(s) => {
+            PartitionChild::Subsector(s) => {
                 let ss = bsp.subsectors[s as usize];
                 let segs = &bsp.segs[ss.first_seg as usize..(ss.first_seg + ss.seg_count) as usize];
                 let mut poly = region.clone();
@@ -191,86 +191,4 @@ fn segment_contains(sa: DVec2, sb: DVec2, a: DVec2, b: DVec2) -> bool {
     let tb = (b - sa).dot(d) / len2;
     let tol = PLANE_EPSILON / len2.sqrt();
     ta >= -tol && tb <= 1.0 + tol
-}
-
-/// A uniform grid of vertex indices for welding and on-edge queries.
-pub(crate) struct VertexGrid {
-    cell: f64,
-    cells: HashMap<(i64, i64), Vec<u32>>,
-}
-
-impl VertexGrid {
-    pub(crate) fn new(cell: f64) -> Self {
-        Self { cell, cells: HashMap::new() }
-    }
-
-    fn key(&self, p: DVec2) -> (i64, i64) {
-        ((p.x / self.cell).floor() as i64, (p.y / self.cell).floor() as i64)
-    }
-
-    pub(crate) fn insert(&mut self, p: DVec2, v: u32) {
-        let k = self.key(p);
-        self.cells.entry(k).or_default().push(v);
-    }
-
-    /// The lowest-numbered vertex within the epsilon of `p`.
-    pub(crate) fn find(&self, p: DVec2, vertices: &[DVec2]) -> Option<u32> {
-        let lo = self.key(p - PLANE_EPSILON);
-        let hi = self.key(p + PLANE_EPSILON);
-        let mut best: Option<u32> = None;
-        for x in lo.0..=hi.0 {
-            for y in lo.1..=hi.1 {
-                if let Some(c) = self.cells.get(&(x, y)) {
-                    for &v in c {
-                        if vertices[v as usize].distance(p) <= PLANE_EPSILON && best.is_none_or(|b| v < b) {
-                            best = Some(v);
-                        }
-                    }
-                }
-            }
-        }
-        best
-    }
-
-    /// Vertices strictly inside segment `a`–`b` (within the epsilon of it), ordered from `a`.
-    pub(crate) fn on_segment(&self, a: u32, b: u32, vertices: &[DVec2]) -> Vec<u32> {
-        let (pa, pb) = (vertices[a as usize], vertices[b as usize]);
-        let lo = self.key(pa.min(pb) - PLANE_EPSILON);
-        let hi = self.key(pa.max(pb) + PLANE_EPSILON);
-        let d = pb - pa;
-        let len2 = d.length_squared();
-        if len2 == 0.0 {
-            return Vec::new();
-        }
-        let line = Line2::through(pa, pb);
-        let mut found: Vec<(f64, u32)> = Vec::new();
-        for x in lo.0..=hi.0 {
-            for y in lo.1..=hi.1 {
-                let Some(c) = self.cells.get(&(x, y)) else { continue };
-                for &v in c {
-                    if v == a || v == b {
-                        continue;
-                    }
-                    let p = vertices[v as usize];
-                    if p.distance(pa) <= PLANE_EPSILON || p.distance(pb) <= PLANE_EPSILON {
-                        continue;
-                    }
-                    let t = (p - pa).dot(d) / len2;
-                    if t > 0.0 && t < 1.0 && line.distance(p).abs() <= PLANE_EPSILON {
-                        found.push((t, v));
-                    }
-                }
-            }
-        }
-        found.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        // One vertex per position: the lowest index of any that coincide.
-        let mut out: Vec<u32> = Vec::with_capacity(found.len());
-        for (_, v) in found {
-            match out.last() {
-                Some(&last) if vertices[last as usize].distance(vertices[v as usize]) <= PLANE_EPSILON => {}
-                _ => out.push(v),
-            }
-        }
-        out
-    }
 }

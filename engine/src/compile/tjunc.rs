@@ -12,13 +12,13 @@ use super::LevelBuilder;
 use crate::geom::PLANE_EPSILON;
 
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct TjuncStats {
-    pub inserted: usize,
-    pub time_ms: f64,
+pub(crate) struct TjuncStats {
+    pub(crate) inserted: usize,
+    pub(crate) time_ms: f64,
 }
 
 /// Insert every face vertex lying strictly inside another face's edge into that edge.
-pub fn fix_tjunctions(lb: &mut LevelBuilder) -> TjuncStats {
+pub(crate) fn fix_tjunctions(lb: &mut LevelBuilder) -> TjuncStats {
     let t0 = Instant::now();
     let cell = 64.0;
     let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);

@@ -1,3 +1,6 @@
+//! (Why this file is long: it is the whole data model of a compiled level — every record type
+//! with its invariants — which the other modules only read.)
+//!
 //! The compiled level: one format for 2D and 3D maps. A BSP of planes whose leaves are convex
 //! cells (empty or solid), the faces bounding each empty leaf, the portals between leaves,
 //! materials, things and the player start. Flat arrays and indices throughout.
@@ -12,6 +15,10 @@
 //!   into `leaves[0]`.
 
 pub mod io;
+pub mod pvs;
+pub mod query;
+pub mod sample;
+mod validate;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -234,10 +241,37 @@ pub struct Material {
     pub flags: MaterialFlags,
 }
 
+/// What a thing is (its role, whatever map format it came from).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum ThingKind {
+    PlayerStart = 0,
+    Monster = 1,
+    Item = 2,
+    Decoration = 3,
+    Light = 4,
+    Other = 5,
+}
+
+impl ThingKind {
+    #[must_use]
+    pub fn from_u8(v: u8) -> Option<Self> {
+        Some(match v {
+            0 => ThingKind::PlayerStart,
+            1 => ThingKind::Monster,
+            2 => ThingKind::Item,
+            3 => ThingKind::Decoration,
+            4 => ThingKind::Light,
+            5 => ThingKind::Other,
+            _ => return None,
+        })
+    }
+}
+
 /// A dynamic object (monster, item, decoration) or start spot, standing at `position` (feet).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Thing {
-    pub kind: u8,
+    pub kind: ThingKind,
     pub position: DVec3,
     pub angle: f64,
     pub radius: f64,
@@ -297,15 +331,16 @@ pub struct PlayerStart {
 }
 
 /// Statistics of the build that stay true for the compiled file (no times: the file is
-/// deterministic).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// deterministic). The tree is the node builder's: the 2D tree of a 2D map (its leaves are the
+/// subsectors), the brush BSP of a brush map.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct BuildStats {
     pub source: String,
     pub segs: u64,
     pub splits: u64,
-    pub subsectors: u64,
+    pub tree_nodes: u64,
+    pub tree_leaves: u64,
     pub minisegs: u64,
-    pub nodes_2d: u64,
     pub depth_max: u64,
     pub depth_avg: f64,
     pub tjunctions_fixed: u64,
@@ -339,49 +374,40 @@ pub struct Level {
     pub brush_planes: Vec<Plane>,
     pub leaf_brushes: Vec<u32>,
     /// The potentially-visible set over clusters (`None`: not computed, everything visible).
-    pub pvs: Option<crate::vis::Pvs>,
+    pub pvs: Option<pvs::Pvs>,
 }
 
 impl Level {
-    /// One step of a ray's walk down the tree: push the children of `node` that the segment
-    /// `origin + t·dir`, `t` in `[t0, t1]`, crosses, the nearer last (so it is popped first).
-    pub fn push_ray_children(
-        &self,
-        node: u32,
-        origin: DVec3,
-        dir: DVec3,
-        t0: f64,
-        t1: f64,
-        stack: &mut Vec<(ChildRef, f64, f64)>,
-    ) {
-        let node = &self.nodes[node as usize];
-        let plane = &self.planes[node.plane as usize];
-        let s = plane.distance(origin);
-        let dn = plane.normal.dot(dir);
-        let (d0, d1) = (s + dn * t0, s + dn * t1);
-        let [front, back] = node.children;
-        if d0 >= 0.0 && d1 >= 0.0 {
-            stack.push((front, t0, t1));
-        } else if d0 < 0.0 && d1 < 0.0 {
-            stack.push((back, t0, t1));
-        } else {
-            let tm = (-s / dn).clamp(t0, t1);
-            let (near, far) = if d0 >= 0.0 { (front, back) } else { (back, front) };
-            stack.push((far, tm, t1));
-            stack.push((near, t0, tm));
-        }
-    }
-
-    /// The leaf containing a point (points on a plane go to its front).
+    /// A level with nothing in it but its name, family and the shared solid leaf's absence
+    /// (the loader and the compiler fill the arrays).
     #[must_use]
-    pub fn point_leaf(&self, p: DVec3) -> u32 {
-        let mut c = self.root;
-        while !c.is_leaf() {
-            let n = &self.nodes[c.index() as usize];
-            let d = self.planes[n.plane as usize].distance(p);
-            c = n.children[usize::from(d < 0.0)];
+    pub fn empty(name: String, family: Family) -> Self {
+        Level {
+            name,
+            family,
+            vertices: Vec::new(),
+            planes: Vec::new(),
+            nodes: Vec::new(),
+            leaves: Vec::new(),
+            faces: Vec::new(),
+            face_vertices: Vec::new(),
+            portals: Vec::new(),
+            portal_vertices: Vec::new(),
+            leaf_portals: Vec::new(),
+            materials: Vec::new(),
+            things: Vec::new(),
+            props: Vec::new(),
+            prop_clusters: Vec::new(),
+            meshes: Vec::new(),
+            player_start: PlayerStart { eye: DVec3::ZERO, yaw: 0.0 },
+            root: ChildRef::SOLID,
+            bounds: Aabb::EMPTY,
+            build: BuildStats::default(),
+            brushes: Vec::new(),
+            brush_planes: Vec::new(),
+            leaf_brushes: Vec::new(),
+            pvs: None,
         }
-        c.index()
     }
 
     /// The vertices of a face.
@@ -439,38 +465,6 @@ impl Level {
         (max, if count == 0 { 0.0 } else { sum as f64 / count as f64 })
     }
 
-    /// The open leaves a box touches (descending the tree on the side or sides it lies on).
-    #[must_use]
-    pub fn box_leaves(&self, b: &crate::geom::Aabb) -> Vec<u32> {
-        let mut out = Vec::new();
-        let mut stack = vec![self.root];
-        while let Some(c) = stack.pop() {
-            if c.is_leaf() {
-                if self.leaves[c.index() as usize].contents.is_open() {
-                    out.push(c.index());
-                }
-                continue;
-            }
-            let n = &self.nodes[c.index() as usize];
-            let pl = &self.planes[n.plane as usize];
-            // The box's corners farthest along and against the normal.
-            let pick = |toward: bool| {
-                DVec3::new(
-                    if (pl.normal.x >= 0.0) == toward { b.max.x } else { b.min.x },
-                    if (pl.normal.y >= 0.0) == toward { b.max.y } else { b.min.y },
-                    if (pl.normal.z >= 0.0) == toward { b.max.z } else { b.min.z },
-                )
-            };
-            if pl.distance(pick(true)) >= 0.0 {
-                stack.push(n.children[0]);
-            }
-            if pl.distance(pick(false)) < 0.0 {
-                stack.push(n.children[1]);
-            }
-        }
-        out
-    }
-
     /// Give every prop the clusters of the open leaves its box touches (the compiler does this
     /// once the tree and its clusters exist).
     pub fn assign_prop_clusters(&mut self) {
@@ -504,7 +498,7 @@ impl Level {
     /// Number of visibility clusters.
     #[must_use]
     pub fn cluster_count(&self) -> usize {
-        crate::vis::cluster_count(self)
+        pvs::cluster_count(self)
     }
 
     /// Number of empty (open) leaves.
@@ -515,6 +509,6 @@ impl Level {
 
     /// Check every invariant of the module docs; loading calls this.
     pub fn validate(&self) -> Result<(), io::LoadError> {
-        io::validate(self)
+        validate::validate(self)
     }
 }

@@ -141,7 +141,8 @@ pub fn tiles(hf: &Heightfield, tile: usize, base: Option<f32>) -> Result<Vec<Lod
             }
             let at = |i: usize, j: usize| ((j - j0) * (tile + 1) + (i - i0)) as u32;
             // Interior edges: (shares an edge, the edge's vertices in order, outward direction).
-            let edges: [(bool, Vec<(usize, usize)>, Vec3); 4] = [
+            type Edge = (bool, Vec<(usize, usize)>, Vec3);
+            let edges: [Edge; 4] = [
                 (ty > 0, (i0..=i0 + tile).map(|i| (i, j0)).collect(), Vec3::NEG_Y),
                 (ty + 1 < per_side, (i0..=i0 + tile).map(|i| (i, j0 + tile)).collect(), Vec3::Y),
                 (tx > 0, (j0..=j0 + tile).map(|j| (i0, j)).collect(), Vec3::NEG_X),

@@ -109,7 +109,7 @@ impl Framebuffer {
     /// Write a PNG atomically.
     pub fn save_png(&self, path: &Path) -> Result<(), crate::Error> {
         let bytes = self.encode_png().map_err(|e| crate::Error::Image(e.to_string()))?;
-        crate::level::io::write_atomic(path, &bytes)?;
+        crate::atomic::write(path, &bytes)?;
         Ok(())
     }
 }

@@ -229,6 +229,8 @@ pub fn scan_convex(
     for r in 0..rows {
         let xl = left[r];
         let xr = right[r];
+        // Rows no edge reached hold infinities; a NaN edge must not emit a span either.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(xl < xr) {
             continue;
         }
@@ -379,7 +381,7 @@ mod tests {
     fn coverage_draws_each_pixel_once() {
         let mut c = Coverage::default();
         c.reset(100, 1);
-        let mut drawn = vec![0u8; 100];
+        let mut drawn = [0u8; 100];
         for &(a, b) in &[(10, 20), (15, 30), (0, 5), (40, 50), (5, 40), (0, 100)] {
             c.fill(0, a, b, |x0, x1| {
                 for d in &mut drawn[x0 as usize..x1 as usize] {

@@ -73,7 +73,7 @@ mod tests {
         let mut last = 0;
         for z in (1..60000).step_by(7) {
             let i = ramp_index(1.0 / z as f32);
-            assert!(i <= RAMP_LEN - 1);
+            assert!(i < RAMP_LEN);
             if z > 1 {
                 assert!(i <= last, "nearer must not be darker index-wise");
             }

@@ -93,15 +93,7 @@ pub struct Sidedef {
     pub lower: String,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ThingKind {
-    PlayerStart,
-    Monster,
-    Item,
-    Decoration,
-    Light,
-    Other,
-}
+pub use crate::level::ThingKind;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -167,7 +159,7 @@ impl Map2D {
     /// Check every rule of the format. `locate(field, index)` gives the place of an element.
     pub fn validate(&self, locate_any: &dyn Fn(&str, Option<usize>) -> Location) -> Result<Vec<Warning>, SourceError> {
         let locate = |field: &str, i: usize| locate_any(field, Some(i));
-        let err = |loc: Location, kind: Invalid| Err(SourceError::Invalid { location: loc, kind });
+        let err = |loc: Location, kind: Invalid| Err(SourceError::Invalid { location: Box::new(loc), kind });
         let warnings = Vec::new();
         if self.version != MAP2D_VERSION {
             return err(

@@ -41,17 +41,17 @@ pub enum SourceError {
         source: std::io::Error,
     },
     #[error("{location}: {kind}")]
-    Invalid { location: Location, kind: Invalid },
+    Invalid { location: Box<Location>, kind: Invalid },
     #[error(transparent)]
     Wad(#[from] wad::WadError),
-    #[error("{}: a WAD holds several maps; name one with --map (it has: {})", path.display(), maps.join(" "))]
+    #[error("{}: a WAD holds several maps; name the one to use (it has: {})", path.display(), maps.join(" "))]
     WadNeedsMap { path: PathBuf, maps: Vec<String> },
 }
 
 impl SourceError {
     pub(crate) fn syntax(path: &Path, e: &ron::error::SpannedError) -> SourceError {
         SourceError::Invalid {
-            location: Location::file(path).at(e.span.start.line, e.span.start.col),
+            location: Box::new(Location::file(path).at(e.span.start.line, e.span.start.col)),
             kind: Invalid::Syntax(e.code.to_string()),
         }
     }
@@ -149,7 +149,7 @@ pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
         other => {
             let (line, col) = first_token_position(text);
             Err(SourceError::Invalid {
-                location: Location::file(path).at(line, col),
+                location: Box::new(Location::file(path).at(line, col)),
                 kind: Invalid::UnknownFormat(format!(
                     "expected the file to start with `Map2D(` or `Map3D(`, found {}",
                     other.map_or("something else".to_string(), |s| format!("`{s}`"))
@@ -167,20 +167,27 @@ pub fn is_wad(path: &Path) -> bool {
         && (&magic == b"IWAD" || &magic == b"PWAD")
 }
 
-/// Read a map source: a native RON map, or map `map` of a WAD (doors drawn open).
-pub fn load_map(path: &Path, map: Option<&str>) -> Result<Loaded, SourceError> {
-    load_map_with(path, map, wad::import::Doors::Open)
+/// How a source is read into a map (settings of the importers, not of the compile).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ImportOptions {
+    /// How a WAD's doors are drawn.
+    pub doors: wad::import::Doors,
 }
 
-/// [`load_map`] with a choice of how a WAD's doors are drawn.
-pub fn load_map_with(path: &Path, map: Option<&str>, doors: wad::import::Doors) -> Result<Loaded, SourceError> {
+/// Read a map source: a native RON map, or map `map` of a WAD (default import options).
+pub fn load_map(path: &Path, map: Option<&str>) -> Result<Loaded, SourceError> {
+    load_map_with(path, map, &ImportOptions::default())
+}
+
+/// [`load_map`] with import options.
+pub fn load_map_with(path: &Path, map: Option<&str>, import: &ImportOptions) -> Result<Loaded, SourceError> {
     if is_wad(path) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("wad")) {
         let wad = wad::Wad::open(path)?;
         let Some(name) = map else {
             return Err(SourceError::WadNeedsMap { path: path.to_path_buf(), maps: wad.map_names() });
         };
         let dm = wad.read_map(name)?;
-        let (m, w) = wad::import::import_with(&wad, &dm, doors)?;
+        let (m, w) = wad::import::import_with(&wad, &dm, import.doors)?;
         return Ok((Source::Map2D(m), w));
     }
     load_file(path)
@@ -196,7 +203,7 @@ pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
         return Ok((Source::Map3D(m), w));
     }
     let text = String::from_utf8(bytes).map_err(|e| SourceError::Invalid {
-        location: Location::file(path),
+        location: Box::new(Location::file(path)),
         kind: Invalid::Syntax(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),
     })?;
     load_ron(&text, path)

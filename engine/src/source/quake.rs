@@ -71,7 +71,7 @@ impl Cursor<'_> {
         if !element.is_empty() {
             loc = loc.element(element.to_string());
         }
-        SourceError::Invalid { location: loc, kind: Invalid::Syntax(what.into()) }
+        SourceError::Invalid { location: Box::new(loc), kind: Invalid::Syntax(what.into()) }
     }
 
     fn expect(&mut self, c: u8, element: &str) -> Result<(), SourceError> {
@@ -121,12 +121,12 @@ impl Cursor<'_> {
         };
         let w = self.word(element)?;
         let v: f64 = w.parse().map_err(|_| SourceError::Invalid {
-            location: Location::file(self.path).at(loc.0, loc.1).element(element.to_string()),
+            location: Box::new(Location::file(self.path).at(loc.0, loc.1).element(element.to_string())),
             kind: Invalid::Syntax(format!("expected a number, found {w:?}")),
         })?;
         if !v.is_finite() || v.abs() > super::map3d::MAX_COORDINATE {
             return Err(SourceError::Invalid {
-                location: Location::file(self.path).at(loc.0, loc.1).element(element.to_string()),
+                location: Box::new(Location::file(self.path).at(loc.0, loc.1).element(element.to_string())),
                 kind: Invalid::BadCoordinate { value: v, limit: super::map3d::MAX_COORDINATE },
             });
         }
@@ -167,7 +167,9 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         let ename = format!("entity {e}");
         c.expect(b'{', &ename)?;
         let mut keys = BTreeMap::new();
-        let mut raw_brushes: Vec<(Location, Vec<(DVec3, DVec3, DVec3, String, Location)>)> = Vec::new();
+        // Per brush: where it starts, and its sides (three points, texture name, where).
+        type RawSide = (DVec3, DVec3, DVec3, String, Location);
+        let mut raw_brushes: Vec<(Location, Vec<RawSide>)> = Vec::new();
         loop {
             match c.peek() {
                 Some(b'}') => {
@@ -237,7 +239,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         let classname = keys.get("classname").cloned().unwrap_or_default();
         if e == 0 && classname != "worldspawn" {
             return Err(SourceError::Invalid {
-                location: ent_loc,
+                location: Box::new(ent_loc),
                 kind: Invalid::Syntax(format!("the first entity must be worldspawn, not {classname:?}")),
             });
         }
@@ -246,7 +248,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                 let v: Vec<f64> = o.split_whitespace().filter_map(|t| t.parse().ok()).collect();
                 if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
                     return Err(SourceError::Invalid {
-                        location: ent_loc,
+                        location: Box::new(ent_loc),
                         kind: Invalid::Syntax(format!("bad origin {o:?}")),
                     });
                 }
@@ -288,7 +290,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                     *l
                 } else if roles.iter().all(|r| *r == MaterialRole::Clip) {
                     BrushContents::Clip
-                } else if roles.iter().any(|r| *r == MaterialRole::Sky) {
+                } else if roles.contains(&MaterialRole::Sky) {
                     BrushContents::Sky
                 } else {
                     BrushContents::Solid
@@ -314,7 +316,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
     }
     if map.player_start().is_none() {
         return Err(SourceError::Invalid {
-            location: Location::file(path).element("entities"),
+            location: Box::new(Location::file(path).element("entities")),
             kind: Invalid::NoPlayerStart,
         });
     }

@@ -4,26 +4,9 @@
 use glam::DVec3;
 use serde::Serialize;
 
-use crate::level::{ChildRef, Level};
-use crate::render::raycast::first_hit;
+use crate::level::query::Ray;
+use crate::level::Level;
 use crate::rng::Rng;
-
-/// The open leaves a ray from `origin` along `dir` passes through, in order, up to `t_max` or
-/// the first solid leaf. Leaves are pushed to `out` (cleared first).
-pub fn leaves_along(level: &Level, origin: DVec3, dir: DVec3, t_max: f64, out: &mut Vec<u32>) {
-    out.clear();
-    let mut stack: Vec<(ChildRef, f64, f64)> = vec![(level.root, 0.0, t_max)];
-    while let Some((c, t0, t1)) = stack.pop() {
-        if c.is_leaf() {
-            if !level.leaves[c.index() as usize].contents.is_open() {
-                return;
-            }
-            out.push(c.index());
-            continue;
-        }
-        level.push_ray_children(c.index(), origin, dir, t0, t1, &mut stack);
-    }
-}
 
 /// One PVS miss: a ray from `origin` in cluster `from` reached `leaf` in cluster `to`, which the
 /// PVS marks invisible.
@@ -52,7 +35,7 @@ pub struct RayCheck {
 pub fn check_rays(level: &Level, rays: usize, seed: u64) -> RayCheck {
     let mut out = RayCheck { rays, ..RayCheck::default() };
     let Some(pvs) = &level.pvs else { return out };
-    let origins = random_points(level, rays.div_ceil(4).max(1), seed);
+    let origins = crate::level::sample::random_points(level, rays.div_ceil(4).max(1), seed);
     if origins.is_empty() {
         return out;
     }
@@ -70,8 +53,8 @@ pub fn check_rays(level: &Level, rays: usize, seed: u64) -> RayCheck {
             continue;
         }
         // Stop at the first face hit (2D levels have floors and walls inside their leaves).
-        let t_hit = first_hit(level, origin, dir, 0.0, span, dir, f64::NEG_INFINITY, &mut stack).map_or(span, |h| h.1);
-        leaves_along(level, origin, dir, t_hit, &mut leaves);
+        let t_hit = level.first_hit(&Ray::segment(origin, dir, span), &mut stack).map_or(span, |h| h.1);
+        level.leaves_along(origin, dir, t_hit, &mut leaves);
         pvs.row_into(from, &mut row);
         for &l in &leaves {
             out.leaves_entered += 1;
@@ -83,29 +66,6 @@ pub fn check_rays(level: &Level, rays: usize, seed: u64) -> RayCheck {
             if out.examples.len() < 8 {
                 out.examples.push(Miss { origin: origin.to_array(), dir: dir.to_array(), from, to, leaf: l });
             }
-        }
-    }
-    out
-}
-
-/// `n` seeded random points of open leaves (leaves chosen by volume, points uniform in the leaf),
-/// right up to the walls.
-#[must_use]
-pub fn random_points(level: &Level, n: usize, seed: u64) -> Vec<DVec3> {
-    let mut rng = Rng::new(seed);
-    let open = crate::render::cameras::OpenLeaves::new(level);
-    let mut out = Vec::with_capacity(n);
-    if open.is_empty() {
-        return out;
-    }
-    let mut attempts = 0usize;
-    while out.len() < n && attempts < n * 1000 {
-        attempts += 1;
-        let leaf = open.pick(&mut rng);
-        let b = level.leaves[leaf as usize].bounds;
-        let p = DVec3::new(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y), rng.range(b.min.z, b.max.z));
-        if level.point_leaf(p) == leaf {
-            out.push(p);
         }
     }
     out
@@ -138,7 +98,7 @@ pub struct Tightness {
 /// seeded points with a `w`×`h` latitude-longitude sphere of rays each.
 #[must_use]
 pub fn tightness(level: &Level, cameras: usize, seed: u64, w: usize, h: usize) -> Tightness {
-    let cams = crate::render::cameras::random_cameras(level, cameras, seed);
+    let cams = crate::level::sample::random_viewpoints(level, cameras, seed);
     let mut t = Tightness { cameras: cams.len(), rays_per_camera: w * h, ..Tightness::default() };
     let mut stack = Vec::new();
     let span = level.bounds.size().length() * 2.0 + 1.0;
@@ -154,7 +114,7 @@ pub fn tightness(level: &Level, cameras: usize, seed: u64, w: usize, h: usize) -
             for i in 0..w {
                 let a = std::f64::consts::TAU * (i as f64 + 0.5) / w as f64;
                 let dir = DVec3::new(r * a.cos(), r * a.sin(), z);
-                if let Some((f, _)) = first_hit(level, o, dir, 0.0, span, dir, f64::NEG_INFINITY, &mut stack) {
+                if let Some((f, _)) = level.first_hit(&Ray::segment(o, dir, span), &mut stack) {
                     if !seen[f as usize] {
                         seen[f as usize] = true;
                         n_seen += 1;

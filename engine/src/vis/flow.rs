@@ -22,7 +22,7 @@ const WAVES: usize = 64;
 
 /// Full vis of every portal: the clusters visible through it. Returns the sets and the number of
 /// flow steps taken.
-pub fn full(graph: &Graph, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> (Vec<BitSet>, u64) {
+pub(crate) fn full(graph: &Graph, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> (Vec<BitSet>, u64) {
     let n = graph.portals.len();
     let passages = passages(graph, might, tick);
     let mut order: Vec<u32> = (0..n as u32).collect();
@@ -53,7 +53,7 @@ pub fn full(graph: &Graph, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> (Vec<B
 /// the region beyond `q` bounded by their separating planes (Quake 3's "passages"). A line
 /// through `p` and `q` crosses only portals in that region, so the set bounds any flow that
 /// steps through `p` then `q`: the flow intersects its *might* with it at every step.
-pub struct Passages {
+pub(crate) struct Passages {
     /// Pair `(p, k-th portal leaving p.to)` is `sets[start[p] + k]`.
     start: Vec<u32>,
     sets: Vec<BitSet>,
@@ -249,9 +249,6 @@ impl Walker {
                 separators(&cur.source, &cur.pass, true, &mut cur.seps);
                 separators(&cur.pass, &cur.source, false, &mut cur.seps);
                 cur.seps_ready = true;
-                if std::env::var_os("SL_VIS_SIZES").is_some() {
-                    eprintln!("sizes {} {} {}", cur.source.len(), cur.pass.len(), cur.seps.len());
-                }
             }
             if !clip_planes(&cur.seps, qp.centre, qp.radius, &mut self.target, &mut self.tmp) {
                 continue;

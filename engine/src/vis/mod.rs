@@ -18,7 +18,6 @@
 //! finished in *earlier waves* only (portals are sorted by how much they might see and cut into
 //! fixed waves), so the bytes are the same whatever the thread count. Entry point: [`compute`].
 
-mod bits;
 pub mod check;
 mod flow;
 
@@ -29,163 +28,12 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-pub use bits::BitSet;
+pub use crate::level::pvs::{cluster_count, BitSet, Pvs, VisMode};
 
 use crate::geom::Plane;
 use crate::level::Level;
 
-/// Distance (map units) within which vis clipping keeps a point on the kept side.
-pub const VIS_EPSILON: f64 = 1.0 / 128.0;
-
-/// "Some part strictly in front": the strict tests that drop measure-zero passages (a portal
-/// lying in the plane of the one before it) use this much smaller margin, so that only grazing
-/// lines are lost, never a line of positive measure.
-pub const FOLLOW_EPSILON: f64 = 1.0e-6;
-
-/// How the PVS is computed.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
-pub enum VisMode {
-    /// Every cluster sees every cluster (no vis run).
-    None = 0,
-    /// Portal flood with plane tests: conservative and loose, seconds on any map.
-    #[default]
-    Fast = 1,
-    /// Portal flow with separating-plane clipping: conservative and tight.
-    Full = 2,
-}
-
-impl VisMode {
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            VisMode::None => "none",
-            VisMode::Fast => "fast",
-            VisMode::Full => "full",
-        }
-    }
-
-    #[must_use]
-    pub fn parse(s: &str) -> Option<Self> {
-        [VisMode::None, VisMode::Fast, VisMode::Full].into_iter().find(|m| m.name() == s)
-    }
-
-    #[must_use]
-    pub fn from_u8(v: u8) -> Option<Self> {
-        Some(match v {
-            0 => VisMode::None,
-            1 => VisMode::Fast,
-            2 => VisMode::Full,
-            _ => return None,
-        })
-    }
-}
-
-/// The compressed PVS stored in a level: one row of cluster bits per cluster, each row
-/// run-length coded (a zero byte is followed by the count of zero bytes it stands for, as in
-/// Quake's visdata); identical rows are stored once.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Pvs {
-    pub mode: VisMode,
-    pub clusters: u32,
-    /// Start of each cluster's row in `data`.
-    pub offsets: Vec<u32>,
-    pub data: Vec<u8>,
-}
-
-impl Pvs {
-    #[must_use]
-    pub fn row_bytes(&self) -> usize {
-        (self.clusters as usize).div_ceil(8)
-    }
-
-    /// Decompress cluster `c`'s row into `out` (`row_bytes()` bytes). Returns false if the stored
-    /// row is malformed (it runs past the data or the row).
-    pub fn row_into(&self, c: u32, out: &mut Vec<u8>) -> bool {
-        let n = self.row_bytes();
-        out.clear();
-        let Some(&start) = self.offsets.get(c as usize) else { return false };
-        let mut i = start as usize;
-        while out.len() < n {
-            let Some(&b) = self.data.get(i) else { return false };
-            i += 1;
-            if b == 0 {
-                let Some(&run) = self.data.get(i) else { return false };
-                i += 1;
-                if run == 0 || out.len() + run as usize > n {
-                    return false;
-                }
-                out.resize(out.len() + run as usize, 0);
-            } else {
-                out.push(b);
-            }
-        }
-        true
-    }
-
-    /// The decompressed row of cluster `c` as a bit set.
-    #[must_use]
-    pub fn row(&self, c: u32) -> BitSet {
-        let mut bytes = Vec::new();
-        let mut set = BitSet::new(self.clusters as usize);
-        if self.row_into(c, &mut bytes) {
-            set.set_from_bytes(&bytes);
-        }
-        set
-    }
-
-    /// Compress rows of cluster bits.
-    #[must_use]
-    pub fn from_rows(mode: VisMode, rows: &[BitSet]) -> Self {
-        let clusters = rows.len() as u32;
-        let mut data = Vec::new();
-        let mut offsets = Vec::with_capacity(rows.len());
-        let mut seen: std::collections::HashMap<Vec<u8>, u32> = std::collections::HashMap::new();
-        for r in rows {
-            let bytes = r.to_bytes();
-            if let Some(&o) = seen.get(&bytes) {
-                offsets.push(o);
-                continue;
-            }
-            let o = data.len() as u32;
-            compress_row(&bytes, &mut data);
-            seen.insert(bytes, o);
-            offsets.push(o);
-        }
-        Self { mode, clusters, offsets, data }
-    }
-
-    /// Every row valid (the loader checks this).
-    pub fn check(&self) -> Result<(), String> {
-        if self.offsets.len() != self.clusters as usize {
-            return Err(format!("{} rows for {} clusters", self.offsets.len(), self.clusters));
-        }
-        let mut buf = Vec::new();
-        for c in 0..self.clusters {
-            if !self.row_into(c, &mut buf) {
-                return Err(format!("row {c} is malformed"));
-            }
-        }
-        Ok(())
-    }
-}
-
-fn compress_row(bytes: &[u8], out: &mut Vec<u8>) {
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] != 0 {
-            out.push(bytes[i]);
-            i += 1;
-            continue;
-        }
-        let mut run = 0usize;
-        while i < bytes.len() && bytes[i] == 0 && run < 255 {
-            run += 1;
-            i += 1;
-        }
-        out.push(0);
-        out.push(run as u8);
-    }
-}
+pub use crate::geom::epsilon::{FOLLOW_EPSILON, VIS_EPSILON};
 
 /// A one-way portal between clusters: its polygon, and its plane facing into `to`.
 #[derive(Clone, Debug)]
@@ -284,12 +132,6 @@ fn convex_hull_on_plane(plane: &Plane, pts: &[DVec3]) -> Vec<DVec3> {
     }
     // (u, v, n) is right-handed, so counterclockwise in (u, v) is counterclockwise seen from the front.
     hull.into_iter().map(|h| pts[h.2]).collect()
-}
-
-/// Number of clusters of a level (one past the largest cluster id of an open leaf).
-#[must_use]
-pub fn cluster_count(level: &Level) -> usize {
-    level.leaves.iter().filter(|l| l.cluster != u32::MAX).map(|l| l.cluster as usize + 1).max().unwrap_or(0)
 }
 
 /// What a vis run did.

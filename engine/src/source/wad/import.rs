@@ -69,7 +69,7 @@ pub fn import_with(wad: &Wad, map: &DoomMap, doors: Doors) -> Result<(Map2D, Vec
             warnings.push(Warning {
                 location: Location::file(&wad.path).element(map.name.clone()),
                 message: format!(
-                    "{opened} door sector(s) drawn open (static geometry; --closed-doors keeps them shut)"
+                    "{opened} door sector(s) drawn open (static geometry; import the doors as drawn to keep them shut)"
                 ),
             });
         }
@@ -93,9 +93,12 @@ pub fn import_with(wad: &Wad, map: &DoomMap, doors: Doors) -> Result<(Map2D, Vec
     Ok((m, warnings))
 }
 
+/// A map's geometry, each line's origin (its linedef, flipped or not), and the warnings.
+pub type Geometry = (Map2D, Vec<(u32, bool)>, Vec<Warning>);
+
 /// The geometry of the import alone (no colours), with each line's origin: the WAD linedef it
 /// came from and whether it was flipped.
-pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<(Map2D, Vec<(u32, bool)>, Vec<Warning>), WadError> {
+pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
     let file = wad.path.as_path();
     let mut warnings = Vec::new();
     let warn = |warnings: &mut Vec<Warning>, element: String, message: String| {

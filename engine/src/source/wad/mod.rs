@@ -1,10 +1,12 @@
+//! (Why this file is long: one container format with a checked reader per lump kind; the
+//! checks are the point and read best next to the records they guard.)
+//!
 //! Doom WAD files (vanilla format): the container (header, directory, lumps) and the map lumps
 //! THINGS, LINEDEFS, SIDEDEFS, VERTEXES, SECTORS (and SEGS, SSECTORS, NODES, REJECT, BLOCKMAP,
 //! kept for comparison and export). Every offset, length, record size and index is checked; a
 //! bad file gives a [`WadError`] naming the lump and record. Hexen-format and UDMF maps are
 //! refused, not misread.
 
-pub mod export;
 pub mod import;
 pub mod textures;
 

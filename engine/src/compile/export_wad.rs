@@ -9,11 +9,11 @@ use std::time::Instant;
 
 use glam::DVec2;
 
-use super::import::import_geometry;
-use super::{DoomMap, Wad, WadError, WadErrorKind, NO_SIDE};
-use crate::compile::nodes2d::{build_nodes, Bsp2, Child2};
+use crate::compile::nodes2d::{build_nodes, PartitionChild, PartitionTree};
 use crate::compile::NodeOptions;
 use crate::diag::Warning;
+use crate::source::wad::import::import_geometry;
+use crate::source::wad::{DoomMap, Wad, WadError, WadErrorKind, NO_SIDE};
 
 /// Vanilla indexes vertices, segs, subsectors and nodes with signed 16-bit numbers.
 pub const VANILLA_LIMIT: usize = 32767;
@@ -171,7 +171,7 @@ struct Encoded {
     zero_length: usize,
 }
 
-fn encode(map: &str, dm: &DoomMap, bsp: &Bsp2, line_origin: &[(u32, bool)]) -> Result<Encoded, WadErrorKind> {
+fn encode(map: &str, dm: &DoomMap, bsp: &PartitionTree, line_origin: &[(u32, bool)]) -> Result<Encoded, WadErrorKind> {
     // LINEDEFS: as read, with the lines the import flipped flipped here too (so every seg's
     // side exists).
     let mut linedefs = Vec::with_capacity(dm.linedefs.len() * 14);
@@ -233,9 +233,9 @@ fn encode(map: &str, dm: &DoomMap, bsp: &Bsp2, line_origin: &[(u32, bool)]) -> R
     // NODES: partition, the two children's boxes (top, bottom, left, right), children.
     let boxes = child_boxes(bsp);
     let mut nodes = Vec::with_capacity(bsp.nodes.len() * 28);
-    let child_code = |c: Child2| match c {
-        Child2::Node(n) => n as u16,
-        Child2::Subsector(s) => 0x8000 | s as u16,
+    let child_code = |c: PartitionChild| match c {
+        PartitionChild::Node(n) => n as u16,
+        PartitionChild::Subsector(s) => 0x8000 | s as u16,
     };
     for (i, n) in bsp.nodes.iter().enumerate() {
         for v in [n.line.point.x, n.line.point.y, n.line.dir.x, n.line.dir.y] {
@@ -247,8 +247,7 @@ fn encode(map: &str, dm: &DoomMap, bsp: &Bsp2, line_origin: &[(u32, bool)]) -> R
             }
             push_i16(&mut nodes, to_i16(map, "partition coordinate", v)?);
         }
-        for side in 0..2 {
-            let (lo, hi) = boxes[i][side];
+        for &(lo, hi) in &boxes[i] {
             for v in [hi.y.ceil(), lo.y.floor(), lo.x.floor(), hi.x.ceil()] {
                 push_i16(&mut nodes, to_i16(map, "node box", v)?);
             }
@@ -261,7 +260,7 @@ fn encode(map: &str, dm: &DoomMap, bsp: &Bsp2, line_origin: &[(u32, bool)]) -> R
 }
 
 /// Bounding boxes (min, max) of each node's two children, over their segs' exact endpoints.
-fn child_boxes(bsp: &Bsp2) -> Vec<[(DVec2, DVec2); 2]> {
+fn child_boxes(bsp: &PartitionTree) -> Vec<[(DVec2, DVec2); 2]> {
     let empty = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
     let mut node_box = vec![empty; bsp.nodes.len()];
     let mut out = vec![[empty; 2]; bsp.nodes.len()];
@@ -278,10 +277,10 @@ fn child_boxes(bsp: &Bsp2) -> Vec<[(DVec2, DVec2); 2]> {
     };
     // Children come before their parent in Doom order, so one forward pass suffices.
     for (i, n) in bsp.nodes.iter().enumerate() {
-        for side in 0..2 {
-            out[i][side] = match n.children[side] {
-                Child2::Node(c) => node_box[c as usize],
-                Child2::Subsector(s) => ss_box(s),
+        for (side, child) in out[i].iter_mut().zip(n.children) {
+            *side = match child {
+                PartitionChild::Node(c) => node_box[c as usize],
+                PartitionChild::Subsector(s) => ss_box(s),
             };
         }
         node_box[i] = (out[i][0].0.min(out[i][1].0), out[i][0].1.max(out[i][1].1));
@@ -308,6 +307,6 @@ pub fn write_pwad(path: &Path, lumps: &[(String, Vec<u8>)]) -> Result<(), WadErr
     let dir_offset = data.len() as i32;
     data[8..12].copy_from_slice(&dir_offset.to_le_bytes());
     data.extend_from_slice(&dir);
-    crate::level::io::write_atomic(path, &data)
+    crate::atomic::write(path, &data)
         .map_err(|e| WadError { file: path.to_path_buf(), kind: WadErrorKind::Io(e.to_string()) })
 }

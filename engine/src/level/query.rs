@@ -1,0 +1,184 @@
+//! Questions asked of a level's tree: which leaf holds a point, which leaves a box touches,
+//! which leaves a ray passes and which face it meets first. The renderer's reference, the PVS
+//! checks and the compiler all ask them, so they live with the level, below all of them.
+
+use glam::DVec3;
+
+use super::{ChildRef, Face, Level};
+
+/// A ray query: the segment `origin + t·dir`, `t` in `[t_min, t_max]`, of which hits whose
+/// distance along `forward` is below `near` are ignored (the renderer's near plane; pass
+/// `f64::NEG_INFINITY` for none).
+#[derive(Clone, Copy, Debug)]
+pub struct Ray {
+    pub origin: DVec3,
+    pub dir: DVec3,
+    pub t_min: f64,
+    pub t_max: f64,
+    pub forward: DVec3,
+    pub near: f64,
+}
+
+impl Ray {
+    /// The segment from `origin` along `dir` up to `t_max`, no near plane.
+    #[must_use]
+    pub fn segment(origin: DVec3, dir: DVec3, t_max: f64) -> Self {
+        Self { origin, dir, t_min: 0.0, t_max, forward: dir, near: f64::NEG_INFINITY }
+    }
+}
+
+/// The stack a ray descent reuses between calls.
+pub type RayStack = Vec<(ChildRef, f64, f64)>;
+
+impl Level {
+    /// One step of a ray's walk down the tree: push the children of `node` that the segment
+    /// `origin + t·dir`, `t` in `[t0, t1]`, crosses, the nearer last (so it is popped first).
+    pub fn push_ray_children(
+        &self,
+        node: u32,
+        origin: DVec3,
+        dir: DVec3,
+        t0: f64,
+        t1: f64,
+        stack: &mut Vec<(ChildRef, f64, f64)>,
+    ) {
+        let node = &self.nodes[node as usize];
+        let plane = &self.planes[node.plane as usize];
+        let s = plane.distance(origin);
+        let dn = plane.normal.dot(dir);
+        let (d0, d1) = (s + dn * t0, s + dn * t1);
+        let [front, back] = node.children;
+        if d0 >= 0.0 && d1 >= 0.0 {
+            stack.push((front, t0, t1));
+        } else if d0 < 0.0 && d1 < 0.0 {
+            stack.push((back, t0, t1));
+        } else {
+            let tm = (-s / dn).clamp(t0, t1);
+            let (near, far) = if d0 >= 0.0 { (front, back) } else { (back, front) };
+            stack.push((far, tm, t1));
+            stack.push((near, t0, tm));
+        }
+    }
+
+    /// The leaf containing a point (points on a plane go to its front).
+    #[must_use]
+    pub fn point_leaf(&self, p: DVec3) -> u32 {
+        let mut c = self.root;
+        while !c.is_leaf() {
+            let n = &self.nodes[c.index() as usize];
+            let d = self.planes[n.plane as usize].distance(p);
+            c = n.children[usize::from(d < 0.0)];
+        }
+        c.index()
+    }
+
+    /// The open leaves a box touches (descending the tree on the side or sides it lies on).
+    #[must_use]
+    pub fn box_leaves(&self, b: &crate::geom::Aabb) -> Vec<u32> {
+        let mut out = Vec::new();
+        let mut stack = vec![self.root];
+        while let Some(c) = stack.pop() {
+            if c.is_leaf() {
+                if self.leaves[c.index() as usize].contents.is_open() {
+                    out.push(c.index());
+                }
+                continue;
+            }
+            let n = &self.nodes[c.index() as usize];
+            let pl = &self.planes[n.plane as usize];
+            // The box's corners farthest along and against the normal.
+            let pick = |toward: bool| {
+                DVec3::new(
+                    if (pl.normal.x >= 0.0) == toward { b.max.x } else { b.min.x },
+                    if (pl.normal.y >= 0.0) == toward { b.max.y } else { b.min.y },
+                    if (pl.normal.z >= 0.0) == toward { b.max.z } else { b.min.z },
+                )
+            };
+            if pl.distance(pick(true)) >= 0.0 {
+                stack.push(n.children[0]);
+            }
+            if pl.distance(pick(false)) < 0.0 {
+                stack.push(n.children[1]);
+            }
+        }
+        out
+    }
+
+    /// The first face hit along `origin + t·dir` for `t` in `[t_min, t_max]`, front faces only,
+    /// ignoring hits whose distance along `forward` is below `near`. Returns `(face, t)`.
+    #[must_use]
+    pub fn first_hit(&self, ray: &Ray, stack: &mut RayStack) -> Option<(u32, f64)> {
+        let level = self;
+        let Ray { origin, dir, t_min, t_max, forward, near } = *ray;
+        stack.clear();
+        stack.push((level.root, t_min, t_max));
+        let axial = dir.dot(forward);
+        while let Some((c, t0, t1)) = stack.pop() {
+            if c.is_leaf() {
+                let leaf = &level.leaves[c.index() as usize];
+                if c.index() == 0 || !leaf.contents.is_open() {
+                    return None;
+                }
+                let mut best: Option<(u32, f64)> = None;
+                let tol = 1e-9 * (1.0 + t1.abs());
+                for fi in leaf.first_face..leaf.first_face + leaf.face_count {
+                    let face = &level.faces[fi as usize];
+                    let plane = &level.planes[face.plane as usize];
+                    let dn = plane.normal.dot(dir);
+                    if dn >= 0.0 {
+                        continue;
+                    }
+                    let t = (plane.dist - plane.normal.dot(origin)) / dn;
+                    if t < t0 - tol || t > t1 + tol || t * axial < near {
+                        continue;
+                    }
+                    if best.is_some_and(|b| b.1 <= t) {
+                        continue;
+                    }
+                    let p = origin + dir * t;
+                    if point_in_face(level, face, plane.normal, p) {
+                        best = Some((fi, t));
+                    }
+                }
+                if best.is_some() {
+                    return best;
+                }
+                continue;
+            }
+            level.push_ray_children(c.index(), origin, dir, t0, t1, stack);
+        }
+        None
+    }
+
+    /// The open leaves a ray from `origin` along `dir` passes through, in order, up to `t_max` or
+    /// the first solid leaf. Leaves are pushed to `out` (cleared first).
+    pub fn leaves_along(&self, origin: DVec3, dir: DVec3, t_max: f64, out: &mut Vec<u32>) {
+        let level = self;
+        out.clear();
+        let mut stack: Vec<(ChildRef, f64, f64)> = vec![(level.root, 0.0, t_max)];
+        while let Some((c, t0, t1)) = stack.pop() {
+            if c.is_leaf() {
+                if !level.leaves[c.index() as usize].contents.is_open() {
+                    return;
+                }
+                out.push(c.index());
+                continue;
+            }
+            level.push_ray_children(c.index(), origin, dir, t0, t1, &mut stack);
+        }
+    }
+}
+
+/// True if `p` (on the face's plane) lies inside the convex face or on its boundary.
+fn point_in_face(level: &Level, face: &Face, normal: DVec3, p: DVec3) -> bool {
+    let verts = &level.face_vertices[face.first_vertex as usize..(face.first_vertex + face.vertex_count) as usize];
+    let n = verts.len();
+    for i in 0..n {
+        let a = level.vertices[verts[i] as usize];
+        let b = level.vertices[verts[(i + 1) % n] as usize];
+        if (b - a).cross(p - a).dot(normal) < 0.0 {
+            return false;
+        }
+    }
+    true
+}

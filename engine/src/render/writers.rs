@@ -1,0 +1,324 @@
+//! The span writers: how a method's spans become pixels. Each is generic over what it records
+//! (face ids, write counts) and, for the depth formats, over the key it compares, so the choice
+//! is made once per frame ([`with_sink_flags!`], [`with_key_sink!`]) and the inner loops hold no
+//! mode test. The pixel's colour is the face's ramp at its inverse depth, the same function in
+//! every method (see [`super::shade`]).
+
+use super::framebuffer::Framebuffer;
+use super::raster::{Coverage, FaceShade, SpanSink};
+use super::shade::{ramp_index, RAMP_LEN};
+
+/// Call `$f::<IDS, COUNT>` with the options' id and write-count flags as constants.
+macro_rules! with_sink_flags {
+    ($options:expr, $f:ident, $($args:expr),*) => {
+        match ($options.write_ids, $options.count_writes) {
+            (true, true) => $f::<true, true>($($args),*),
+            (true, false) => $f::<true, false>($($args),*),
+            (false, true) => $f::<false, true>($($args),*),
+            (false, false) => $f::<false, false>($($args),*),
+        }
+    };
+}
+pub(crate) use with_sink_flags;
+
+/// Call `$f::<_, IDS, COUNT>($enc, ...)` with a depth key encoding and the flags as constants.
+macro_rules! with_key_sink {
+    ($options:expr, $f:ident, $enc:expr, $($args:expr),*) => {
+        match ($options.write_ids, $options.count_writes) {
+            (true, true) => $f::<_, true, true>($enc, $($args),*),
+            (true, false) => $f::<_, true, false>($enc, $($args),*),
+            (false, true) => $f::<_, false, true>($enc, $($args),*),
+            (false, false) => $f::<_, false, false>($enc, $($args),*),
+        }
+    };
+}
+pub(crate) use with_key_sink;
+
+/// The span writer of the z-buffer (`TEST`: write where nearer than the depth buffer) and of
+/// the painters (`!TEST`: overwrite). Both record depth; ids and write counts when asked.
+pub(crate) struct PixelSink<'a, const TEST: bool, const IDS: bool, const COUNT: bool> {
+    color: &'a mut [u32],
+    depth: &'a mut [f32],
+    ids: &'a mut [u32],
+    writes: &'a mut [u16],
+    width: usize,
+    /// Pixels written so far.
+    pub pixels: u64,
+}
+
+/// Depth-tested span writer.
+pub(crate) type DepthSink<'a, const IDS: bool, const COUNT: bool> = PixelSink<'a, true, IDS, COUNT>;
+/// Overwriting span writer (the painters): every span pixel is written, nearer or not.
+pub(crate) type OverSink<'a, const IDS: bool, const COUNT: bool> = PixelSink<'a, false, IDS, COUNT>;
+
+impl<'a, const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'a, TEST, IDS, COUNT> {
+    pub fn new(fb: &'a mut Framebuffer) -> Self {
+        Self {
+            color: &mut fb.color,
+            depth: &mut fb.depth,
+            ids: &mut fb.ids,
+            writes: &mut fb.writes,
+            width: fb.width,
+            pixels: 0,
+        }
+    }
+}
+
+impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSink<'_, TEST, IDS, COUNT> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let base = y * self.width;
+        let color = &mut self.color[base + x0..base + x1];
+        let depth = &mut self.depth[base + x0..base + x1];
+        let mut xc = x0 as f32 + 0.5;
+        let mut written = 0u64;
+        for (k, (c, d)) in color.iter_mut().zip(depth.iter_mut()).enumerate() {
+            let w = row + face.a * xc;
+            xc += 1.0;
+            // TEST is a constant: the overwriting writer has no test in its loop. (Written as
+            // `!(w > d)` so a NaN never passes.)
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            if TEST && !(w > *d) {
+                continue;
+            }
+            *d = w;
+            *c = face.ramp[ramp_index(w)];
+            if IDS {
+                self.ids[base + x0 + k] = face.id;
+            }
+            if COUNT {
+                self.writes[base + x0 + k] += 1;
+            }
+            written += 1;
+        }
+        self.pixels += written;
+    }
+}
+
+/// How a depth format turns the interpolated inverse depth `w` into a key (larger = nearer).
+pub(crate) trait DepthKey: Copy {
+    fn key(self, w: f32) -> u32;
+}
+
+/// Standard `z = a − b·w` in f32; smaller z nearer, so the key inverts the (positive) bits.
+#[derive(Clone, Copy)]
+pub(crate) struct StdF32 {
+    pub a: f32,
+    pub b: f32,
+}
+impl DepthKey for StdF32 {
+    #[inline]
+    fn key(self, w: f32) -> u32 {
+        !(self.a - self.b * w).clamp(0.0, 1.0).to_bits()
+    }
+}
+
+/// Standard `z` quantised to an integer of `scale + 1` levels.
+#[derive(Clone, Copy)]
+pub(crate) struct StdInt {
+    pub a: f32,
+    pub b: f32,
+    pub scale: f32,
+}
+impl DepthKey for StdInt {
+    #[inline]
+    fn key(self, w: f32) -> u32 {
+        let z = (self.a - self.b * w).clamp(0.0, 1.0);
+        // +0.5 and truncate: `round()` is a libm call on baseline x86-64.
+        self.scale as u32 - (z * self.scale + 0.5) as u32
+    }
+}
+
+/// Reversed `1 − z = c·w − d`, larger nearer.
+#[derive(Clone, Copy)]
+pub(crate) struct RevF32 {
+    pub c: f32,
+    pub d: f32,
+}
+impl DepthKey for RevF32 {
+    #[inline]
+    fn key(self, w: f32) -> u32 {
+        (self.c * w - self.d).max(0.0).to_bits()
+    }
+}
+
+/// Depth-tested span writer over a depth format's keys.
+pub(crate) struct KeySink<'a, K: DepthKey, const IDS: bool, const COUNT: bool> {
+    enc: K,
+    color: &'a mut [u32],
+    depth: &'a mut [f32],
+    zkeys: &'a mut [u32],
+    ids: &'a mut [u32],
+    writes: &'a mut [u16],
+    width: usize,
+    pub pixels: u64,
+}
+
+impl<'a, K: DepthKey, const IDS: bool, const COUNT: bool> KeySink<'a, K, IDS, COUNT> {
+    pub fn new(enc: K, fb: &'a mut Framebuffer) -> Self {
+        Self {
+            enc,
+            color: &mut fb.color,
+            depth: &mut fb.depth,
+            zkeys: &mut fb.zkeys,
+            ids: &mut fb.ids,
+            writes: &mut fb.writes,
+            width: fb.width,
+            pixels: 0,
+        }
+    }
+}
+
+impl<K: DepthKey, const IDS: bool, const COUNT: bool> SpanSink for KeySink<'_, K, IDS, COUNT> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let base = y * self.width;
+        let mut xc = x0 as f32 + 0.5;
+        let mut written = 0u64;
+        for i in base + x0..base + x1 {
+            let w = row + face.a * xc;
+            xc += 1.0;
+            let k = self.enc.key(w);
+            if k > self.zkeys[i] {
+                self.zkeys[i] = k;
+                self.depth[i] = w;
+                self.color[i] = face.ramp[ramp_index(w)];
+                if IDS {
+                    self.ids[i] = face.id;
+                }
+                if COUNT {
+                    self.writes[i] += 1;
+                }
+                written += 1;
+            }
+        }
+        self.pixels += written;
+    }
+}
+
+/// Coverage-tested span writer: writes only pixels nothing has covered yet.
+pub(crate) struct CoverSink<'a, const IDS: bool, const COUNT: bool> {
+    color: &'a mut [u32],
+    depth: &'a mut [f32],
+    ids: &'a mut [u32],
+    writes: &'a mut [u16],
+    pub coverage: &'a mut Coverage,
+    width: usize,
+    pub pixels: u64,
+}
+
+impl<'a, const IDS: bool, const COUNT: bool> CoverSink<'a, IDS, COUNT> {
+    pub fn new(fb: &'a mut Framebuffer, coverage: &'a mut Coverage) -> Self {
+        Self {
+            color: &mut fb.color,
+            depth: &mut fb.depth,
+            ids: &mut fb.ids,
+            writes: &mut fb.writes,
+            coverage,
+            width: fb.width,
+            pixels: 0,
+        }
+    }
+}
+
+impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let base = y * self.width;
+        let (color, depth, ids, writes) = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
+        let mut pixels = 0u64;
+        self.coverage.fill(y, x0 as u32, x1 as u32, |a, b| {
+            let (a, b) = (a as usize, b as usize);
+            // w from each pixel's own centre (exact in f32, the same value the incremental
+            // form gives), so no add chains from pixel to pixel; slices drop the bounds checks.
+            let ramp = face.ramp;
+            let mut xc = a as f32 + 0.5;
+            for (d, c) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]) {
+                let w = row + face.a * xc;
+                xc += 1.0;
+                *d = w;
+                *c = ramp[ramp_index(w)];
+            }
+            if IDS {
+                ids[base + a..base + b].fill(face.id);
+            }
+            if COUNT {
+                for v in &mut writes[base + a..base + b] {
+                    *v += 1;
+                }
+            }
+            pixels += (b - a) as u64;
+        });
+        self.pixels += pixels;
+    }
+}
+
+/// The props' span writer: depth-tested like the objects' (no ids), its colour from the light
+/// band the interpolated vertex light falls in (the `light` gradient of the triangle being
+/// drawn, see [`light_gradient`]) and the depth-cued ramp of that band. `IDS`: write the prop's
+/// id (see [`RenderOptions::prop_ids`]).
+pub(crate) struct LitSink<'a, const IDS: bool, const COUNT: bool> {
+    color: &'a mut [u32],
+    ids: &'a mut [u32],
+    depth: &'a mut [f32],
+    writes: &'a mut [u16],
+    width: usize,
+    pub pixels: u64,
+    bands: &'a [[u32; RAMP_LEN]],
+    /// The light gradient of the triangle being drawn (see `props::light_gradient`).
+    pub light: [f32; 3],
+}
+
+impl<'a, const IDS: bool, const COUNT: bool> LitSink<'a, IDS, COUNT> {
+    pub fn new(fb: &'a mut Framebuffer, bands: &'a [[u32; RAMP_LEN]]) -> Self {
+        Self {
+            color: &mut fb.color,
+            ids: &mut fb.ids,
+            depth: &mut fb.depth,
+            writes: &mut fb.writes,
+            width: fb.width,
+            pixels: 0,
+            bands,
+            light: [0.0; 3],
+        }
+    }
+}
+
+impl<const IDS: bool, const COUNT: bool> SpanSink for LitSink<'_, IDS, COUNT> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let [la, lb, lc] = self.light;
+        let lrow = lc + lb * (y as f32 + 0.5);
+        let base = y * self.width;
+        let top = (self.bands.len() - 1) as f32;
+        let color = &mut self.color[base + x0..base + x1];
+        let depth = &mut self.depth[base + x0..base + x1];
+        let mut xc = x0 as f32 + 0.5;
+        let mut written = 0u64;
+        for (k, (c, d)) in color.iter_mut().zip(depth.iter_mut()).enumerate() {
+            let w = row + face.a * xc;
+            let lw = lrow + la * xc;
+            xc += 1.0;
+            // Never passes a NaN.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            if !(w > *d) {
+                continue;
+            }
+            *d = w;
+            let band = ((lw / w) * (top + 1.0)).clamp(0.0, top) as usize;
+            *c = self.bands[band][ramp_index(w)];
+            if IDS {
+                self.ids[base + x0 + k] = face.id;
+            }
+            if COUNT {
+                self.writes[base + x0 + k] += 1;
+            }
+            written += 1;
+        }
+        self.pixels += written;
+    }
+}

@@ -1,0 +1,207 @@
+//! Command lines into engine options, in one place (ripgrep's two layers: the flags as clap
+//! parses them here, then the options the engine takes): typed value parsers for sizes,
+//! cameras, culling stages and the engine's named enums; argument groups shared by the tools;
+//! loading any input; and turning errors into one-line messages and exit codes.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use sightline::compile::{CompileObserver, CompileOptions, CompileReport, NodeOptions};
+use sightline::level::Level;
+use sightline::render::{Camera, Cull};
+use sightline::source::wad::import::Doors;
+use sightline::source::{ImportOptions, SourceError};
+
+/// Run a tool's body; print errors as `tool: error: message` (with causes) and exit 1.
+pub fn run(tool: &str, body: impl FnOnce() -> Result<()>) -> ExitCode {
+    match body() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let mut msg = format!("{tool}: error: {e}");
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !msg.contains(&c) {
+                    msg.push_str(&format!(": {c}"));
+                }
+            }
+            eprintln!("{msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// A level from a `.lvl` file or a map source (RON, `.map`, or `map` of a WAD) compiled in
+/// memory; the compile's warnings go to stderr.
+pub fn load_level(
+    path: &Path,
+    map: Option<&str>,
+    import: &ImportOptions,
+    options: &CompileOptions,
+) -> Result<(Level, Option<CompileReport>)> {
+    struct Warnings;
+    impl CompileObserver for Warnings {
+        fn warning(&self, w: &sightline::diag::Warning) {
+            eprintln!("{w}");
+        }
+    }
+    sightline::load_level_with(path, map, import, options, &Warnings).map_err(|e| match e {
+        sightline::Error::Source(e @ SourceError::WadNeedsMap { .. }) => anyhow!("{e}; use --map NAME"),
+        e => e.into(),
+    })
+}
+
+/// A frame size, `WIDTHxHEIGHT`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Size {
+    pub width: usize,
+    pub height: usize,
+}
+
+/// The largest frame side accepted.
+pub const MAX_SIZE: usize = 16384;
+
+/// `--size`: `WxH`, e.g. `640x480`, each side 1 to [`MAX_SIZE`].
+pub fn parse_size(s: &str) -> Result<Size, String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("size {s:?} is not WIDTHxHEIGHT"))?;
+    let w: usize = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
+    let h: usize = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
+    if w == 0 || h == 0 || w > MAX_SIZE || h > MAX_SIZE {
+        return Err(format!("size {w}x{h} is outside 1x1 .. {MAX_SIZE}x{MAX_SIZE}"));
+    }
+    Ok(Size { width: w, height: h })
+}
+
+/// `--fov`: a horizontal field of view in degrees, 1 to 179.
+pub fn parse_fov(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !(v.is_finite() && (1.0..=179.0).contains(&v)) {
+        return Err(format!("{s} is outside 1 .. 179 degrees"));
+    }
+    Ok(v)
+}
+
+/// `--lod-tau`: pixels of projected error props may have (0 = full detail); negative turns
+/// props off.
+pub fn parse_lod_tau(s: &str) -> Result<f32, String> {
+    let v: f32 = s.trim().parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !v.is_finite() || v > 1.0e6 {
+        return Err(format!("{s} is not a number of pixels (0 = full detail, negative = no props)"));
+    }
+    Ok(v)
+}
+
+/// `--cull`: a comma list of stages (`frustum`, `backface`, `pvs`, `portals`), `all` or `none`.
+pub fn parse_cull(s: &str) -> Result<Cull, String> {
+    Cull::parse(s).map_err(|e| e.to_string())
+}
+
+/// A value parser for one of an engine enum's names (`all` its values, `name` their names): the
+/// help lists every name, and the value arrives typed.
+pub fn named<T: Copy + Send + Sync + 'static>(
+    all: &'static [T],
+    name: fn(T) -> &'static str,
+) -> impl TypedValueParser<Value = T> {
+    PossibleValuesParser::new(all.iter().map(|&v| name(v)))
+        .map(move |s| all.iter().copied().find(|&v| name(v) == s).unwrap_or(all[0]))
+}
+
+/// `X,Y,Z,YAW,PITCH` (map units, degrees), or `start` for the level's player start.
+pub fn parse_camera(s: &str, level: &Level, fov: f64) -> Result<Camera> {
+    if s == "start" {
+        let ps = level.player_start;
+        return Ok(Camera { position: ps.eye, yaw: ps.yaw, pitch: 0.0, hfov: fov });
+    }
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().with_context(|| format!("bad number {p:?} in camera {s:?}")))
+        .collect::<Result<_>>()?;
+    if v.len() != 5 {
+        bail!("camera {s:?} must be X,Y,Z,YAW,PITCH (5 numbers) or `start`");
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        bail!("camera {s:?} has a non-finite number");
+    }
+    Ok(Camera { position: sightline::glam::DVec3::new(v[0], v[1], v[2]), yaw: v[3], pitch: v[4], hfov: fov })
+}
+
+/// More worker threads than this many per core only add overhead (and memory).
+const THREADS_PER_CORE: usize = 4;
+
+/// `--threads N`: the count to use, at most [`THREADS_PER_CORE`] per available core (a larger
+/// request is lowered, and said so); `None` = one per core.
+#[must_use]
+pub fn threads(tool: &str, requested: Option<usize>) -> Option<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    let cap = cores * THREADS_PER_CORE;
+    requested.map(|n| {
+        if n > cap {
+            eprintln!("{tool}: note: --threads {n} lowered to {cap} ({THREADS_PER_CORE} per core on {cores} cores)");
+        }
+        n.clamp(1, cap)
+    })
+}
+
+/// `--threads` (`-t`; also `--jobs`, `-j`): worker threads; the output does not depend on it.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct ThreadArgs {
+    /// Worker threads (default: one per core; at most 4 per core). The output does not depend on it.
+    #[arg(short = 't', long = "threads", visible_alias = "jobs", short_alias = 'j', value_parser = clap::value_parser!(u64).range(1..))]
+    pub threads: Option<u64>,
+}
+
+impl ThreadArgs {
+    #[must_use]
+    pub fn count(self, tool: &str) -> Option<usize> {
+        threads(tool, self.threads.map(|n| usize::try_from(n).unwrap_or(usize::MAX)))
+    }
+}
+
+/// How a source is read (`ImportOptions`).
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct ImportArgs {
+    /// Draw a WAD's doors shut, as in the map, instead of open.
+    #[arg(long)]
+    pub closed_doors: bool,
+}
+
+impl ImportArgs {
+    #[must_use]
+    pub fn options(self) -> ImportOptions {
+        ImportOptions { doors: if self.closed_doors { Doors::AsDrawn } else { Doors::Open } }
+    }
+}
+
+/// The node builder's options (`mapc build` and `mapc export-wad`).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct NodeArgs {
+    /// Node builder: cost of one seg split.
+    #[arg(long, default_value_t = NodeOptions::default().split_weight)]
+    pub split_weight: f64,
+    /// Node builder: cost of one seg of imbalance between the two sides.
+    #[arg(long, default_value_t = NodeOptions::default().balance_weight)]
+    pub balance_weight: f64,
+    /// Node builder: diagonal candidate partitions tried per node on large seg sets.
+    #[arg(long, default_value_t = NodeOptions::default().max_candidates)]
+    pub candidates: usize,
+    /// Node builder: largest share of a node's segs either side may hold (0 = no constraint).
+    #[arg(long, default_value_t = NodeOptions::default().max_side_ratio)]
+    pub max_side_ratio: f64,
+    /// Node builder: do not try partitions through vertices that no seg lies on.
+    #[arg(long)]
+    pub no_vertex_lines: bool,
+}
+
+impl NodeArgs {
+    #[must_use]
+    pub fn options(self) -> NodeOptions {
+        NodeOptions {
+            split_weight: self.split_weight,
+            balance_weight: self.balance_weight,
+            max_candidates: self.candidates,
+            max_side_ratio: self.max_side_ratio,
+            vertex_lines: !self.no_vertex_lines,
+        }
+    }
+}
