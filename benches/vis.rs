@@ -18,7 +18,7 @@ use std::time::Instant;
 use sightline::compile::{compile, run_vis, CompileOptions};
 use sightline::source::{load_file, Source};
 use sightline::vis::check::tightness;
-use sightline::vis::VisMode;
+use sightline::vis::{Budget, VisMode};
 
 /// ericw-tools on the machine, 2 threads: (map, brushes, qbsp s, vis full s).
 /// (map, brushes, qbsp seconds, vis seconds (low, high)).
@@ -107,10 +107,10 @@ fn main() {
         let mut fast = level.clone();
         let mut full = level;
         let t = Instant::now();
-        pool.install(|| run_vis(&mut fast, &mut report, VisMode::Fast, &|_, _| {}));
+        pool.install(|| run_vis(&mut fast, &mut report, VisMode::Fast, Budget::UNLIMITED, &|_, _| {}));
         let fast_s = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        pool.install(|| run_vis(&mut full, &mut report, VisMode::Full, &|_, _| {}));
+        pool.install(|| run_vis(&mut full, &mut report, VisMode::Full, Budget::UNLIMITED, &|_, _| {}));
         let full_s = t.elapsed().as_secs_f64();
         let v = report.vis.clone().unwrap();
         let tf = tightness(&fast, 8, 11, 64, 32);

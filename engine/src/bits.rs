@@ -75,6 +75,22 @@ impl BitSet {
         self.words.iter().zip(&other.words).any(|(a, b)| a & !b != 0)
     }
 
+    /// Clear bit `i`.
+    pub fn remove(&mut self, i: usize) {
+        self.words[i / 64] &= !(1u64 << (i % 64));
+    }
+
+    /// The bits of `self` that `other` lacks, appended to `out` in increasing order.
+    pub fn outside_into(&self, other: &BitSet, out: &mut Vec<u32>) {
+        for (wi, (a, b)) in self.words.iter().zip(&other.words).enumerate() {
+            let mut w = a & !b;
+            while w != 0 {
+                out.push((wi * 64) as u32 + w.trailing_zeros());
+                w &= w - 1;
+            }
+        }
+    }
+
     #[must_use]
     pub fn count(&self) -> usize {
         self.words.iter().map(|w| w.count_ones() as usize).sum()

@@ -4,7 +4,7 @@
 
 use std::process::{Command, Stdio};
 
-use sightline::compile::export_wad::{export_map, write_pwad};
+use sightline::compile::export_wad::{export_map_with, write_pwad, Reject};
 use sightline::compile::{compile, CompileOptions, NodeOptions};
 use sightline::render::cameras::random_cameras;
 use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
@@ -197,7 +197,8 @@ fn exported_vanilla_nodes_read_back_and_chocolate_doom_plays_every_demo() {
         let mut worst: f64 = 0.0;
         for name in wad.map_names() {
             let dm = wad.read_map(&name).unwrap();
-            let e = export_map(&wad, &dm, &NodeOptions::default()).unwrap_or_else(|e| panic!("{which} {name}: {e}"));
+            let e = export_map_with(&wad, &dm, &NodeOptions::default(), Reject::FromPvs)
+                .unwrap_or_else(|e| panic!("{which} {name}: {e}"));
             worst = worst.max(e.stats.worst_rounding);
             lumps.extend(e.lumps.clone());
             // Round trip through our own reader.
@@ -214,7 +215,11 @@ fn exported_vanilla_nodes_read_back_and_chocolate_doom_plays_every_demo() {
             assert_eq!(back.vertexes.len(), e.stats.vertices, "{which} {name}");
             assert_eq!(&back.linedefs, &dm.linedefs, "{which} {name}: linedefs changed");
             assert_eq!(&back.blockmap, &dm.blockmap, "{which} {name}: blockmap not kept");
-            assert_eq!(&back.reject, &dm.reject, "{which} {name}: reject not kept");
+            // Our REJECT: one bit per sector pair, and no sector rejecting itself.
+            let n = dm.sectors.len();
+            assert_eq!(back.reject.len(), (n * n).div_ceil(8), "{which} {name}: REJECT size");
+            assert!((0..n).all(|i| back.reject[(i * n + i) / 8] >> ((i * n + i) % 8) & 1 == 0), "{which} {name}");
+            assert!(e.stats.reject_pairs > 0 || n < 2, "{which} {name}: a REJECT that rejects nothing");
         }
         assert!(
             worst <= std::f64::consts::FRAC_1_SQRT_2 + 1e-9,
@@ -258,4 +263,45 @@ fn exported_vanilla_nodes_read_back_and_chocolate_doom_plays_every_demo() {
             println!("{which} demo{d}: {line}");
         }
     }
+}
+
+/// Every Freedoom map gets its full PVS within the default budget, and random rays hold it
+/// conservative (the 2D flow in the plan for these levels).
+#[test]
+fn every_freedoom_maps_full_pvs_is_conservative_within_the_default_budget() {
+    use rayon::prelude::*;
+    let t0 = std::time::Instant::now();
+    let mut jobs = Vec::new();
+    for which in ["freedoom1", "freedoom2"] {
+        let path = freedoom(which);
+        let wad = Wad::open(&path).unwrap();
+        for name in wad.map_names() {
+            let dm = wad.read_map(&name).unwrap();
+            let (map, warnings) = import(&wad, &dm).unwrap();
+            jobs.push((format!("{which} {name}"), path.clone(), map, warnings));
+        }
+    }
+    let options = CompileOptions { vis: sightline::vis::VisMode::Full, ..CompileOptions::default() };
+    let results: Vec<(String, usize, usize, u64)> = jobs
+        .into_par_iter()
+        .map(|(label, path, map, warnings)| {
+            let (level, report) = compile(&Source::Map2D(map), &path, &options, warnings).unwrap();
+            let vis = report.vis.as_ref().unwrap();
+            assert!(vis.planar, "{label}: the 2D flow did not run");
+            let check = sightline::vis::check::check_rays(&level, 3000, 11);
+            assert!(check.leaves_entered > 3000, "{label}: the rays tested nothing");
+            (label, check.misses, vis.portals_capped + vis.portals_unflowed, vis.flow_steps)
+        })
+        .collect();
+    let misses: Vec<_> = results.iter().filter(|r| r.1 > 0).collect();
+    assert!(misses.is_empty(), "PVS misses: {misses:?}");
+    let capped: Vec<_> = results.iter().filter(|r| r.2 > 0).map(|r| r.0.as_str()).collect();
+    println!(
+        "{} Freedoom maps, full PVS, 0 misses in {:.1} s; {} steps; budget reached on {} ({})",
+        results.len(),
+        t0.elapsed().as_secs_f64(),
+        results.iter().map(|r| r.3).sum::<u64>(),
+        capped.len(),
+        capped.join(" ")
+    );
 }

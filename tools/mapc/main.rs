@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use serde_json::json;
+use sightline::compile::export_wad::Reject;
 use sightline::compile::{CompileOptions, CompileReport, NodeOptions};
 use sightline::source::{self, ImportOptions, Source};
 use sightline::vis::VisMode;
@@ -40,9 +41,16 @@ enum Command {
         json: bool,
         #[command(flatten)]
         import: ImportArgs,
-        /// The PVS: `full` (portal flow, tight), `fast` (portal flood, loose, quick) or `none`.
+        /// The PVS: `full` (portal flow, tight; within --vis-budget: seconds on most maps, a
+        /// minute on the largest Freedoom and Quake maps at its default), `fast` (portal flood:
+        /// loose, well under a second) or `none`.
         #[arg(long, default_value = "full", value_parser = cli::named(&VisMode::ALL, VisMode::name))]
         vis: VisMode,
+        /// The full PVS's work budget in flow steps (about 2-15 million a second on a core); a
+        /// level that needs more keeps the portal flood's (looser) rows for the portals left,
+        /// and says so. 0 = no limit.
+        #[arg(long, default_value_t = sightline::compile::DEFAULT_VIS_BUDGET)]
+        vis_budget: u64,
         #[command(flatten)]
         threads: ThreadArgs,
         /// Also write the cluster graph as a Quake portal file, OUTPUT with the extension .prt.
@@ -56,7 +64,8 @@ enum Command {
         nodes: NodeArgs,
     },
     /// Rebuild a WAD's nodes with our node builder and write them in vanilla format (NODES, SEGS,
-    /// SSECTORS, VERTEXES; the map's BLOCKMAP and REJECT are kept), for real Doom engines.
+    /// SSECTORS, VERTEXES) with a REJECT built from our full PVS (the map's BLOCKMAP is kept),
+    /// for real Doom engines.
     ExportWad {
         input: PathBuf,
         #[arg(short, long)]
@@ -72,6 +81,9 @@ enum Command {
         json: bool,
         #[command(flatten)]
         threads: ThreadArgs,
+        /// Keep the map's own REJECT lump instead of building one from our full PVS.
+        #[arg(long)]
+        keep_reject: bool,
         #[command(flatten)]
         nodes: NodeArgs,
     },
@@ -86,9 +98,10 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     cli::run("mapc", || match cli.command {
-        Command::Build { input, output, map, all, json, import, vis, threads, prt, allow_leak, nodes } => {
+        Command::Build { input, output, map, all, json, import, vis, vis_budget, threads, prt, allow_leak, nodes } => {
             let threads = threads.count("mapc");
-            let options = CompileOptions { nodes: nodes.options(), vis, allow_leak, threads };
+            let vis_budget = sightline::vis::Budget::steps(vis_budget);
+            let options = CompileOptions { nodes: nodes.options(), vis, vis_budget, allow_leak, threads };
             let import = import.options();
             if all {
                 build_all(&input, output, json, prt, &import, &options)
@@ -98,10 +111,11 @@ fn main() -> ExitCode {
                 build_one(&input, &source, warnings, &output, json, prt, &options)
             }
         }
-        Command::ExportWad { input, output, map, all, json, threads, nodes } => {
+        Command::ExportWad { input, output, map, all, json, threads, keep_reject, nodes } => {
             // --all and no --map mean the same: every map.
             let map = if all { None } else { map };
-            export_wad(&input, &output, map.as_deref(), json, threads.count("mapc"), &nodes.options())
+            let reject = if keep_reject { Reject::Keep } else { Reject::FromPvs };
+            export_wad(&input, &output, map.as_deref(), json, threads.count("mapc"), &nodes.options(), reject)
         }
         Command::Info { level, json } => info(&level, json),
     })
@@ -258,9 +272,10 @@ fn export_wad(
     json: bool,
     threads: Option<usize>,
     options: &NodeOptions,
+    reject: Reject,
 ) -> Result<()> {
     use rayon::prelude::*;
-    use sightline::compile::export_wad::{export_map, write_pwad};
+    use sightline::compile::export_wad::{export_map_with, write_pwad};
     let t0 = std::time::Instant::now();
     let wad = source::wad::Wad::open(input)?;
     let maps = match map {
@@ -272,7 +287,9 @@ fn export_wad(
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build()?;
     let results: Vec<_> = pool.install(|| {
-        maps.par_iter().map(|name| wad.read_map(name).and_then(|dm| export_map(&wad, &dm, options))).collect()
+        maps.par_iter()
+            .map(|name| wad.read_map(name).and_then(|dm| export_map_with(&wad, &dm, options, reject)))
+            .collect()
     });
     let mut lumps = Vec::new();
     let mut worst: f64 = 0.0;
@@ -287,7 +304,7 @@ fn export_wad(
             println!("{}", serde_json::to_string(s)?);
         } else {
             println!(
-                "{:<6} {:>6} segs {:>5} splits {:>5} subsectors {:>5} nodes  depth max {:>2} avg {:>5.2}  worst rounding {:.3}{}",
+                "{:<6} {:>6} segs {:>5} splits {:>5} subsectors {:>5} nodes  depth max {:>2} avg {:>5.2}  worst rounding {:.3}  REJECT {} pairs (the map's {}){}",
                 s.map,
                 s.segs,
                 s.splits,
@@ -296,6 +313,8 @@ fn export_wad(
                 s.depth_max,
                 s.depth_avg,
                 s.worst_rounding,
+                s.reject_pairs,
+                s.reject_shipped_pairs,
                 if s.zero_length_segs > 0 { format!(" ({} segs rounded to zero length)", s.zero_length_segs) } else { String::new() }
             );
         }

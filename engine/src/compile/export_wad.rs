@@ -33,7 +33,15 @@ pub struct ExportStats {
     pub worst_rounding: f64,
     /// Segs that rounding shrank to zero length.
     pub zero_length_segs: usize,
+    /// Sector pairs the written REJECT marks as unable to see each other, and the map's own.
+    pub reject_pairs: usize,
+    pub reject_shipped_pairs: usize,
     pub time_ms: f64,
+}
+
+/// Set bits among the first `n²` of a REJECT lump.
+fn count_bits(lump: &[u8], n: usize) -> usize {
+    (0..n * n).filter(|&b| lump.get(b / 8).is_some_and(|&x| x >> (b % 8) & 1 != 0)).count()
 }
 
 /// One map's lumps, in vanilla order, ready to write.
@@ -64,8 +72,69 @@ fn to_i16(map: &str, what: &'static str, v: f64) -> Result<i16, WadKindError> {
 
 type WadKindError = WadErrorKind;
 
-/// Build and encode one map's nodes.
+/// Where an exported map's REJECT lump comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Reject {
+    /// Sector to sector from our full PVS (doors open, heights ignored: conservative).
+    #[default]
+    FromPvs,
+    /// The map's own lump, kept.
+    Keep,
+}
+
+/// REJECT from a compiled 2D level's PVS: bit `i·n + j` (LSB first) is set when no leaf of
+/// sector `i` has a leaf of sector `j` in its cluster's PVS (a monster in `i` cannot see `j`).
+/// A sector with no leaf (degenerate) rejects nothing. Returns the lump and the pairs rejected.
+#[must_use]
+pub fn reject_from_pvs(level: &crate::level::Level, sectors: usize) -> (Vec<u8>, usize) {
+    use crate::bits::BitSet;
+    let clusters = level.cluster_count();
+    // The clusters of each sector.
+    let mut of_sector: Vec<BitSet> = (0..sectors).map(|_| BitSet::new(clusters)).collect();
+    for l in &level.leaves {
+        if l.cluster != u32::MAX && (l.sector as usize) < sectors {
+            of_sector[l.sector as usize].insert(l.cluster as usize);
+        }
+    }
+    // What each sector's clusters see together.
+    let sees: Vec<BitSet> = of_sector
+        .iter()
+        .map(|cl| {
+            let mut seen = BitSet::new(clusters);
+            for c in cl.iter() {
+                seen.union_with(&level.pvs.as_ref().map_or_else(|| BitSet::full(clusters), |p| p.row(c as u32)));
+            }
+            seen
+        })
+        .collect();
+    let mut lump = vec![0u8; (sectors * sectors).div_ceil(8)];
+    let mut rejected = 0;
+    for i in 0..sectors {
+        for j in 0..sectors {
+            let empty = of_sector[i].is_empty() || of_sector[j].is_empty();
+            let visible = empty || of_sector[j].iter().any(|c| sees[i].contains(c));
+            if !visible {
+                let bit = i * sectors + j;
+                lump[bit / 8] |= 1 << (bit % 8);
+                rejected += 1;
+            }
+        }
+    }
+    (lump, rejected)
+}
+
+/// Build and encode one map's nodes, keeping the map's REJECT.
 pub fn export_map(wad: &Wad, dm: &DoomMap, options: &NodeOptions) -> Result<ExportedMap, WadError> {
+    export_map_with(wad, dm, options, Reject::Keep)
+}
+
+/// Build and encode one map's nodes, and its REJECT as asked.
+pub fn export_map_with(
+    wad: &Wad,
+    dm: &DoomMap,
+    options: &NodeOptions,
+    reject: Reject,
+) -> Result<ExportedMap, WadError> {
     let t0 = Instant::now();
     let err = |kind| WadError { file: wad.path.clone(), kind };
     let (map, line_origin, warnings) = import_geometry(wad, dm)?;
@@ -98,7 +167,9 @@ pub fn export_map(wad: &Wad, dm: &DoomMap, options: &NodeOptions) -> Result<Expo
         depth_avg,
         worst_rounding: encoded.worst_rounding,
         zero_length_segs: encoded.zero_length,
-        time_ms: t0.elapsed().as_secs_f64() * 1e3,
+        reject_pairs: 0,
+        reject_shipped_pairs: count_bits(&dm.reject, dm.sectors.len()),
+        time_ms: 0.0,
     };
     let mut lumps = vec![(name.clone(), Vec::new())];
     let things = wad_lump(wad, dm, "THINGS");
@@ -110,8 +181,39 @@ pub fn export_map(wad: &Wad, dm: &DoomMap, options: &NodeOptions) -> Result<Expo
     lumps.push(("SSECTORS".into(), encoded.ssectors));
     lumps.push(("NODES".into(), encoded.nodes));
     lumps.push(("SECTORS".into(), wad_lump(wad, dm, "SECTORS")));
-    lumps.push(("REJECT".into(), dm.reject.clone()));
+    let (reject_lump, rejected) = match reject {
+        Reject::Keep => (dm.reject.clone(), None),
+        Reject::FromPvs => {
+            // Every sector at the lowest floor and the highest ceiling: doors, lifts and
+            // crushers move, so only one-sided lines may block sight in the REJECT's PVS.
+            let mut open = map.clone();
+            let floor = open.sectors.iter().map(|s| s.floor).fold(f64::INFINITY, f64::min);
+            let ceiling = open.sectors.iter().map(|s| s.ceiling).fold(f64::NEG_INFINITY, f64::max).max(floor + 1.0);
+            for s in &mut open.sectors {
+                s.floor = floor;
+                s.ceiling = ceiling;
+            }
+            let (level, _) = super::compile(
+                &crate::source::Source::Map2D(open),
+                &wad.path,
+                &super::CompileOptions { nodes: *options, vis: crate::vis::VisMode::Full, ..Default::default() },
+                Vec::new(),
+            )
+            .map_err(|e| {
+                err(WadErrorKind::Invalid {
+                    map: name.clone(),
+                    message: format!("REJECT: the PVS compile failed: {e}"),
+                })
+            })?;
+            let (lump, n) = reject_from_pvs(&level, dm.sectors.len());
+            (lump, Some(n))
+        }
+    };
+    lumps.push(("REJECT".into(), reject_lump));
     lumps.push(("BLOCKMAP".into(), dm.blockmap.clone()));
+    let mut stats = stats;
+    stats.reject_pairs = rejected.unwrap_or(stats.reject_shipped_pairs);
+    stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(ExportedMap { lumps, stats, warnings })
 }
 

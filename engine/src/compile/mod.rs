@@ -48,17 +48,35 @@ use crate::diag::{Location, Warning};
 use crate::level::Level;
 use crate::source::Source;
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct CompileOptions {
     pub nodes: NodeOptions,
     /// The PVS to compute at the end of the compile.
     pub vis: crate::vis::VisMode,
+    /// The full PVS's work budget (flow steps; see [`crate::vis::Budget`]).
+    pub vis_budget: crate::vis::Budget,
     /// Go on past a leak (warn, keep the pointfile in the report, fill nothing outside), as
     /// Quake's qbsp does without `-leaktest`: the level is then viewable with its leak drawn.
     pub allow_leak: bool,
     /// Worker threads for the parallel stages (the PVS); `None`: the current rayon pool. The
     /// output does not depend on it.
     pub threads: Option<usize>,
+}
+
+/// The default full-vis budget, in flow steps: a few seconds of flow on a core; a level that
+/// needs more keeps the portal flood's rows for the rest and says so.
+pub const DEFAULT_VIS_BUDGET: u64 = 5_000_000;
+
+impl Default for CompileOptions {
+    fn default() -> Self {
+        Self {
+            nodes: NodeOptions::default(),
+            vis: crate::vis::VisMode::default(),
+            vis_budget: crate::vis::Budget::steps(DEFAULT_VIS_BUDGET),
+            allow_leak: false,
+            threads: None,
+        }
+    }
 }
 
 /// What a compile tells its caller while it runs: progress of long stages and the warnings.
@@ -205,7 +223,13 @@ pub fn compile_with(
     report.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     if options.vis != crate::vis::VisMode::None {
         let progress = |done, total| observer.progress("vis", done, total);
-        in_pool(options.threads, || run_vis(&mut level, &mut report, options.vis, &progress));
+        in_pool(options.threads, || run_vis(&mut level, &mut report, options.vis, options.vis_budget, &progress));
+        if let Some(message) = report.vis.as_ref().and_then(crate::vis::VisStats::budget_warning) {
+            let w = Warning { location: Location::file(file), message };
+            observer.warning(&w);
+            report.warnings += 1;
+            report.warning_list.push(w);
+        }
     }
     Ok((level, report))
 }
@@ -224,9 +248,10 @@ pub fn run_vis(
     level: &mut Level,
     report: &mut CompileReport,
     mode: crate::vis::VisMode,
+    budget: crate::vis::Budget,
     progress: crate::vis::Progress,
 ) {
-    let (pvs, stats) = crate::vis::compute(level, mode, progress);
+    let (pvs, stats) = crate::vis::compute(level, mode, budget, progress);
     level.pvs = Some(pvs);
     report.stages_ms.insert("vis".into(), stats.time_ms);
     report.time_ms += stats.time_ms;

@@ -9,6 +9,7 @@ use std::time::Instant;
 use glam::DVec3;
 
 use super::LevelBuilder;
+use crate::geom::grid::for_each_in_box3;
 use crate::geom::PLANE_EPSILON;
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -48,28 +49,22 @@ pub(crate) fn fix_tjunctions(lb: &mut LevelBuilder) -> TjuncStats {
             let lo = key(pa.min(pb) - DVec3::splat(PLANE_EPSILON));
             let hi = key(pa.max(pb) + DVec3::splat(PLANE_EPSILON));
             found.clear();
-            for x in lo.0..=hi.0 {
-                for y in lo.1..=hi.1 {
-                    for z in lo.2..=hi.2 {
-                        let Some(c) = grid.get(&(x, y, z)) else { continue };
-                        for &v in c {
-                            if v == a || v == b {
-                                continue;
-                            }
-                            let p = lb.vertices[v as usize];
-                            let t = (p - pa).dot(d) / len2;
-                            if t <= 0.0 || t >= 1.0 {
-                                continue;
-                            }
-                            let off = (pa + d * t).distance(p);
-                            if off <= PLANE_EPSILON && p.distance(pa) > PLANE_EPSILON && p.distance(pb) > PLANE_EPSILON
-                            {
-                                found.push((t, v));
-                            }
-                        }
+            for_each_in_box3(&grid, lo, hi, |c| {
+                for &v in c {
+                    if v == a || v == b {
+                        continue;
+                    }
+                    let p = lb.vertices[v as usize];
+                    let t = (p - pa).dot(d) / len2;
+                    if t <= 0.0 || t >= 1.0 {
+                        continue;
+                    }
+                    let off = (pa + d * t).distance(p);
+                    if off <= PLANE_EPSILON && p.distance(pa) > PLANE_EPSILON && p.distance(pb) > PLANE_EPSILON {
+                        found.push((t, v));
                     }
                 }
-            }
+            });
             found.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             let mut last: Option<DVec3> = None;
             for &(_, v) in &found {

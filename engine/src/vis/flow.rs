@@ -14,38 +14,22 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::waves::{self, Budget, FlowResult, JobResult};
 use super::{BitSet, Graph, FOLLOW_EPSILON, VIS_EPSILON};
 use crate::geom::Plane;
 
-/// Number of waves the portals are cut into (see the module docs of [`super`]).
-const WAVES: usize = 64;
-
-/// Full vis of every portal: the clusters visible through it. Returns the sets and the number of
-/// flow steps taken.
-pub(crate) fn full(graph: &Graph, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> (Vec<BitSet>, u64) {
-    let n = graph.portals.len();
-    let passages = passages(graph, might, tick);
-    let mut order: Vec<u32> = (0..n as u32).collect();
-    order.sort_by_key(|&p| (might[p as usize].count(), p));
-    let mut done: Vec<Option<BitSet>> = vec![None; n];
-    let mut steps = 0u64;
-    let wave = n.div_ceil(WAVES).max(1);
-    for chunk in order.chunks(wave) {
-        let ctx = Ctx { graph, might, done: &done, passages: &passages };
-        let results: Vec<(BitSet, u64)> = chunk
-            .par_iter()
-            .map_init(Walker::default, |w, &p| {
-                let r = w.portal(&ctx, p);
-                tick();
-                r
-            })
-            .collect();
-        for (&p, (vis, s)) in chunk.iter().zip(results) {
-            done[p as usize] = Some(vis);
-            steps += s;
+/// Full vis of every portal: the clusters visible through it, within `budget`.
+pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: &(dyn Fn(usize) + Sync)) -> FlowResult {
+    let passages = if super::passages_affordable(graph, might, budget) {
+        passages(graph, might, &|| tick(1))
+    } else {
+        for _ in 0..graph.portals.len() {
+            tick(1);
         }
-    }
-    (done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(graph.clusters))).collect(), steps)
+        Passages::none(graph)
+    };
+    let ctx = Ctx { graph, might, passages: &passages };
+    waves::run(might, budget, tick, |w: &mut Walker, done, p, cap| w.portal(&ctx, done, p, cap))
 }
 
 /// For every pair of consecutive portals `p` (into a cluster) and `q` (out of it): the clusters
@@ -60,8 +44,16 @@ pub(crate) struct Passages {
 }
 
 impl Passages {
+    /// No passages (too costly for the budget): every lookup answers "no bound".
+    fn none(graph: &Graph) -> Passages {
+        Passages { start: Vec::new(), sets: vec![BitSet::full(graph.clusters)] }
+    }
+
     fn get(&self, p: u32, k: usize) -> &BitSet {
-        &self.sets[self.start[p as usize] as usize + k]
+        match self.start.get(p as usize) {
+            Some(&s) => &self.sets[s as usize + k],
+            None => &self.sets[0],
+        }
     }
 }
 
@@ -125,7 +117,6 @@ fn passages(graph: &Graph, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> Passag
 struct Ctx<'a> {
     graph: &'a Graph,
     might: &'a [BitSet],
-    done: &'a [Option<BitSet>],
     passages: &'a Passages,
 }
 
@@ -144,21 +135,29 @@ struct Frame {
     seps_ready: bool,
 }
 
-/// Whether step 3 (clipping the source by the separators of target and pass) runs.
+/// Whether step 3 (clipping the source by the separators of target and pass) runs. Off: on id's
+/// e1m1 it saves 3 % of the steps at 1.8× the time (lqdm13: a third of the steps, 0.8× the time).
 const SHRINK_SOURCE: bool = false;
 
 /// One thread's scratch: a frame per recursion depth, reused.
 #[derive(Default)]
 struct Walker {
     frames: Vec<Frame>,
+    /// Steps this portal may take, and whether it ran out.
+    cap: u64,
+    capped: bool,
+    /// Clusters a frame might still see that the flow has not reached yet.
+    unseen: Vec<u32>,
     tmp: Vec<DVec3>,
     target: Vec<DVec3>,
     steps: u64,
 }
 
 impl Walker {
-    fn portal(&mut self, ctx: &Ctx, p: u32) -> (BitSet, u64) {
+    fn portal(&mut self, ctx: &Ctx, done: &[Option<BitSet>], p: u32, cap: u64) -> JobResult {
         self.steps = 0;
+        self.cap = cap;
+        self.capped = false;
         let src = &ctx.graph.portals[p as usize];
         let mut vis = BitSet::new(ctx.graph.clusters);
         if self.frames.is_empty() {
@@ -172,16 +171,31 @@ impl Walker {
         f.pass_plane = None;
         f.prev = p;
         f.seps_ready = false;
-        self.flow(ctx, src.plane, src.to, 0, &mut vis);
-        (vis, self.steps)
+        self.flow(ctx, done, src.plane, src.to, 0, &mut vis);
+        JobResult { vis, steps: self.steps, capped: self.capped }
     }
 
-    fn flow(&mut self, ctx: &Ctx, source_plane: Plane, cluster: u32, depth: usize, vis: &mut BitSet) {
+    fn flow(
+        &mut self,
+        ctx: &Ctx,
+        done: &[Option<BitSet>],
+        source_plane: Plane,
+        cluster: u32,
+        depth: usize,
+        vis: &mut BitSet,
+    ) {
         let graph = ctx.graph;
+        if self.steps >= self.cap {
+            self.capped = true;
+            return;
+        }
         self.steps += 1;
         vis.insert(cluster as usize);
         if self.frames.len() <= depth + 1 {
             self.frames.push(Frame::default());
+        }
+        if !self.beam_may_see_new(ctx, &source_plane, depth, vis) {
+            return;
         }
         for (k, &q) in graph.leaving[cluster as usize].iter().enumerate() {
             let qp = &graph.portals[q as usize];
@@ -196,7 +210,7 @@ impl Walker {
                 continue;
             }
             // What could be seen beyond q at best.
-            let q_might = ctx.done[q as usize].as_ref().unwrap_or(&ctx.might[q as usize]);
+            let q_might = done[q as usize].as_ref().unwrap_or(&ctx.might[q as usize]);
             let passage = ctx.passages.get(cur.prev, k);
             if !passage.contains(qp.to as usize) {
                 continue;
@@ -227,7 +241,7 @@ impl Walker {
                 nf.pass_plane = Some(qp.plane);
                 nf.prev = q;
                 nf.seps_ready = false;
-                self.flow(ctx, source_plane, qp.to, depth + 1, vis);
+                self.flow(ctx, done, source_plane, qp.to, depth + 1, vis);
                 continue;
             };
             if pass_plane.distance(qp.centre) <= qp.radius
@@ -269,9 +283,75 @@ impl Walker {
             nf.pass_plane = Some(qp.plane);
             nf.prev = q;
             nf.seps_ready = false;
-            self.flow(ctx, source_plane, qp.to, depth + 1, vis);
+            self.flow(ctx, done, source_plane, qp.to, depth + 1, vis);
         }
     }
+}
+
+impl Walker {
+    /// Whether the beam of frame `depth` (the lines through its source and pass) can still reach
+    /// a cluster the flow has not seen. Clusters its might holds but whose bounds lie wholly
+    /// behind the source's plane, the pass's plane or a separating plane of the two are out of
+    /// the beam: they are dropped from the frame's might, and when none is left nothing beyond
+    /// this cluster can add to the result, so the walk backs out. (Every line through the source
+    /// and the pass stays in front of those planes beyond the pass; see the module docs.) This
+    /// is what keeps open maps from exploring every one of the many portal paths that can still
+    /// reach the few clusters the loose might admits but no line reaches.
+    fn beam_may_see_new(&mut self, ctx: &Ctx, source_plane: &Plane, depth: usize, vis: &BitSet) -> bool {
+        let f = &mut self.frames[depth];
+        let Some(pass_plane) = f.pass_plane else { return true };
+        let Some(might) = f.might.as_mut() else { return true };
+        self.unseen.clear();
+        might.outside_into(vis, &mut self.unseen);
+        if self.unseen.is_empty() {
+            // Nothing new is possible, but the clusters it passes may still be needed by no one:
+            // back out.
+            return false;
+        }
+        if !f.seps_ready {
+            f.seps.clear();
+            separators(&f.source, &f.pass, true, &mut f.seps);
+            separators(&f.pass, &f.source, false, &mut f.seps);
+            f.seps_ready = true;
+        }
+        let mut any = false;
+        let graph = ctx.graph;
+        let out_of_beam = |centre: DVec3, radius: f64| {
+            let behind_sphere = |pl: &Plane| pl.distance(centre) < -radius - VIS_EPSILON;
+            behind_sphere(source_plane) || behind_sphere(&pass_plane) || f.seps.iter().any(behind_sphere)
+        };
+        for &c in &self.unseen {
+            let b = &graph.bounds[c as usize];
+            // A cluster is entered through one of its portals: it is out of the beam when its
+            // box is, or when every portal into it is.
+            let outside = b.is_empty()
+                || behind(b, source_plane)
+                || behind(b, &pass_plane)
+                || f.seps.iter().any(|pl| behind(b, pl))
+                || graph.entering[c as usize].iter().all(|&e| {
+                    let ep = &graph.portals[e as usize];
+                    out_of_beam(ep.centre, ep.radius)
+                });
+            if outside {
+                might.remove(c as usize);
+            } else {
+                any = true;
+            }
+        }
+        any
+    }
+}
+
+/// Whether box `b` lies wholly behind `plane` (by more than the vis epsilon).
+#[inline]
+fn behind(b: &crate::geom::Aabb, plane: &Plane) -> bool {
+    let n = plane.normal;
+    let far = DVec3::new(
+        if n.x >= 0.0 { b.max.x } else { b.min.x },
+        if n.y >= 0.0 { b.max.y } else { b.min.y },
+        if n.z >= 0.0 { b.max.z } else { b.min.z },
+    );
+    plane.distance(far) < -VIS_EPSILON
 }
 
 /// `out` = the part of `input` in front of `plane`, keeping points up to [`VIS_EPSILON`] behind.
@@ -346,30 +426,32 @@ fn separators(edges: &[DVec3], verts: &[DVec3], keep_verts_side: bool, out: &mut
 }
 
 /// The plane through edge `a`, `a + e` of `edges` and vertex `v` of `verts`, with `edges` behind
-/// and `verts` in front, if it separates them.
+/// and `verts` in front, if it separates them. The side tests run on the unnormalised normal
+/// (scaled epsilon), so the square root is paid only for the plane that is kept.
 #[inline]
 fn separator(edges: &[DVec3], verts: &[DVec3], a: DVec3, e: DVec3, v: DVec3) -> Option<Plane> {
     let nrm = e.cross(v - a);
-    let len = nrm.length();
-    if len < 1e-9 * (1.0 + e.length_squared()) {
+    let len2 = nrm.length_squared();
+    let floor = 1e-9 * (1.0 + e.length_squared());
+    if len2 < floor * floor {
         return None;
     }
-    let mut nrm = nrm / len;
-    let mut d = nrm.dot(a);
-    let side = edges.iter().map(|&x| nrm.dot(x) - d).find(|s| s.abs() > FOLLOW_EPSILON)?;
-    if side > 0.0 {
-        nrm = -nrm;
-        d = -d;
-    }
+    let len = len2.sqrt();
+    let eps = FOLLOW_EPSILON * len;
+    let side = edges.iter().map(|&x| nrm.dot(x - a)).find(|s| s.abs() > eps)?;
+    let sign = if side > 0.0 { -1.0 } else { 1.0 };
     let mut any_front = false;
     for &x in verts {
-        let s = nrm.dot(x) - d;
-        if s < -FOLLOW_EPSILON {
+        let s = sign * nrm.dot(x - a);
+        if s < -eps {
             return None;
         }
-        any_front |= s > FOLLOW_EPSILON;
+        any_front |= s > eps;
     }
-    any_front.then(|| Plane::new(nrm, d))
+    any_front.then(|| {
+        let n = nrm * (sign / len);
+        Plane::new(n, n.dot(a))
+    })
 }
 
 /// Clip `target` by the separating planes through an edge of `edges` and a vertex of `verts`
@@ -392,6 +474,8 @@ fn clip_separators(
                 if !clip_in_place(target, &pl, tmp) {
                     return false;
                 }
+                // One separating plane per edge of a convex polygon (as in `separators`).
+                break;
             }
         }
     }

@@ -20,6 +20,10 @@
 
 pub mod check;
 mod flow;
+mod flow2d;
+mod waves;
+
+pub use waves::Budget;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -30,7 +34,7 @@ use serde::Serialize;
 
 pub use crate::level::pvs::{cluster_count, BitSet, Pvs, VisMode};
 
-use crate::geom::Plane;
+use crate::geom::{Aabb, Plane};
 use crate::level::Level;
 
 pub use crate::geom::epsilon::{FOLLOW_EPSILON, VIS_EPSILON};
@@ -55,6 +59,9 @@ pub struct Graph {
     pub leaving: Vec<Vec<u32>>,
     /// Portals entering each cluster.
     pub entering: Vec<Vec<u32>>,
+    /// Each cluster's bounds (the union of its leaves'): the flow drops a cluster from a beam
+    /// whose bounding planes it lies wholly behind.
+    pub bounds: Vec<Aabb>,
 }
 
 impl Graph {
@@ -98,7 +105,13 @@ impl Graph {
                 portals.push(VisPortal { points, plane, from, to, centre, radius });
             }
         }
-        Self { clusters, portals, leaving, entering }
+        let mut bounds = vec![Aabb::EMPTY; clusters];
+        for l in &level.leaves {
+            if l.cluster != u32::MAX {
+                bounds[l.cluster as usize] = bounds[l.cluster as usize].union(&l.bounds);
+            }
+        }
+        Self { clusters, portals, leaving, entering, bounds }
     }
 }
 
@@ -146,18 +159,47 @@ pub struct VisStats {
     pub mean_visible: f64,
     /// Recursive flow steps (full vis).
     pub flow_steps: u64,
+    /// The flow's step budget (`u64::MAX`: none), and what it cost: portals whose flow hit the
+    /// per-portal cap, portals not flowed because the total was spent. Their rows are the
+    /// portal flood's (conservative, looser).
+    pub budget_steps: u64,
+    pub portals_capped: usize,
+    pub portals_unflowed: usize,
+    /// Whether the flow ran in the plan (2D levels) or in 3D.
+    pub planar: bool,
     pub compressed_bytes: usize,
     pub uncompressed_bytes: usize,
     pub time_ms: f64,
     pub threads: usize,
 }
 
+impl VisStats {
+    /// The warning to give when the budget cut the flow short, if it did.
+    #[must_use]
+    pub fn budget_warning(&self) -> Option<String> {
+        (self.portals_capped + self.portals_unflowed > 0).then(|| {
+            format!(
+                "vis full: the flow reached its budget of {} steps; {} of {} portals ({} over the per-portal cap, {} not flowed) keep the portal flood's set (conservative, looser: mean {:.1} clusters visible, the flood's {:.1}); raise it with --vis-budget STEPS (0 = no limit)",
+                self.budget_steps,
+                self.portals_capped + self.portals_unflowed,
+                self.portals,
+                self.portals_capped,
+                self.portals_unflowed,
+                self.mean_visible,
+                self.mean_visible_fast
+            )
+        })
+    }
+}
+
 /// Progress of a long run: `(done, total)` work units, called from worker threads.
 pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
 
-/// Compute the PVS of a level in the current rayon pool. `progress` sees portals done.
+/// Compute the PVS of a level in the current rayon pool, the flow within `budget`. `progress`
+/// sees work done (portals for the flood and the passages, then each portal's flow weighted by
+/// how much it might see).
 #[must_use]
-pub fn compute(level: &Level, mode: VisMode, progress: Progress) -> (Pvs, VisStats) {
+pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress) -> (Pvs, VisStats) {
     let t0 = Instant::now();
     let graph = Graph::from_level(level);
     let nc = graph.clusters;
@@ -171,28 +213,41 @@ pub fn compute(level: &Level, mode: VisMode, progress: Progress) -> (Pvs, VisSta
     let rows: Vec<BitSet> = if mode == VisMode::None {
         (0..nc).map(|_| BitSet::full(nc)).collect()
     } else {
-        let total = graph.portals.len() * if mode == VisMode::Full { 3 } else { 1 };
+        let total = AtomicUsize::new(graph.portals.len() * if mode == VisMode::Full { 2 } else { 1 });
         let done = AtomicUsize::new(0);
-        let tick = || {
-            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            progress(d, total);
+        let tick = |units: usize| {
+            let d = done.fetch_add(units, Ordering::Relaxed) + units;
+            progress(d, total.load(Ordering::Relaxed));
         };
         let might: Vec<BitSet> = (0..graph.portals.len())
             .into_par_iter()
             .map(|p| {
                 let r = flood(&graph, p as u32);
-                tick();
+                tick(1);
                 r
             })
             .collect();
+        if mode == VisMode::Full {
+            total.fetch_add(might.iter().map(waves::weight).sum(), Ordering::Relaxed);
+        }
         let fast_rows = cluster_rows(&graph, &might);
         stats.mean_visible_fast = mean_count(&fast_rows);
         if mode == VisMode::Fast {
             fast_rows
         } else {
-            let (vis, steps) = flow::full(&graph, &might, &tick);
-            stats.flow_steps = steps;
-            cluster_rows(&graph, &vis)
+            // 2D levels (every portal vertical) run the flow in the plan.
+            let flow = match flow2d::full(&graph, &might, budget, &tick) {
+                Some(f) => {
+                    stats.planar = true;
+                    f
+                }
+                None => flow::full(&graph, &might, budget, &tick),
+            };
+            stats.flow_steps = flow.steps;
+            stats.budget_steps = budget.total;
+            stats.portals_capped = flow.capped;
+            stats.portals_unflowed = flow.unflowed;
+            cluster_rows(&graph, &flow.vis)
         }
     };
     stats.mean_visible = mean_count(&rows);
@@ -225,6 +280,28 @@ fn cluster_rows(graph: &Graph, portal_vis: &[BitSet]) -> Vec<BitSet> {
             row
         })
         .collect()
+}
+
+/// An upper bound of the passages' work: for every pair of consecutive portals, the clusters
+/// the second might see (each pair's flood visits at most those).
+#[must_use]
+pub(crate) fn passage_work(graph: &Graph, might: &[BitSet]) -> u64 {
+    graph
+        .portals
+        .iter()
+        .map(|p| graph.leaving[p.to as usize].iter().map(|&q| might[q as usize].count() as u64).sum::<u64>())
+        .sum()
+}
+
+/// How many units of [`passage_work`] one flow step of budget buys: the passages are skipped
+/// (the flow runs without them) when their bound exceeds this many times the budget. A unit
+/// costs 30-60 ns, a step about a microsecond.
+const PASSAGE_WORK_PER_STEP: u64 = 8;
+
+/// Whether the passages fit the budget (always without a budget).
+#[must_use]
+pub(crate) fn passages_affordable(graph: &Graph, might: &[BitSet], budget: Budget) -> bool {
+    budget.total == u64::MAX || passage_work(graph, might) <= budget.total.saturating_mul(PASSAGE_WORK_PER_STEP)
 }
 
 /// Can a line of sight pass through portal `p` and then portal `q`? Some of `q` must lie in

@@ -1,0 +1,110 @@
+//! The flow's schedule, shared by the 3D and the 2D flow: portals sorted by how much they might
+//! see, cut into waves; within a wave every portal's flow is an independent job (a pure function
+//! of the graph, its might and the results of earlier waves), run on the rayon pool; results
+//! are kept in order, so the bytes do not depend on the thread count. Each job is given a step
+//! cap; the whole flow a step budget checked between waves. A job over its cap, and every job
+//! after the budget is spent, keeps its might (the portal flood's set: conservative, looser).
+
+use rayon::prelude::*;
+
+use super::BitSet;
+
+/// Number of waves the portals are cut into.
+const WAVES: usize = 64;
+
+/// How much work the flow may do, in flow steps (recursive calls): `total` for the whole level,
+/// at most `per_portal` for one portal. `u64::MAX` for no limit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Budget {
+    pub total: u64,
+    pub per_portal: u64,
+}
+
+impl Budget {
+    /// No limit.
+    pub const UNLIMITED: Budget = Budget { total: u64::MAX, per_portal: u64::MAX };
+
+    /// A budget of `total` steps (0 = no limit), one twentieth of it at most for one portal.
+    #[must_use]
+    pub fn steps(total: u64) -> Budget {
+        if total == 0 {
+            Budget::UNLIMITED
+        } else {
+            Budget { total, per_portal: (total / 20).max(1) }
+        }
+    }
+}
+
+/// What one portal's flow returns: the clusters visible through it, the steps taken, and
+/// whether it stopped at its cap (its set is then incomplete: the caller keeps the might).
+pub(crate) struct JobResult {
+    pub vis: BitSet,
+    pub steps: u64,
+    pub capped: bool,
+}
+
+/// What the whole flow did.
+pub(crate) struct FlowResult {
+    pub vis: Vec<BitSet>,
+    pub steps: u64,
+    /// Portals whose flow hit its cap.
+    pub capped: usize,
+    /// Portals not flowed because the total budget was spent first.
+    pub unflowed: usize,
+}
+
+/// The progress weight of a portal's flow: its cost grows with the square of what it might see,
+/// so the estimate of an open map does not promise the last (largest) portals in seconds.
+#[must_use]
+pub(crate) fn weight(might: &BitSet) -> usize {
+    let m = might.count() / 32;
+    1 + m * m
+}
+
+/// Run `job` for every portal in waves. `job(walker, done, portal, cap)` is the per-portal flow;
+/// `done` holds the results of earlier waves. `tick(units)` reports progress ([`weight`] per
+/// portal).
+pub(crate) fn run<W: Default + Send>(
+    might: &[BitSet],
+    budget: Budget,
+    tick: &(dyn Fn(usize) + Sync),
+    job: impl Fn(&mut W, &[Option<BitSet>], u32, u64) -> JobResult + Sync,
+) -> FlowResult {
+    let n = might.len();
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_by_key(|&p| (might[p as usize].count(), p));
+    let mut done: Vec<Option<BitSet>> = vec![None; n];
+    let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0 };
+    let wave = n.div_ceil(WAVES).max(1);
+    for chunk in order.chunks(wave) {
+        if out.steps >= budget.total {
+            for &p in chunk {
+                done[p as usize] = Some(might[p as usize].clone());
+                tick(weight(&might[p as usize]));
+            }
+            out.unflowed += chunk.len();
+            continue;
+        }
+        // Every job of the wave may use its share of what is left, so the total holds.
+        let cap = budget.per_portal.min(((budget.total - out.steps) / chunk.len() as u64).max(1));
+        let results: Vec<JobResult> = chunk
+            .par_iter()
+            .map_init(W::default, |w, &p| {
+                let r = job(w, &done, p, cap);
+                tick(weight(&might[p as usize]));
+                r
+            })
+            .collect();
+        for (&p, r) in chunk.iter().zip(results) {
+            out.steps += r.steps;
+            if r.capped {
+                out.capped += 1;
+                done[p as usize] = Some(might[p as usize].clone());
+            } else {
+                done[p as usize] = Some(r.vis);
+            }
+        }
+    }
+    out.vis = done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(0))).collect();
+    out
+}
