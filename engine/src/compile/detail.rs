@@ -13,6 +13,16 @@ use crate::level::Prop;
 use crate::lod::LodChain;
 use crate::source::map3d::{Entity, Map3D};
 
+/// Deviation samples a scene's patches share (the most one patch gets, the least).
+const PATCH_SAMPLE_BUDGET: usize = 400_000;
+const PATCH_SAMPLES_MAX: usize = 8_000;
+const PATCH_SAMPLES_MIN: usize = 500;
+
+/// The most terrain tiles (one chain each) and terrain vertices (at full detail) a scene may
+/// generate: a 2048-quad heightmap in tiles of 32 is 4,096 tiles and 4.3 million vertices.
+pub const MAX_TERRAIN_TILES: usize = 16_384;
+pub const MAX_TERRAIN_VERTICES: usize = 8_000_000;
+
 /// What the LOD stage built (`mapc build --json` key `lod`).
 #[derive(Clone, Debug, Default, Serialize, PartialEq)]
 pub struct LodStats {
@@ -95,16 +105,61 @@ pub fn build(
         } else {
             crate::lod::terrain::Heightfield::from_png(&dir.join(name), size, height).map_err(fail)?
         };
+        // Budget what the entity makes before making it: tiles, and the vertices of every level
+        // of every tile (a tile of `t` quads: (t+1)² at full detail, a third more over its
+        // coarser levels, and its skirts).
+        let quads = hf.n;
+        let tiles = quads.div_ceil(tile).pow(2);
+        let vertices = tiles * (4 * (tile + 1).pow(2) / 3 + 4 * (tile + 1));
+        if tiles > MAX_TERRAIN_TILES || vertices > MAX_TERRAIN_VERTICES {
+            return Err(fail(format!(
+                "{quads}x{quads} quads in tiles of {tile} make {tiles} tiles and about {vertices} vertices; a scene may have at most {MAX_TERRAIN_TILES} tiles and {MAX_TERRAIN_VERTICES} vertices (use a larger \"tile\" or a smaller heightmap)"
+            )));
+        }
         for chain in crate::lod::terrain::tiles(&hf, tile, base).map_err(fail)? {
             meshes.push(chain);
             props.push(Prop::new((meshes.len() - 1) as u32, o, 1.0, 0.0));
         }
     }
-    // Patches: each its own chain of tessellations, placed at its control points' lowest corner.
-    for p in &map.patches {
+    // Patches: a chain of tessellations per distinct shape (patches that are translations of one
+    // another share it), placed at each patch's lowest control point corner; the chains are built
+    // in parallel, in order.
+    let mut shapes: BTreeMap<Vec<u64>, u32> = BTreeMap::new();
+    let mut distinct: Vec<usize> = Vec::new();
+    let mut shape_of = Vec::with_capacity(map.patches.len());
+    for (k, p) in map.patches.iter().enumerate() {
         let grid = crate::lod::patch::Grid { width: p.width, height: p.height, points: &p.points };
-        meshes.push(crate::lod::patch::chain(&grid, 8_000));
-        props.push(Prop::new((meshes.len() - 1) as u32, grid.origin(), 1.0, 0.0));
+        let o = grid.origin();
+        let mut key = vec![p.width as u64, p.height as u64];
+        key.extend(p.points.iter().flat_map(|&q| (q - o).to_array()).map(f64::to_bits));
+        let next = distinct.len() as u32;
+        let id = *shapes.entry(key).or_insert(next);
+        if id == next {
+            distinct.push(k);
+        }
+        shape_of.push(id);
+    }
+    // Deviations are sampled (with a margin for the spacing, so fewer samples only store a
+    // larger, still safe, bound): a scene shares one sample budget among its distinct patches.
+    let samples = (PATCH_SAMPLE_BUDGET / distinct.len().max(1)).clamp(PATCH_SAMPLES_MIN, PATCH_SAMPLES_MAX);
+    let chains: Vec<LodChain> = {
+        use rayon::prelude::*;
+        distinct
+            .par_iter()
+            .map(|&k| {
+                let p = &map.patches[k];
+                crate::lod::patch::chain(
+                    &crate::lod::patch::Grid { width: p.width, height: p.height, points: &p.points },
+                    samples,
+                )
+            })
+            .collect()
+    };
+    let first_chain = meshes.len() as u32;
+    meshes.extend(chains);
+    for (p, &id) in map.patches.iter().zip(&shape_of) {
+        let grid = crate::lod::patch::Grid { width: p.width, height: p.height, points: &p.points };
+        props.push(Prop::new(first_chain + id, grid.origin(), 1.0, 0.0));
     }
     if props.is_empty() {
         return Ok(None);
