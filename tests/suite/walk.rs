@@ -116,8 +116,15 @@ fn walk_without_a_display_says_so_and_fails() {
     assert!(!err.contains("panicked"), "{err}");
 }
 
+/// The pixels below the HUD line (it shows the fps, which changes anyway) that differ.
+fn differing_below_hud(a: &Path, b: &Path) -> usize {
+    let a = image::open(a).unwrap().to_rgb8();
+    let b = image::open(b).unwrap().to_rgb8();
+    a.enumerate_pixels().filter(|(_, y, _)| *y >= 20).filter(|(x, y, p)| b.get_pixel(*x, *y) != *p).count()
+}
+
 #[test]
-fn holding_w_moves_the_camera() {
+fn every_movement_key_and_the_mouse_change_the_view() {
     let xdotool = require_program("xdotool", "xdotool");
     let import = require_program("import", "imagemagick");
     let display = Display::start();
@@ -127,7 +134,7 @@ fn holding_w_moves_the_camera() {
         .env("DISPLAY", &display.name)
         .env_remove("WAYLAND_DISPLAY")
         .stdout(Stdio::null())
-        .stderr(Stdio::piped())
+        .stderr(Stdio::null())
         .spawn()
         .expect("start walk");
     let xdo =
@@ -138,8 +145,10 @@ fn holding_w_moves_the_camera() {
     // Without a window manager, focus the window explicitly before sending keys.
     xdo(&["windowfocus", "--sync", &id]);
     std::thread::sleep(Duration::from_millis(500));
-    let snap = |name: &str| {
-        let p = dir.join(name);
+    let shots = std::cell::Cell::new(0);
+    let snap = || {
+        shots.set(shots.get() + 1);
+        let p = dir.join(format!("shot-{}.png", shots.get()));
         let out = Command::new(&import)
             .args(["-window", &id, p.to_str().unwrap()])
             .env("DISPLAY", &display.name)
@@ -148,21 +157,47 @@ fn holding_w_moves_the_camera() {
         assert!(out.status.success(), "import failed: {}", String::from_utf8_lossy(&out.stderr));
         p
     };
-    let before = snap("before.png");
-    xdo(&["keydown", "--window", &id, "w"]);
-    std::thread::sleep(Duration::from_millis(1000));
-    xdo(&["keyup", "--window", &id, "w"]);
+    let first = snap();
+    assert!(distinct_colours(&first) > 20, "the first screenshot looks blank");
+    let mut dead = Vec::new();
+    // The mouse: click to capture, then move it relative to where it is.
+    xdo(&["mousemove", "--window", &id, "480", "300"]);
+    // A real (XTest) click: `click --window` sends a synthetic event, which input extensions ignore.
+    xdo(&["click", "1"]);
     std::thread::sleep(Duration::from_millis(300));
-    let after = snap("after.png");
+    let mut before = snap();
+    for (dx, what) in [("6", "mouse right"), ("-6", "mouse left")] {
+        for _ in 0..10 {
+            xdo(&["mousemove_relative", "--", dx, "0"]);
+            std::thread::sleep(Duration::from_millis(30));
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        let after = snap();
+        let n = differing_below_hud(&before, &after);
+        if n < 1000 {
+            dead.push(format!("{what} ({n} pixels)"));
+        }
+        before = after;
+    }
+    // Every key the README's table lists for moving and looking, held in turn; each must change
+    // the view (a handler that maps only some of them is what broke before). The mouse goes first:
+    // after walking, the view may face a plain wall that turning a little leaves unchanged. Each
+    // key is followed by its opposite, so the view stays near the start.
+    for key in ["w", "s", "Up", "Down", "Left", "Right", "Prior", "Next", "a", "d"] {
+        xdo(&["keydown", "--window", &id, key]);
+        std::thread::sleep(Duration::from_millis(600));
+        xdo(&["keyup", "--window", &id, key]);
+        std::thread::sleep(Duration::from_millis(300));
+        let after = snap();
+        let n = differing_below_hud(&before, &after);
+        if n < 1000 {
+            dead.push(format!("{key} ({n} pixels)"));
+        }
+        before = after;
+    }
     let _ = walk.kill();
     let _ = walk.wait();
-    assert!(distinct_colours(&before) > 20, "the first screenshot looks blank");
-    let a = image::open(&before).unwrap().to_rgb8();
-    let b = image::open(&after).unwrap().to_rgb8();
-    // Ignore the HUD line (it shows the fps, which changes anyway).
-    let differing =
-        a.enumerate_pixels().filter(|(_, y, _)| *y >= 20).filter(|(x, y, p)| b.get_pixel(*x, *y) != *p).count();
-    assert!(differing > 1000, "holding w changed only {differing} pixels below the HUD");
+    assert!(dead.is_empty(), "these inputs did not change the view: {}", dead.join(", "));
 }
 
 fn run_walk(display: &Display, args: &[&str], cwd: &Path) -> std::process::Output {

@@ -114,6 +114,10 @@ impl App {
             KeyCode::KeyS | KeyCode::ArrowDown => Some(&mut h.back),
             KeyCode::KeyA => Some(&mut h.left),
             KeyCode::KeyD => Some(&mut h.right),
+            KeyCode::ArrowLeft => Some(&mut h.turn_left),
+            KeyCode::ArrowRight => Some(&mut h.turn_right),
+            KeyCode::PageUp => Some(&mut h.look_up),
+            KeyCode::PageDown => Some(&mut h.look_down),
             KeyCode::Space => Some(&mut h.jump),
             KeyCode::KeyC | KeyCode::ControlLeft | KeyCode::ControlRight => Some(&mut h.crouch),
             KeyCode::ShiftLeft | KeyCode::ShiftRight => Some(&mut h.run),
@@ -282,6 +286,9 @@ impl ApplicationHandler for App {
                 self.capture_mouse(false);
                 self.game.held = Default::default();
             }
+            // Focus coming back (or arriving: X sends focus out, then in, as the window maps)
+            // captures the mouse again unless the game is paused.
+            WindowEvent::Focused(true) if !self.game.paused && !self.captured => self.capture_mouse(true),
             WindowEvent::MouseInput { state: ElementState::Pressed, button: MouseButton::Left, .. } => {
                 self.game.paused = false;
                 if !self.captured {

@@ -16,7 +16,16 @@ pub struct Held {
     pub jump: bool,
     pub crouch: bool,
     pub run: bool,
+    /// The arrow keys and Page Up / Page Down: turn and look at a steady rate.
+    pub turn_left: bool,
+    pub turn_right: bool,
+    pub look_up: bool,
+    pub look_down: bool,
 }
+
+/// Degrees per second the keys turn (yaw) and look (pitch); running turns twice as fast.
+pub const KEY_TURN_RATE: f64 = 120.0;
+pub const KEY_LOOK_RATE: f64 = 90.0;
 
 impl Held {
     fn input(&self) -> MoveInput {
@@ -110,6 +119,13 @@ impl Game {
     pub fn tick(&mut self) {
         self.prev_position = self.player.position;
         let input = self.held.input();
+        let axis = |a: bool, b: bool| f64::from(i8::from(a) - i8::from(b));
+        let (yaw, pitch) =
+            (axis(self.held.turn_left, self.held.turn_right), axis(self.held.look_up, self.held.look_down));
+        if yaw != 0.0 || pitch != 0.0 {
+            let dt = (1.0 + f64::from(u8::from(self.held.run))) / self.tick_rate;
+            self.turn(yaw * KEY_TURN_RATE * dt, pitch * KEY_LOOK_RATE * dt);
+        }
         let mut tracer = BspTracer::new(&self.scene.level);
         self.player.tick(&mut tracer, &self.cfg, &input, 1.0 / self.tick_rate);
         self.ticks += 1;
@@ -311,11 +327,12 @@ impl Game {
     }
 }
 
-pub const HELP: [&str; 26] = [
+pub const HELP: [&str; 27] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
-    "W A S D, arrows    move, turn",
+    "W A S D, Up/Down   move, strafe",
+    "Left / Right       turn",
     "Space              jump (fly up with noclip)",
     "C, Ctrl            crouch (fly down with noclip)",
     "Shift              run",

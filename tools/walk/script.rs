@@ -18,6 +18,11 @@ pub enum Control {
     Jump,
     Crouch,
     Run,
+    /// The Left / Right arrows and Page Up / Page Down.
+    TurnLeft,
+    TurnRight,
+    LookUp,
+    LookDown,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -60,7 +65,8 @@ fn default_tick_rate() -> f64 {
 
 impl WalkScript {
     pub fn load(path: &Path) -> Result<WalkScript> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let text = sightline::input::read_text(path, sightline::input::Kind::Script)
+            .with_context(|| format!("reading {}", path.display()))?;
         let s: WalkScript = ron::Options::default().from_str(&text).map_err(|e| {
             anyhow::anyhow!("{}:{}:{}: {}", path.display(), e.span.start.line, e.span.start.col, e.code)
         })?;
@@ -74,10 +80,17 @@ impl WalkScript {
             if !e.at.is_finite() || e.at < 0.0 {
                 bail!("{}: events[{i}]: time {} is not a non-negative number", path.display(), e.at);
             }
-            if let Action::Method(m) = &e.action {
-                if Method::parse(m.as_str()).is_none() {
+            match &e.action {
+                Action::Method(m) if Method::parse(m.as_str()).is_none() => {
                     bail!("{}: events[{i}]: unknown method {m:?}", path.display());
                 }
+                Action::Turn { yaw, pitch } if ![yaw, pitch].iter().all(|v| v.is_finite() && v.abs() <= 1.0e6) => {
+                    bail!(
+                        "{}: events[{i}]: Turn(yaw: {yaw}, pitch: {pitch}) must be finite degrees (at most 10^6)",
+                        path.display()
+                    );
+                }
+                _ => {}
             }
         }
         Ok(s)
@@ -128,6 +141,10 @@ impl Player {
                         Control::Jump => &mut h.jump,
                         Control::Crouch => &mut h.crouch,
                         Control::Run => &mut h.run,
+                        Control::TurnLeft => &mut h.turn_left,
+                        Control::TurnRight => &mut h.turn_right,
+                        Control::LookUp => &mut h.look_up,
+                        Control::LookDown => &mut h.look_down,
                     };
                     *slot = down;
                 }
