@@ -21,6 +21,15 @@ use sightline_mapgen::gen3d;
 /// fail the test with instructions, unless `SIGHTLINE_SKIP_QUAKE_MAPS=1` says to skip them: then
 /// the skip is printed and counted by the caller.
 pub(super) fn shared_maps() -> Option<Vec<PathBuf>> {
+    // A folder named by the variable must be there: a typo must not fall back to another copy.
+    if let Some(dir) = std::env::var_os("SIGHTLINE_QUAKE_MAPS") {
+        let dir = PathBuf::from(dir);
+        assert!(
+            dir.join("SHA256SUMS").is_file(),
+            "SIGHTLINE_QUAKE_MAPS={} is not the shared maps folder (it has no SHA256SUMS)",
+            dir.display()
+        );
+    }
     let candidates: Vec<PathBuf> = std::env::var_os("SIGHTLINE_QUAKE_MAPS")
         .map(PathBuf::from)
         .into_iter()
@@ -443,4 +452,41 @@ fn full_vis_is_conservative_tighter_than_fast_and_deterministic() {
         assert_eq!(full.pvs, again.pvs, "{name}: the PVS depends on the thread count");
     }
     println!("checked {} maps (shared maps {})", paths.len(), if shared.is_some() { "included" } else { "SKIPPED" });
+}
+
+#[test]
+fn a_brush_takes_its_first_sides_contents_so_one_trigger_side_does_not_open_the_sky() {
+    // The ceiling as sky with one side textured `trigger` (as on original Quake maps): id's qbsp
+    // reads the contents from the first side, so it still seals. It used to be dropped as a
+    // trigger brush, and the room leaked.
+    let sky = cuboid([-80, -80, 128], [80, 80, 144], "sky4");
+    let mut lines: Vec<String> = sky.lines().map(str::to_string).collect();
+    lines[4] = lines[4].replace("sky4", "trigger");
+    let text = room("").replacen(&cuboid([-80, -80, 128], [80, 80, 144], "WALL"), &(lines.join("\n") + "\n"), 1);
+    assert!(text.contains("trigger") && text.contains("sky4"));
+    let (level, warnings) = compile_text(&text, "sky-trigger.map").expect("the room is sealed");
+    assert_eq!(contents_at(&level, DVec3::new(0.0, 0.0, 136.0)), Contents::Sky, "the ceiling brush is sky");
+    assert!(warnings.iter().any(|w| w.contains("mixed contents")), "no warning about the mixed brush: {warnings:?}");
+}
+
+#[test]
+fn an_entity_on_a_walls_outer_face_is_in_solid_not_in_the_void() {
+    // An item exactly on the east wall's outer face (x = 80): on the plane, so in the brush, as
+    // id's qbsp places it, and ignored by the leak check: no leak. One buried in the wall is
+    // warned about; one on the surface (like an item on a floor) is not.
+    let text = room("") + "{\n\"classname\" \"item_health\"\n\"origin\" \"80 0 64\"\n}\n";
+    let (_, warnings) = compile_text(&text, "outer-face.map").expect("no leak");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let text = room("") + "{\n\"classname\" \"item_armor1\"\n\"origin\" \"72 0 64\"\n}\n";
+    let (_, warnings) = compile_text(&text, "buried.map").expect("no leak");
+    assert!(warnings.iter().any(|w| w.contains("item_armor1 is inside a solid brush")), "{warnings:?}");
+}
+
+#[test]
+fn a_nan_or_infinite_angle_is_refused_where_it_is_read() {
+    for bad in ["nan", "inf", "-inf", "1e300"] {
+        let text = room("").replace("\"origin\" \"0 0 24\"", &format!("\"origin\" \"0 0 24\"\n\"angle\" \"{bad}\""));
+        let e = sightline::source::quake::parse(&text, Path::new("angle.map")).unwrap_err().to_string();
+        assert!(e.contains("angle.map:") && e.contains("bad angle"), "{bad}: {e}");
+    }
 }

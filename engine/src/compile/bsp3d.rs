@@ -290,16 +290,24 @@ impl Tree {
         (max, if n == 0 { 0.0 } else { sum as f64 / f64::from(n) })
     }
 
-    /// The leaf containing a point.
+    /// The leaf containing a point; a point on a plane is on its back side (inside the brush
+    /// whose side it is), as id's qbsp places entities.
     #[must_use]
     pub(crate) fn point_leaf(&self, planes: &PlaneSet, p: glam::DVec3) -> u32 {
+        self.point_leaf_on_plane(planes, p, true)
+    }
+
+    /// [`Self::point_leaf`] with a point on a plane sent to its back (`back`) or front side.
+    #[must_use]
+    pub(crate) fn point_leaf_on_plane(&self, planes: &PlaneSet, p: glam::DVec3, back: bool) -> u32 {
         let mut c = self.root;
         loop {
             match c {
                 TreeChild::Leaf(l) => return l,
                 TreeChild::Node(i) => {
                     let n = &self.nodes[i as usize];
-                    c = n.children[usize::from(planes.get(n.plane).distance(p) < 0.0)];
+                    let d = planes.get(n.plane).distance(p);
+                    c = n.children[usize::from(d < 0.0 || (back && d == 0.0))];
                 }
             }
         }

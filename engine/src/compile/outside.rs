@@ -74,10 +74,19 @@ pub(crate) fn flood(
         let e = &map.entities[i];
         let Some(o) = e.origin else { continue };
         let leaf = tree.point_leaf(planes, o);
-        if !outside[leaf as usize] {
+        if !outside[leaf as usize] || tree.leaves[leaf as usize].sealing {
             continue;
         }
-        // Walk back from the entity's leaf to the outside.
+        // Walk back from the entity's leaf to the outside. The map opens where the path leaves
+        // the last leaf lying within the brushes' bounds (leaves of the void around the map reach
+        // the world box beyond them).
+        let inner = tree.bounds.expanded(0.5);
+        let within = |l: u32| {
+            portals.leaf_portals[l as usize]
+                .iter()
+                .flat_map(|&pid| &portals.portals[pid as usize].winding.points)
+                .all(|&q| inner.contains(q))
+        };
         let mut path = vec![o];
         let mut l = leaf;
         let mut opening = o;
@@ -85,24 +94,20 @@ pub(crate) fn flood(
             let Some(pid) = via[l as usize] else { break };
             let p = &portals.portals[pid as usize];
             let c = p.winding.center();
+            if within(l) {
+                opening = c;
+            }
             path.push(c);
             let other = if p.sides[0] == PortalSide::Leaf(l) { p.sides[1] } else { p.sides[0] };
             match other {
                 PortalSide::Leaf(o2) => l = o2,
                 _ => {
-                    opening = c;
                     // One step beyond the world box, so the last point is outside.
                     let dir = (c - portals.world.center()).normalize_or_zero();
                     path.push(c + dir * 64.0);
                     break;
                 }
             }
-        }
-        // Where the map opens: the last point of the path still within the brushes' bounds
-        // (the hole, not the world box the path ends at).
-        let inner = tree.bounds.expanded(1.0);
-        if let Some(&p) = path.iter().rev().find(|p| inner.contains(**p)) {
-            opening = p;
         }
         let stats = OutsideStats { outside_leaves: 0, time_ms: t0.elapsed().as_secs_f64() * 1e3 };
         return (Err(Leak { entity: i, classname: e.classname.clone(), origin: o, opening, path }), stats);
@@ -112,6 +117,17 @@ pub(crate) fn flood(
         time_ms: t0.elapsed().as_secs_f64() * 1e3,
     };
     (Ok(outside), stats)
+}
+
+/// Entities (by index) whose origin lies inside a sealing brush, not merely on its surface. Any
+/// entity in solid takes no part in the flood (as in id's qbsp, where a point on a plane is on
+/// its back, solid, side); an item standing on the floor is on a plane and is not worth a
+/// warning, one buried in a wall is.
+pub(crate) fn entities_in_solid(tree: &Tree, planes: &PlaneSet, map: &Map3D) -> Vec<usize> {
+    let solid = |o, back| tree.leaves[tree.point_leaf_on_plane(planes, o, back) as usize].sealing;
+    (1..map.entities.len())
+        .filter(|&i| map.entities[i].origin.is_some_and(|o| solid(o, true) && solid(o, false)))
+        .collect()
 }
 
 /// The pointfile text: one point per line, as Quake tools write `NAME.pts`.

@@ -41,6 +41,13 @@ pub(super) fn compile(
         }
         Err(leak) => return Err(leak_error(file, &leak)),
     };
+    for i in outside::entities_in_solid(&tree, &planes, map) {
+        let e = &map.entities[i];
+        warnings.push(crate::diag::Warning {
+            location: e.location.clone(),
+            message: format!("{} is inside a solid brush; it takes no part in the leak check", e.classname),
+        });
+    }
     report.first_build_leaves = tree.leaves.len();
     report.first_build_portals = first_portals.portals;
 

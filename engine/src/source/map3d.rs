@@ -33,6 +33,19 @@ pub enum BrushContents {
 }
 
 impl BrushContents {
+    /// The name used in messages.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            BrushContents::Solid => "solid",
+            BrushContents::Sky => "sky",
+            BrushContents::Water => "water",
+            BrushContents::Slime => "slime",
+            BrushContents::Lava => "lava",
+            BrushContents::Clip => "clip",
+        }
+    }
+
     #[must_use]
     pub fn is_liquid(self) -> bool {
         matches!(self, BrushContents::Water | BrushContents::Slime | BrushContents::Lava)
@@ -409,6 +422,9 @@ impl RonMap3D {
                         return err(locate("entities", i), Invalid::BadCoordinate { value: v, limit: MAX_COORDINATE });
                     }
                 }
+            }
+            if !(e.angle.is_finite() && e.angle.abs() <= MAX_COORDINATE) {
+                return err(locate("entities", i), Invalid::BadCoordinate { value: e.angle, limit: MAX_COORDINATE });
             }
             entities.push(Entity {
                 classname: e.classname,

@@ -256,7 +256,15 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
             }
             None => None,
         };
+        // An angle that does not parse is 0, as `atof` reads it; one that parses to NaN or an
+        // infinity (or an absurd size) is an error, not a level the loader later refuses.
         let angle = keys.get("angle").and_then(|a| a.trim().parse::<f64>().ok()).unwrap_or(0.0);
+        if !(angle.is_finite() && angle.abs() <= 1.0e6) {
+            return Err(SourceError::Invalid {
+                location: Box::new(ent_loc),
+                kind: Invalid::Syntax(format!("bad angle {:?}: it must be a finite number of degrees", keys["angle"])),
+            });
+        }
         if let Some((detail, seals)) = entity_role(&classname) {
             for (bloc, faces) in raw_brushes {
                 let mut sides = Vec::with_capacity(faces.len());
@@ -277,24 +285,37 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                         material: tex,
                     });
                 }
+                // Hint and origin brushes are not structure. A `trigger` side is only a texture:
+                // trigger brushes are left out with their trigger entities, not by their sides.
                 if sides.iter().any(|s| {
                     let n = s.material.to_ascii_lowercase();
-                    n.starts_with("hint") || n == "origin" || n == "trigger"
+                    n.starts_with("hint") || n == "origin"
                 }) {
-                    *dropped.entry("hint, origin or trigger").or_default() += 1;
+                    *dropped.entry("hint or origin").or_default() += 1;
                     continue;
                 }
-                let contents = if let Some(MaterialRole::Liquid(l)) =
-                    roles.iter().find(|r| matches!(r, MaterialRole::Liquid(_)))
-                {
-                    *l
-                } else if roles.iter().all(|r| *r == MaterialRole::Clip) {
-                    BrushContents::Clip
-                } else if roles.contains(&MaterialRole::Sky) {
-                    BrushContents::Sky
-                } else {
-                    BrushContents::Solid
+                let Some(&first) = roles.first() else { continue };
+                // A brush's contents are its first side's, as id's qbsp reads them.
+                let contents_of = |r: MaterialRole| match r {
+                    MaterialRole::Liquid(l) => l,
+                    MaterialRole::Clip => BrushContents::Clip,
+                    MaterialRole::Sky => BrushContents::Sky,
+                    MaterialRole::Normal | MaterialRole::Invisible => BrushContents::Solid,
                 };
+                let contents = contents_of(first);
+                if let Some(k) = roles.iter().position(|&r| contents_of(r) != contents) {
+                    warnings.push(Warning {
+                        location: bloc.clone(),
+                        message: format!(
+                            "mixed contents: the first side is {} ({}) but side {k} is {} ({}); the brush is {} as the first side says",
+                            contents.name(),
+                            sides[0].material,
+                            contents_of(roles[k]).name(),
+                            sides[k].material,
+                            contents.name()
+                        ),
+                    });
+                }
                 map.brushes.push(BrushDef { sides, contents, detail, seals, entity: e, location: bloc });
             }
         } else if !raw_brushes.is_empty() {
