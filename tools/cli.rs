@@ -16,6 +16,13 @@ use sightline::source::{ImportOptions, SourceError};
 
 /// Run a tool's body; print errors as `tool: error: message` (with causes) and exit 1.
 pub fn run(tool: &str, body: impl FnOnce() -> Result<()>) -> ExitCode {
+    // A closed stdout (`| head`) ends the process as it does any Unix filter, instead of a panic.
+    // SAFETY: setting a signal's disposition to the default before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    // Never write over a file this run read.
+    sightline::atomic::guard_inputs();
     match body() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

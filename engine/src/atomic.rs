@@ -1,9 +1,25 @@
-//! Writing output files so that a reader never sees half of one: a temporary file in the same
-//! directory, synced, then renamed over the target. On any failure the target is untouched and
-//! the temporary removed. Levels, images, WADs, CSV and pointfiles all go through here.
+//! Writing output files so that a reader never sees half of one, and so that no write destroys a
+//! file nobody named as output: a temporary file in the same directory, synced, then renamed over
+//! the target. On any failure the target is untouched and the temporary removed. Levels, images,
+//! WADs, CSV and pointfiles all go through here.
+//!
+//! What a write will not do:
+//! - replace a file this process read as input (same file by identity, whatever its name), once
+//!   the process asked for that guard with [`guard_inputs`] (the tools do, first thing);
+//! - replace an existing file that is not one of our outputs of the same kind (its first bytes
+//!   differ from the new file's, or for text, it is not a `.csv`/`.pts`/`.lin`/`.svg`/`.prt`),
+//!   unless [`set_force`] was given — the tools' `--force`;
+//! - rename over a symlink (it writes, atomically, where the link points), a device or a FIFO
+//!   (a character device or FIFO is written to directly, as `-o /dev/null` means; a block device
+//!   or directory is refused).
+//!
+//! A temporary left by a killed writer (`.NAME.tmpPID` whose process is gone) is removed by the
+//! next write of `NAME`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
 /// Why an output could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -14,21 +30,194 @@ pub enum WriteError {
         #[source]
         source: std::io::Error,
     },
+    #[error("{}: refusing to write over {what}", path.display())]
+    Refused { path: PathBuf, what: String },
 }
 
-/// Write `bytes` to `path` atomically.
+static GUARD_INPUTS: AtomicBool = AtomicBool::new(false);
+static FORCE: AtomicBool = AtomicBool::new(false);
+static INPUTS: Mutex<Vec<(u64, u64)>> = Mutex::new(Vec::new());
+
+/// From now on, remember every file [`crate::input`] reads and refuse to write over any of them.
+/// Process-wide: for programs (the tools call it first), not for libraries sharing a process.
+pub fn guard_inputs() {
+    GUARD_INPUTS.store(true, Ordering::SeqCst);
+}
+
+/// Allow overwriting existing files that are not our outputs of the same kind (never inputs,
+/// devices or directories).
+pub fn set_force(force: bool) {
+    FORCE.store(force, Ordering::SeqCst);
+}
+
+/// Note an opened input file (called by [`crate::input::read`]).
+pub(crate) fn note_input(file: &std::fs::File) {
+    use std::os::unix::fs::MetadataExt;
+    if !GUARD_INPUTS.load(Ordering::SeqCst) {
+        return;
+    }
+    if let Ok(m) = file.metadata() {
+        let mut inputs = INPUTS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        inputs.push((m.dev(), m.ino()));
+    }
+}
+
+fn is_input(meta: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    GUARD_INPUTS.load(Ordering::SeqCst)
+        && INPUTS.lock().unwrap_or_else(std::sync::PoisonError::into_inner).contains(&(meta.dev(), meta.ino()))
+}
+
+/// Text outputs we write, by extension (their first bytes vary from file to file).
+const TEXT_OUTPUTS: [&str; 5] = ["csv", "pts", "lin", "svg", "prt"];
+
+/// True if an existing file at `path` (with metadata `meta`) is ours to replace with `bytes`.
+fn is_replaceable(path: &Path, meta: &std::fs::Metadata, bytes: &[u8]) -> bool {
+    if meta.len() == 0 {
+        return true;
+    }
+    let mut head = [0u8; 8];
+    let n = std::fs::File::open(path).and_then(|mut f| std::io::Read::read(&mut f, &mut head)).unwrap_or(0);
+    let k = n.min(bytes.len()).min(4);
+    if k == 4 && head[..4] == bytes[..4] {
+        return true;
+    }
+    let text = |b: &[u8]| std::str::from_utf8(b).is_ok_and(|s| !s.contains('\0'));
+    path.extension().is_some_and(|e| TEXT_OUTPUTS.iter().any(|t| e.eq_ignore_ascii_case(t)))
+        && text(&head[..n])
+        && text(&bytes[..bytes.len().min(512)])
+}
+
+/// Where a write to `path` lands: `path` itself, or the end of its chain of symlinks.
+fn resolve(path: &Path) -> std::io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p)?;
+                p = match p.parent() {
+                    Some(dir) if target.is_relative() => dir.join(target),
+                    _ => target,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+/// Remove `.NAME.tmpPID` files in `dir` whose writer process no longer exists.
+fn remove_stale_temporaries(dir: &Path, name: &str) {
+    let prefix = format!(".{name}.tmp");
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let file = e.file_name();
+        let Some(pid) = file.to_str().and_then(|f| f.strip_prefix(&prefix)) else { continue };
+        if pid.parse::<u32>().is_ok() && !Path::new("/proc").join(pid).exists() && Path::new("/proc/self").exists() {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// Write `bytes` to `path` atomically (see the module doc for what it refuses).
 pub fn write(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
+    let io = |source| WriteError::Io { path: path.to_path_buf(), source };
+    let refuse = |what: String| WriteError::Refused { path: path.to_path_buf(), what };
+    let target = resolve(path).map_err(io)?;
+    if let Ok(meta) = std::fs::metadata(&target) {
+        use std::os::unix::fs::FileTypeExt;
+        let ft = meta.file_type();
+        if is_input(&meta) {
+            return Err(refuse("an input of this run (choose another output)".into()));
+        }
+        if ft.is_dir() {
+            return Err(refuse("a directory".into()));
+        }
+        if ft.is_block_device() {
+            return Err(refuse("a block device".into()));
+        }
+        if ft.is_char_device() || ft.is_fifo() {
+            // Written in place: renaming would replace the device or FIFO with a file.
+            return std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .and_then(|mut f| f.write_all(bytes))
+                .map_err(io);
+        }
+        if !ft.is_file() {
+            return Err(refuse("something that is not a regular file".into()));
+        }
+        if !FORCE.load(Ordering::SeqCst) && !is_replaceable(&target, &meta, bytes) {
+            return Err(refuse(format!(
+                "an existing file that is not an output of this kind{} (pass --force to replace it)",
+                if target == path { String::new() } else { format!(" ({})", target.display()) }
+            )));
+        }
+    }
+    let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = target.file_name().map_or_else(|| "output".into(), |n| n.to_string_lossy().into_owned());
+    remove_stale_temporaries(dir, &name);
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &target)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
-    result.map_err(|source| WriteError::Io { path: path.to_path_buf(), source })
+    result.map_err(io)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(tag: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("sightline-atomic-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_foreign_file_is_kept_and_our_own_kind_is_replaced() {
+        let d = scratch("foreign");
+        let p = d.join("room.lvl");
+        std::fs::write(&p, "Map2D(version: 1)").unwrap();
+        let e = write(&p, b"SLVL....").unwrap_err().to_string();
+        assert!(e.contains("--force"), "{e}");
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "Map2D(version: 1)");
+        std::fs::write(&p, b"SLVLold").unwrap();
+        write(&p, b"SLVLnew").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"SLVLnew");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_symlink_is_written_through_and_stays_a_link() {
+        let d = scratch("link");
+        let target = d.join("real.png");
+        std::fs::write(&target, b"\x89PNGold").unwrap();
+        let link = d.join("link.png");
+        std::os::unix::fs::symlink("real.png", &link).unwrap();
+        write(&link, b"\x89PNGnew").unwrap();
+        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+        assert_eq!(std::fs::read(&target).unwrap(), b"\x89PNGnew");
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_character_device_is_written_in_place_and_stale_temporaries_go() {
+        write(Path::new("/dev/null"), b"anything").unwrap();
+        assert!(!std::fs::metadata("/dev/null").unwrap().file_type().is_file());
+        let d = scratch("stale");
+        // A pid far above any the kernel hands out.
+        let stale = d.join(".out.csv.tmp4999999");
+        std::fs::write(&stale, b"half").unwrap();
+        write(&d.join("out.csv"), b"a,b\n").unwrap();
+        assert!(!stale.exists());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 }

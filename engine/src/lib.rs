@@ -28,6 +28,7 @@ pub mod collide;
 pub mod compile;
 pub mod diag;
 pub mod geom;
+pub mod input;
 pub mod level;
 pub mod lod;
 pub mod render;
@@ -71,13 +72,7 @@ pub fn load_level_with(
     options: &compile::CompileOptions,
     observer: &dyn compile::CompileObserver,
 ) -> Result<(level::Level, Option<compile::CompileReport>), Error> {
-    let is_level = std::fs::File::open(path)
-        .and_then(|mut f| {
-            use std::io::Read;
-            let mut magic = [0u8; 4];
-            f.read_exact(&mut magic).map(|()| &magic == level::io::MAGIC)
-        })
-        .unwrap_or(false);
+    let is_level = input::magic::<4>(path).is_some_and(|m| &m == level::io::MAGIC);
     if is_level || path.extension().is_some_and(|e| e == "lvl") {
         return Ok((level::io::load(path)?, None));
     }

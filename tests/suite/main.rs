@@ -4,6 +4,7 @@ mod brushmaps;
 mod collide;
 mod doom;
 mod helpers;
+mod hostile;
 mod lod;
 mod malformed;
 mod maps;

@@ -19,6 +19,10 @@ use sightline_tools::progress::Progress;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Replace existing output files that are not outputs of the same kind (never an input of the
+    /// run, a directory or a block device).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -97,6 +101,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    sightline::atomic::set_force(cli.force);
     cli::run("mapc", || match cli.command {
         Command::Build { input, output, map, all, json, import, vis, vis_budget, threads, prt, allow_leak, nodes } => {
             let threads = threads.count("mapc");

@@ -21,6 +21,10 @@ use sightline_tools::progress::Progress;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Replace existing output files that are not outputs of the same kind (never an input of the
+    /// run, a directory or a block device).
+    #[arg(long, global = true)]
+    force: bool,
 }
 
 #[derive(Subcommand)]
@@ -196,7 +200,8 @@ fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::
         }
         Err(_) => {
             let p = PathBuf::from(&a.cameras);
-            let text = std::fs::read_to_string(&p).with_context(|| format!("reading camera path {}", p.display()))?;
+            let text = sightline::input::read_text(&p, sightline::input::Kind::Script)
+                .with_context(|| format!("reading camera path {}", p.display()))?;
             sightline::render::cameras::CameraPath::parse(&text).map_err(|e| anyhow!("{}:{e}", p.display()))?.cameras()
         }
     };
@@ -217,6 +222,7 @@ fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    sightline::atomic::set_force(cli.force);
     cli::run("vischeck", || match cli.command {
         Command::Compare { args, json, csv } => {
             let (name, (w, h), rows) = run_compare(&args)?;
@@ -314,6 +320,13 @@ fn main() -> ExitCode {
             }
             if check.misses > 0 {
                 return Err(anyhow!("the PVS is not conservative: {} misses", check.misses));
+            }
+            if check.leaves_entered == 0 {
+                return Err(anyhow!(
+                    "{}: the check tested nothing: {} rays entered no leaf (no ray could be cast through the level's open leaves)",
+                    level.display(),
+                    check.rays
+                ));
             }
             Ok(())
         }

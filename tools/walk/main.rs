@@ -65,12 +65,19 @@ struct Cli {
     /// when compiling a leaking map in memory.
     #[arg(long)]
     pointfile: Option<PathBuf>,
+    /// Replace an existing --screenshot file that is not a PNG.
+    #[arg(long)]
+    force: bool,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    sightline::atomic::set_force(cli.force);
     cli::run("walk", || {
         let method = cli.method;
+        if !(cli.fps_cap.is_finite() && (0.0..=10_000.0).contains(&cli.fps_cap)) {
+            bail!("--fps-cap {} must be between 0 (the display's rate) and 10000", cli.fps_cap);
+        }
         let size = (cli.size.width, cli.size.height);
         if !(cli.tick_rate.is_finite() && (10.0..=1000.0).contains(&cli.tick_rate)) {
             bail!("--tick-rate {} must be between 10 and 1000", cli.tick_rate);
@@ -133,7 +140,8 @@ fn pointfile(cli: &Cli, leak: Option<String>) -> Result<Option<Vec<sightline::gl
     });
     let (text, from) = match (path, leak) {
         (Some(p), _) => {
-            let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+            let text = sightline::input::read_text(&p, sightline::input::Kind::Script)
+                .with_context(|| format!("reading {}", p.display()))?;
             (text, p.display().to_string())
         }
         (None, Some(text)) => (text, "the compile".to_string()),

@@ -17,7 +17,6 @@ use super::LevelBuilder;
 use crate::diag::{Location, Warning};
 use crate::geom::{Aabb, Line2, Plane, PLANE_EPSILON};
 use crate::level::{ChildRef, Contents, FaceKind, Family, Leaf, Node, Portal};
-use crate::source::map2d::ThingKind;
 use crate::source::Map2D;
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -240,7 +239,7 @@ pub(crate) fn extrude(
             doom_type: t.doom_type.unwrap_or(0),
         });
     }
-    if let Some(t) = map.things.iter().find(|t| t.kind == ThingKind::PlayerStart) {
+    if let Some(t) = map.player_start() {
         let z = map.sector_at(DVec2::new(t.x, t.y)).map_or(0.0, |s| map.sectors[s].floor);
         lb.player_start =
             crate::level::PlayerStart { eye: DVec3::new(t.x, t.y, z + Family::Doom.eye_height()), yaw: t.angle };

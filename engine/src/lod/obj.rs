@@ -22,7 +22,7 @@ pub struct ObjError {
 
 /// Read and parse an OBJ file.
 pub fn load(path: &Path) -> Result<Mesh, ObjError> {
-    let text = std::fs::read_to_string(path).map_err(|e| ObjError {
+    let text = crate::input::read_text(path, crate::input::Kind::Model).map_err(|e| ObjError {
         file: path.to_path_buf(),
         line: 0,
         message: format!("cannot read: {e}"),

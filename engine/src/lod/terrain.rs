@@ -50,7 +50,24 @@ impl Heightfield {
     /// A greyscale PNG heightmap (8 or 16 bit; colour images are converted to luminance): its
     /// `w` × `w` pixels are the grid's vertices, black 0 and white `height`, over `size`.
     pub fn from_png(path: &std::path::Path, size: f32, height: f32) -> Result<Self, String> {
-        let img = image::open(path).map_err(|e| format!("{}: {e}", path.display()))?.to_luma16();
+        let bytes =
+            crate::input::read(path, crate::input::Kind::Heightmap).map_err(|e| format!("{}: {e}", path.display()))?;
+        let reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        // Check the declared size before decoding: a small file can declare a huge image.
+        let (w, h) = image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .and_then(|r| r.into_dimensions().map_err(std::io::Error::other))
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        if w != h || w < 3 || w as usize > MAX_QUADS + 1 {
+            return Err(format!(
+                "{}: heightmap is {w}x{h}; it must be square, 3 to {} pixels a side",
+                path.display(),
+                MAX_QUADS + 1
+            ));
+        }
+        let img = reader.decode().map_err(|e| format!("{}: {e}", path.display()))?.to_luma16();
         let (w, h) = img.dimensions();
         if w != h || w < 3 || w as usize > MAX_QUADS + 1 {
             return Err(format!(

@@ -54,8 +54,13 @@ impl CameraPath {
         }
         for (i, f) in p.frames.iter().enumerate() {
             let (x, y, z) = f.position;
-            if ![x, y, z, f.yaw, f.pitch].iter().all(|v| v.is_finite() && v.abs() < 1e9) {
-                return Err(format!("frame {i}: coordinates must be finite"));
+            for (name, v) in [("x", x), ("y", y), ("z", z), ("yaw", f.yaw), ("pitch", f.pitch)] {
+                if !v.is_finite() {
+                    return Err(format!("frame {i}: {name} is {v}; it must be a finite number"));
+                }
+                if v.abs() >= 1e9 {
+                    return Err(format!("frame {i}: {name} {v} is beyond the ±10^9 a level can hold"));
+                }
             }
         }
         Ok(p)

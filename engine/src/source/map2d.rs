@@ -131,8 +131,10 @@ impl Map2D {
 
     /// The first player start.
     #[must_use]
+    /// The player start: the last one, as Doom spawns the player at each player 1 start in turn
+    /// and the earlier bodies are left behind as "voodoo dolls".
     pub fn player_start(&self) -> Option<&Thing> {
-        self.things.iter().find(|t| t.kind == ThingKind::PlayerStart)
+        self.things.iter().rfind(|t| t.kind == ThingKind::PlayerStart)
     }
 
     /// Parse RON text; `path` names the file in errors.
@@ -242,13 +244,21 @@ impl Map2D {
             }
         }
 
-        // Facing: the point just off each side must lie inside the sector that side names.
+        // Facing: the point just off each side must lie inside the sector that side names. "Just
+        // off" follows the map's scale: at most 1/16 unit, a quarter of the line, and a quarter of
+        // the map's shortest line (a map drawn at 1/1000 scale has sectors 1/1000 as thin).
+        let shortest = self
+            .lines
+            .iter()
+            .map(|l| (self.vertex(l.v2) - self.vertex(l.v1)).length())
+            .fold(f64::INFINITY, f64::min)
+            .max(64.0 * crate::geom::epsilon::PLANE_EPSILON);
         for (i, l) in self.lines.iter().enumerate() {
             let a = self.vertex(l.v1);
             let b = self.vertex(l.v2);
             let mid = (a + b) * 0.5;
             let right = Line2::through(a, b).normal();
-            let probe = ((b - a).length() * 0.25).min(1.0 / 16.0);
+            let probe = ((b - a).length() * 0.25).min(1.0 / 16.0).min(shortest * 0.25);
             let front_inside = point_in_boundary(mid + right * probe, &boundaries[l.front.sector as usize], self);
             match &l.back {
                 None => {
@@ -278,7 +288,7 @@ impl Map2D {
         }
 
         // The player must start inside the map.
-        let Some((ti, start)) = self.things.iter().enumerate().find(|(_, t)| t.kind == ThingKind::PlayerStart) else {
+        let Some((ti, start)) = self.things.iter().enumerate().rfind(|(_, t)| t.kind == ThingKind::PlayerStart) else {
             return err(locate_any("things", None), Invalid::NoPlayerStart);
         };
         if self.sector_at(DVec2::new(start.x, start.y)).is_none() {

@@ -162,9 +162,7 @@ pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
 /// True if the file starts like a WAD.
 #[must_use]
 pub fn is_wad(path: &Path) -> bool {
-    let mut magic = [0u8; 4];
-    std::fs::File::open(path).and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic)).is_ok()
-        && (&magic == b"IWAD" || &magic == b"PWAD")
+    crate::input::magic::<4>(path).is_some_and(|m| &m == b"IWAD" || &m == b"PWAD")
 }
 
 /// How a source is read into a map (settings of the importers, not of the compile).
@@ -195,10 +193,12 @@ pub fn load_map_with(path: &Path, map: Option<&str>, import: &ImportOptions) -> 
 
 /// Read a map source file: native RON (2D or 3D) or a Quake `.map`.
 pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
-    let bytes = std::fs::read(path).map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
+    let bytes = crate::input::read(path, crate::input::Kind::Map)
+        .map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("map")) {
         // Quake maps are often Latin-1: read bytes as characters.
-        let text: String = bytes.iter().map(|&b| b as char).collect();
+        let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
+        let text: String = body.iter().map(|&b| b as char).collect();
         let (m, w) = quake::parse(&text, path)?;
         return Ok((Source::Map3D(m), w));
     }
@@ -206,7 +206,7 @@ pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
         location: Box::new(Location::file(path)),
         kind: Invalid::Syntax(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),
     })?;
-    load_ron(&text, path)
+    load_ron(&crate::input::strip_bom(text), path)
 }
 
 /// The first identifier after comments, whitespace and `#![...]` attributes.

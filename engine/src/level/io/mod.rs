@@ -381,6 +381,7 @@ fn read_props(s: &mut Reader<'_>, level: &mut Level) -> Result<(), LoadError> {
 
 /// Load and validate a level file. Errors name the file.
 pub fn load(path: &Path) -> Result<Level, LoadError> {
-    let data = std::fs::read(path).map_err(|source| LoadError::Io { path: path.to_path_buf(), source })?;
+    let data = crate::input::read(path, crate::input::Kind::Level)
+        .map_err(|source| LoadError::Io { path: path.to_path_buf(), source })?;
     from_bytes(&data).map_err(|e| LoadError::InFile { path: path.to_path_buf(), error: Box::new(e) })
 }

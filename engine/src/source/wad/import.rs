@@ -201,11 +201,23 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
             }
         })
         .collect();
-    if !things.iter().any(|t| t.kind == ThingKind::PlayerStart) {
+    let starts: Vec<usize> = (0..things.len()).filter(|&i| things[i].kind == ThingKind::PlayerStart).collect();
+    let Some(&start) = starts.last() else {
         return Err(WadError {
             file: file.to_path_buf(),
             kind: WadErrorKind::Invalid { map: map.name.clone(), message: "no player 1 start (thing type 1)".into() },
         });
+    };
+    if starts.len() > 1 {
+        warn(
+            &mut warnings,
+            format!("things[{start}]"),
+            format!(
+                "{} player 1 starts (things {}); the player starts at the last, as in Doom (the others are voodoo dolls)",
+                starts.len(),
+                starts.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")
+            ),
+        );
     }
 
     let m = Map2D {
@@ -217,6 +229,17 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
         things,
         materials: BTreeMap::new(),
     };
+
+    let (sx, sy) = (m.things[start].x, m.things[start].y);
+    if m.sector_at(glam::DVec2::new(sx, sy)).is_none() {
+        return Err(WadError {
+            file: file.to_path_buf(),
+            kind: WadErrorKind::Invalid {
+                map: map.name.clone(),
+                message: format!("the player 1 start (things[{start}] at {sx}, {sy}) is outside every sector"),
+            },
+        });
+    }
 
     // Doom tolerates sectors that do not close; say which, once.
     let open: Vec<usize> = m

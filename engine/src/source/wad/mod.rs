@@ -37,6 +37,11 @@ pub enum WadErrorKind {
         need: usize,
         have: usize,
     },
+    /// The header's lump count or directory offset is negative.
+    BadHeader {
+        numlumps: i32,
+        infotableofs: i32,
+    },
     /// A directory entry points outside the file.
     LumpOutsideFile {
         index: usize,
@@ -96,6 +101,10 @@ impl fmt::Display for WadErrorKind {
                 write!(f, "not a WAD file (starts with {:?}, expected \"IWAD\" or \"PWAD\")", String::from_utf8_lossy(magic))
             }
             Self::Truncated { what, need, have } => write!(f, "truncated {what}: needs {need} bytes, the file has {have}"),
+            Self::BadHeader { numlumps, infotableofs } => write!(
+                f,
+                "bad header: numlumps {numlumps} and infotableofs {infotableofs} must both be 0 or more"
+            ),
             Self::LumpOutsideFile { index, name, offset, size, file_len } => write!(
                 f,
                 "directory entry {index} ({name}) points outside the file: offset {offset}, size {size}, file length {file_len}"
@@ -169,7 +178,7 @@ pub fn is_map_name(n: &str) -> bool {
 
 impl Wad {
     pub fn open(path: &Path) -> Result<Wad, WadError> {
-        let data = std::fs::read(path)
+        let data = crate::input::read(path, crate::input::Kind::Wad)
             .map_err(|e| WadError { file: path.to_path_buf(), kind: WadErrorKind::Io(e.to_string()) })?;
         Wad::from_bytes(data, path)
     }
@@ -188,7 +197,7 @@ impl Wad {
         let count = i32_at(&data, 4);
         let dir = i32_at(&data, 8);
         if count < 0 || dir < 0 {
-            return Err(err(WadErrorKind::Truncated { what: "directory", need: 0, have: data.len() }));
+            return Err(err(WadErrorKind::BadHeader { numlumps: count, infotableofs: dir }));
         }
         let (count, dir) = (count as usize, dir as usize);
         let need = dir.saturating_add(count.saturating_mul(16));
