@@ -6,4 +6,6 @@
 
 pub mod chart;
 pub mod cli;
+pub mod fuzz_entry;
 pub mod progress;
+pub mod walk_script;

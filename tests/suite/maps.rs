@@ -147,7 +147,9 @@ fn mapc_json_has_the_documented_keys() {
     let out = run("mapc", &["info", out_path.to_str().unwrap(), "--json"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let i: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
-    for key in ["nodes", "leaves", "segs", "splits", "depth_max", "depth_avg", "time_ms", "bounds", "player_start"] {
+    for key in
+        ["nodes", "leaves", "segs", "splits", "depth_max", "depth_avg", "time_ms", "load_ms", "bounds", "player_start"]
+    {
         assert!(i.get(key).is_some(), "info --json lacks {key}: {i}");
     }
     for key in ["nodes", "leaves", "segs", "splits", "depth_max"] {

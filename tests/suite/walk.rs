@@ -270,3 +270,34 @@ fn f12_writes_a_screenshot() {
     assert!(shot.exists(), "F12 wrote no screenshot");
     assert!(distinct_colours(&shot) > 20, "the F12 screenshot looks blank");
 }
+
+#[test]
+fn noclip_off_in_the_void_returns_to_where_the_player_last_walked() {
+    // Fly out through the courtyard's walls into the void, then turn noclip off: the player must
+    // not float there (nothing to stand on, nothing to fall to) but be back inside, on the ground.
+    let dir = scratch("walk-void");
+    let script = dir.join("void.ron");
+    std::fs::write(
+        &script,
+        "WalkScript(duration: 10.0, events: [(at: 0.0, do: Press(Run)), (at: 0.0, do: Press(Forward)), \
+         (at: 8.0, do: Release(Forward)), (at: 8.0, do: Noclip)])",
+    )
+    .unwrap();
+    let out = super::helpers::run(
+        "walk",
+        &["--headless", "--noclip", "--size", "160x100", "--script", script.to_str().unwrap()],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = summary(&out);
+    assert_eq!(s["noclip"], false);
+    assert_eq!(s["inside_map"], true, "{s}");
+    assert_eq!(s["on_ground"], true, "{s}");
+}
+
+#[test]
+fn the_hud_fps_is_measured_in_headless_runs_too() {
+    let out = super::helpers::run("walk", &["--headless", "--frames", "20", "--size", "160x100"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let fps = summary(&out)["fps"].as_f64().expect("fps");
+    assert!(fps > 0.0, "fps {fps}");
+}

@@ -228,9 +228,11 @@ fn build_one(
 
 fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
     println!("{} [{name}] -> {}", input.display(), output.display());
+    // A brush map's tree splits brushes, not segs: no segs column for it.
+    let segs = if r.segs > 0 { format!("{:>8} segs ", r.segs) } else { format!("{:>14}", "") };
     println!(
-        "  node builder  {:>8} nodes {:>8} leaves {:>8} segs {:>6} splits  depth max {} avg {:.2}",
-        r.nodes, r.leaves, r.segs, r.splits, r.depth_max, r.depth_avg
+        "  node builder  {:>8} nodes {:>8} leaves {segs}{:>6} splits  depth max {} avg {:.2}",
+        r.nodes, r.leaves, r.splits, r.depth_max, r.depth_avg
     );
     println!(
         "  level         {:>8} nodes {:>8} leaves {:>8} faces {:>6} portals  {} vertices, {} T-junctions fixed",
@@ -342,7 +344,7 @@ fn export_wad(
 fn info(path: &Path, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
     let level = sightline::level::io::load(path)?;
-    let time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
     let b = &level.build;
     let (depth_max, depth_avg) = level.depth();
     let ps = level.player_start;
@@ -370,14 +372,18 @@ fn info(path: &Path, json: bool) -> Result<()> {
         "things": level.things.len(),
         "bounds": [[level.bounds.min.x, level.bounds.min.y, level.bounds.min.z], [level.bounds.max.x, level.bounds.max.y, level.bounds.max.z]],
         "player_start": [ps.eye.x, ps.eye.y, ps.eye.z, ps.yaw],
-        "time_ms": time_ms,
+        // How long loading and validating the file took (a level does not record its build
+        // time: its bytes would then differ from run to run). `time_ms` is the same figure under
+        // its first name, kept for scripts.
+        "load_ms": load_ms,
+        "time_ms": load_ms,
     });
     if json {
         println!("{v}");
     } else {
         println!("{} ({})", path.display(), level.name);
         for (k, val) in v.as_object().into_iter().flatten() {
-            if k != "level" && k != "name" {
+            if k != "level" && k != "name" && k != "time_ms" {
                 println!("  {k:<16} {val}");
             }
         }

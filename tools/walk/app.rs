@@ -188,9 +188,7 @@ impl App {
         let now = Instant::now();
         let dt = now.duration_since(self.last).as_secs_f64().min(0.25);
         self.last = now;
-        if dt > 0.0 {
-            self.game.fps = if self.game.fps == 0.0 { 1.0 / dt } else { self.game.fps * 0.95 + 0.05 / dt };
-        }
+        self.game.frame_done(now);
         // Fixed ticks for the time that passed (none while paused).
         let tick = 1.0 / self.game.tick_rate;
         if !self.game.paused {

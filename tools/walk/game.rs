@@ -66,7 +66,12 @@ pub struct Game {
     pub paused: bool,
     renderer: Renderer,
     pub last_stats: FrameStats,
+    /// Frames per second over the last half second of frames (see [`Game::frame_done`]).
     pub fps: f64,
+    frame_times: std::collections::VecDeque<std::time::Instant>,
+    /// The last feet position walked to (with collision) inside an open leaf: where turning
+    /// noclip off in the void returns to.
+    last_inside: DVec3,
     /// Render times of every frame drawn, for the headless summary.
     pub frame_ms: Vec<f64>,
     pub message: Option<(String, u64)>,
@@ -94,6 +99,8 @@ impl Game {
         player.noclip = noclip;
         Game {
             prev_position: player.position,
+            frame_times: std::collections::VecDeque::new(),
+            last_inside: player.position,
             scene,
             cfg,
             player,
@@ -129,6 +136,30 @@ impl Game {
         let mut tracer = BspTracer::new(&self.scene.level);
         self.player.tick(&mut tracer, &self.cfg, &input, 1.0 / self.tick_rate);
         self.ticks += 1;
+        if !self.player.noclip && self.inside_map(self.player.position) {
+            self.last_inside = self.player.position;
+        }
+    }
+
+    /// A frame was shown at `now`: the fps figure counts the frames of the last half second, so it
+    /// follows a change within that time at any frame rate (a moving average of frame times lags
+    /// by seconds when frames are slow), and is there from the second frame on.
+    pub fn frame_done(&mut self, now: std::time::Instant) {
+        self.frame_times.push_back(now);
+        while self.frame_times.len() > 2 && now.duration_since(self.frame_times[0]).as_secs_f64() > 0.5 {
+            self.frame_times.pop_front();
+        }
+        if let (Some(first), true) = (self.frame_times.front(), self.frame_times.len() >= 2) {
+            let span = now.duration_since(*first).as_secs_f64();
+            if span > 0.0 {
+                self.fps = (self.frame_times.len() - 1) as f64 / span;
+            }
+        }
+    }
+
+    fn inside_map(&self, feet: DVec3) -> bool {
+        let level = &self.scene.level;
+        level.leaves[level.point_leaf(feet + DVec3::Z) as usize].contents.is_open()
     }
 
     pub fn turn(&mut self, yaw: f64, pitch: f64) {
@@ -143,9 +174,18 @@ impl Game {
     pub fn toggle_noclip(&mut self) {
         self.player.noclip = !self.player.noclip;
         if !self.player.noclip {
-            // Leaving noclip inside a wall: step out to the nearest free space.
+            // Leaving noclip inside a wall: step out to the nearest free space. Outside the map
+            // (in the void, with nothing to stand on or fall to) or too deep in solid for that:
+            // back to the last place inside it.
             let mut tracer = BspTracer::new(&self.scene.level);
             let (p, moved) = Player::spawn(&mut tracer, &self.cfg, self.player.position, self.player.yaw);
+            if !self.inside_map(p.position) {
+                self.player.position = self.last_inside;
+                self.prev_position = self.last_inside;
+                self.player.velocity = DVec3::ZERO;
+                self.say("noclip off: outside the map, back to where you last walked");
+                return;
+            }
             if moved > 1.0 {
                 self.player.position = p.position;
             }
@@ -226,21 +266,20 @@ impl Game {
         if let Some(l) = &lod {
             flags.push(l);
         }
-        let line = format!(
-            "{:>4.0} fps {:>5.2} ms | {} | leaf {} | faces {} | {:.0} {:.0} {:.0}{}{} | F1 help",
-            self.fps,
-            s.time_ms,
-            s.method,
-            s.camera_leaf,
-            s.faces_drawn,
-            p.x,
-            p.y,
-            p.z,
-            if flags.is_empty() { "" } else { " | " },
-            flags.join(", ")
-        );
-        shade_rect(fb, 0, 0, text_width(&line, 1) + 8, 14);
-        draw_text(fb, 4, 3, 1, 0x00FF_FFFF, &line);
+        let mut parts = vec![
+            format!("{:>4.0} fps {:>5.2} ms", self.fps, s.time_ms),
+            s.method.to_string(),
+            format!("leaf {}", s.camera_leaf),
+            format!("faces {}", s.faces_drawn),
+            format!("{:.0} {:.0} {:.0}", p.x, p.y, p.z),
+        ];
+        parts.extend(flags.iter().map(ToString::to_string));
+        parts.push("F1 help".into());
+        let lines = hud_lines(parts, fb.width);
+        for (k, line) in lines.iter().enumerate() {
+            shade_rect(fb, 0, k * 12, (text_width(line, 1) + 8).min(fb.width), k * 12 + 14);
+            draw_text(fb, 4, 3 + k * 12, 1, 0x00FF_FFFF, line);
+        }
         if let Some((m, until)) = &self.message {
             if self.ticks <= *until {
                 let w = text_width(m, 1) + 8;
@@ -276,6 +315,8 @@ impl Game {
             "yaw": self.player.yaw,
             "pitch": self.player.pitch,
             "leaf": self.scene.level.point_leaf(eye),
+            "inside_map": self.inside_map(p),
+            "fps": self.fps,
             "on_ground": self.player.on_ground,
             "noclip": self.player.noclip,
             "ticks": self.ticks,
@@ -327,6 +368,22 @@ impl Game {
     }
 }
 
+/// The HUD's parts joined by " | ", as many per line as fit `width` pixels; the rest wrap onto
+/// further lines (a part wider than the window gets a line of its own).
+fn hud_lines(parts: Vec<String>, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = vec![String::new()];
+    for part in parts {
+        let last = lines.last_mut().expect("one line");
+        let joined = if last.is_empty() { part.clone() } else { format!("{last} | {part}") };
+        if last.is_empty() || text_width(&joined, 1) + 8 <= width {
+            *last = joined;
+        } else {
+            lines.push(part);
+        }
+    }
+    lines
+}
+
 pub const HELP: [&str; 27] = [
     "sightline walk",
     "",
@@ -356,3 +413,18 @@ pub const HELP: [&str; 27] = [
     "",
     "Collision is on; noclip flies through walls.",
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_hud_wraps_to_the_window_instead_of_running_off_it() {
+        let parts: Vec<String> = (0..12).map(|i| format!("part number {i} of the HUD")).collect();
+        let lines = hud_lines(parts.clone(), 960);
+        assert!(lines.len() > 1);
+        assert!(lines.iter().all(|l| text_width(l, 1) + 8 <= 960), "{lines:?}");
+        assert_eq!(lines.join(" | "), parts.join(" | "), "nothing lost");
+        assert_eq!(hud_lines(parts[..2].to_vec(), 960).len(), 1);
+    }
+}

@@ -167,6 +167,7 @@ fn headless(mut game: game::Game, script: Option<script::WalkScript>, cli: &Cli,
             p.apply(&mut game);
         }
         game.tick();
+        game.frame_done(std::time::Instant::now());
         game.render(&mut fb, 1.0);
         frames += 1;
     }
