@@ -29,6 +29,12 @@ fn every_map_compiles_into_sound_levels() {
         assert_leaves_convex(&level, &name);
         let start = level.player_start.eye;
         assert!(level.leaves[level.point_leaf(start) as usize].contents.is_open(), "{name}: player start in solid");
+        // The stored PVS is never bigger than its rows (stored raw when coding does not pay).
+        if let Some(pvs) = &level.pvs {
+            let stored = pvs.data.len() + 4 * pvs.offsets.len();
+            let raw = pvs.row_bytes() * pvs.clusters as usize;
+            assert!(stored <= raw, "{name}: PVS stored in {stored} bytes, {raw} raw");
+        }
     }
 }
 

@@ -49,7 +49,9 @@ impl VisMode {
 
 /// The compressed PVS stored in a level: one row of cluster bits per cluster, each row
 /// run-length coded (a zero byte is followed by the count of zero bytes it stands for, as in
-/// Quake's visdata); identical rows are stored once.
+/// Quake's visdata); identical rows are stored once. When that would take more bytes than the
+/// rows themselves (small levels: the offsets alone are 4 bytes a cluster), the rows are stored
+/// raw instead, one after another, and `offsets` is empty.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Pvs {
     pub mode: VisMode,
@@ -70,6 +72,11 @@ impl Pvs {
     pub fn row_into(&self, c: u32, out: &mut Vec<u8>) -> bool {
         let n = self.row_bytes();
         out.clear();
+        if self.is_raw() {
+            let Some(row) = self.data.get(c as usize * n..(c as usize + 1) * n) else { return false };
+            out.extend_from_slice(row);
+            return c < self.clusters;
+        }
         let Some(&start) = self.offsets.get(c as usize) else { return false };
         let mut i = start as usize;
         while out.len() < n {
@@ -87,6 +94,12 @@ impl Pvs {
             }
         }
         true
+    }
+
+    /// True if the rows are stored raw (see the type's doc).
+    #[must_use]
+    pub fn is_raw(&self) -> bool {
+        self.offsets.is_empty() && self.clusters > 0
     }
 
     /// The decompressed row of cluster `c` as a bit set.
@@ -118,11 +131,23 @@ impl Pvs {
             seen.insert(bytes, o);
             offsets.push(o);
         }
+        let raw_len = rows.len() * (clusters as usize).div_ceil(8);
+        if data.len() + 4 * offsets.len() >= raw_len && !rows.is_empty() {
+            let data = rows.iter().flat_map(BitSet::to_bytes).collect();
+            return Self { mode, clusters, offsets: Vec::new(), data };
+        }
         Self { mode, clusters, offsets, data }
     }
 
     /// Every row valid (the loader checks this).
     pub fn check(&self) -> Result<(), String> {
+        if self.is_raw() {
+            let want = self.clusters as usize * self.row_bytes();
+            if self.data.len() != want {
+                return Err(format!("raw rows take {} bytes, not {want}", self.data.len()));
+            }
+            return Ok(());
+        }
         if self.offsets.len() != self.clusters as usize {
             return Err(format!("{} rows for {} clusters", self.offsets.len(), self.clusters));
         }
@@ -158,4 +183,40 @@ fn compress_row(bytes: &[u8], out: &mut Vec<u8>) {
 #[must_use]
 pub fn cluster_count(level: &Level) -> usize {
     level.leaves.iter().filter(|l| l.cluster != u32::MAX).map(|l| l.cluster as usize + 1).max().unwrap_or(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(n: usize, f: impl Fn(usize, usize) -> bool) -> Vec<BitSet> {
+        (0..n)
+            .map(|r| {
+                let mut b = BitSet::new(n);
+                (0..n).filter(|&c| f(r, c)).for_each(|c| b.insert(c));
+                b
+            })
+            .collect()
+    }
+
+    #[test]
+    fn rows_are_stored_raw_when_coding_would_not_save_bytes_and_read_back_either_way() {
+        // 18 clusters that see most others: 54 raw bytes against 72 bytes of offsets alone.
+        let dense = rows(18, |r, c| (r + c) % 5 != 0);
+        let p = Pvs::from_rows(VisMode::Full, &dense);
+        assert!(p.is_raw() && p.data.len() == 54, "{} bytes", p.data.len());
+        // 2,000 clusters that each see a handful: run-length coding wins.
+        let sparse = rows(2000, |r, c| r.abs_diff(c) < 3);
+        let q = Pvs::from_rows(VisMode::Full, &sparse);
+        assert!(!q.is_raw() && q.data.len() + 4 * q.offsets.len() < 2000 * 250);
+        for (pvs, want) in [(&p, &dense), (&q, &sparse)] {
+            pvs.check().unwrap();
+            for (c, row) in want.iter().enumerate() {
+                assert_eq!(pvs.row(c as u32).to_bytes(), row.to_bytes(), "row {c}");
+            }
+        }
+        let mut bad = p.clone();
+        bad.data.pop();
+        assert!(bad.check().is_err());
+    }
 }
