@@ -3,8 +3,10 @@
 mod brushmaps;
 mod collide;
 mod doom;
+mod fuzz_corpus;
 mod helpers;
 mod hostile;
+mod invariance;
 mod lod;
 mod malformed;
 mod maps;

@@ -275,8 +275,9 @@ impl Part {
 struct Extents {
     min: [Vec<f64>; 2],
     max: [Vec<f64>; 2],
-    /// Distinct integer endpoint coordinates per axis (vertex-line candidates).
-    coords: [Vec<f64>; 2],
+    /// Distinct integer endpoint coordinates per axis (vertex-line candidates), each with the
+    /// lowest index of a seg ending there (the candidate's tie-break key).
+    coords: [Vec<(f64, u32)>; 2],
     /// Axis-aligned seg lines: (axis, coordinate bits, seg index, same-direction?).
     lines: Vec<(u8, u64, u32, bool)>,
     diagonal: Vec<u32>,
@@ -294,23 +295,17 @@ impl Extents {
             }
             self.min[axis].sort_unstable_by(f64::total_cmp);
             self.max[axis].sort_unstable_by(f64::total_cmp);
-            // Endpoint coordinates are exactly the union of the mins and maxes.
             let c = &mut self.coords[axis];
             c.clear();
-            let (mut i, mut j) = (0, 0);
-            let (lo, hi) = (&self.min[axis], &self.max[axis]);
-            while i < lo.len() || j < hi.len() {
-                let v = if j >= hi.len() || (i < lo.len() && lo[i] <= hi[j]) {
-                    i += 1;
-                    lo[i - 1]
-                } else {
-                    j += 1;
-                    hi[j - 1]
-                };
-                if v.fract() == 0.0 && c.last() != Some(&v) {
-                    c.push(v);
+            for (i, ws) in segs.iter().enumerate() {
+                for v in [ws.a[axis], ws.b[axis]] {
+                    if v.fract() == 0.0 {
+                        c.push((v, i as u32));
+                    }
                 }
             }
+            c.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            c.dedup_by(|later, first| later.0 == first.0);
         }
     }
 
@@ -381,11 +376,15 @@ impl Builder<'_> {
     /// is also offered axis-aligned lines through its integer vertex coordinates.
     fn choose(&self, segs: &[WorkSeg], ext: &mut Extents) -> Option<Line2> {
         let n = segs.len();
-        let mut best: Option<(f64, Line2)> = None;
-        let consider = |cost: Option<f64>, line: Line2, best: &mut Option<(f64, Line2)>| {
+        // Equal costs are decided by a key that moving, turning or scaling the map does not
+        // change (the lowest index of a seg on the candidate line), not by the order candidates
+        // are met in, which follows their axis and coordinate: so a map compiles to the same
+        // tree wherever it lies (the suite's invariance property test).
+        let mut best: Option<(f64, Line2, u64)> = None;
+        let consider = |cost: Option<f64>, line: Line2, key: u64, best: &mut Option<(f64, Line2, u64)>| {
             if let Some(c) = cost {
-                if best.is_none_or(|b| c < b.0) {
-                    *best = Some((c, line));
+                if best.is_none_or(|b| c < b.0 || (c == b.0 && key < b.2)) {
+                    *best = Some((c, line, key));
                 }
             }
         };
@@ -437,7 +436,7 @@ impl Builder<'_> {
                 let normal_positive = line.normal()[ax] > 0.0;
                 let (f, b) = if normal_positive { (greater, less) } else { (less, greater) };
                 let t = Tally { front: f + same + splits, back: b + opposite + splits, splits };
-                consider(self.cost_of(t, n), line, &mut best);
+                consider(self.cost_of(t, n), line, u64::from(ext.lines[k].2), &mut best);
                 k = end;
             }
             let cap = self.options.max_candidates.max(1);
@@ -446,12 +445,12 @@ impl Builder<'_> {
                 let line = self.line_of(&segs[i as usize].seg);
                 let limit = best.map_or(f64::INFINITY, |b| b.0);
                 let t = self.tally(&Part::new(line), segs, limit);
-                consider(t.and_then(|t| self.cost_of(t, n)), line, &mut best);
+                consider(t.and_then(|t| self.cost_of(t, n)), line, u64::from(i), &mut best);
             }
         }
         if best.is_none() {
             let mut tried: Vec<u32> = Vec::new();
-            for ws in segs {
+            for (i, ws) in segs.iter().enumerate() {
                 if tried.contains(&ws.seg.line) {
                     continue;
                 }
@@ -459,7 +458,7 @@ impl Builder<'_> {
                 let line = self.line_of(&ws.seg);
                 let limit = best.map_or(f64::INFINITY, |b| b.0);
                 let t = self.tally(&Part::new(line), segs, limit);
-                consider(t.and_then(|t| self.cost_of(t, n)), line, &mut best);
+                consider(t.and_then(|t| self.cost_of(t, n)), line, i as u64, &mut best);
             }
         }
         if best.is_some() && self.options.vertex_lines {
@@ -469,7 +468,7 @@ impl Builder<'_> {
                 ext.fill(segs);
             }
             for ax in 0..2 {
-                for &v in &ext.coords[ax] {
+                for &(v, first_seg) in &ext.coords[ax] {
                     if fast && ext.lines.binary_search_by_key(&(ax as u8, v.to_bits()), |l| (l.0, l.1)).is_ok() {
                         continue; // a seg lies on this line: it was a seg-line candidate
                     }
@@ -491,7 +490,8 @@ impl Builder<'_> {
                             None => continue,
                         }
                     };
-                    consider(self.cost_of(t, n), line, &mut best);
+                    // After every seg line on ties (their keys are seg indices).
+                    consider(self.cost_of(t, n), line, (1 << 32) + u64::from(first_seg), &mut best);
                 }
             }
         }
