@@ -1,0 +1,3 @@
+#![no_main]
+// The quake_map parser (tools/fuzz_entry.rs holds the entry the suite replays too).
+libfuzzer_sys::fuzz_target!(|data: &[u8]| sightline_tools::fuzz_entry::run("quake_map", data));
