@@ -37,19 +37,20 @@ pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: &(dyn 
 /// the region beyond `q` bounded by their separating planes (Quake 3's "passages"). A line
 /// through `p` and `q` crosses only portals in that region, so the set bounds any flow that
 /// steps through `p` then `q`: the flow intersects its *might* with it at every step.
+/// (The plan flow of [`super::flow2d`] builds the same table from its segments.)
 pub(crate) struct Passages {
     /// Pair `(p, k-th portal leaving p.to)` is `sets[start[p] + k]`.
-    start: Vec<u32>,
-    sets: Vec<BitSet>,
+    pub(super) start: Vec<u32>,
+    pub(super) sets: Vec<BitSet>,
 }
 
 impl Passages {
     /// No passages (too costly for the budget): every lookup answers "no bound".
-    fn none(graph: &Graph) -> Passages {
+    pub(super) fn none(graph: &Graph) -> Passages {
         Passages { start: Vec::new(), sets: vec![BitSet::full(graph.clusters)] }
     }
 
-    fn get(&self, p: u32, k: usize) -> &BitSet {
+    pub(super) fn get(&self, p: u32, k: usize) -> &BitSet {
         match self.start.get(p as usize) {
             Some(&s) => &self.sets[s as usize + k],
             None => &self.sets[0],

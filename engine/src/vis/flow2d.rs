@@ -15,6 +15,7 @@
 use glam::DVec2;
 use rayon::prelude::*;
 
+use super::flow::Passages;
 use super::waves::{self, Budget, FlowResult, JobResult};
 use super::{BitSet, Graph, FOLLOW_EPSILON, VIS_EPSILON};
 
@@ -192,28 +193,6 @@ fn step(
 fn box_behind(lo: DVec2, hi: DVec2, line: &Line) -> bool {
     let far = DVec2::new(if line.n.x >= 0.0 { hi.x } else { lo.x }, if line.n.y >= 0.0 { hi.y } else { lo.y });
     line.distance(far) < -VIS_EPSILON
-}
-
-/// The might of every pair of consecutive portals: the clusters a line through both can reach
-/// (a flood from the second through the portals that meet the wedge of the two), as
-/// [`super::flow`]'s passages.
-struct Passages {
-    start: Vec<u32>,
-    sets: Vec<BitSet>,
-}
-
-impl Passages {
-    /// No passages (too costly for the budget): every lookup answers "no bound".
-    fn none(graph: &Graph) -> Passages {
-        Passages { start: Vec::new(), sets: vec![BitSet::full(graph.clusters)] }
-    }
-
-    fn get(&self, p: u32, k: usize) -> &BitSet {
-        match self.start.get(p as usize) {
-            Some(&s) => &self.sets[s as usize + k],
-            None => &self.sets[0],
-        }
-    }
 }
 
 fn passages(graph: &Graph, plan: &Plan, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> Passages {
