@@ -271,16 +271,10 @@ fn exported_vanilla_nodes_read_back_and_chocolate_doom_plays_every_demo() {
 fn every_freedoom_maps_full_pvs_is_conservative_within_the_default_budget() {
     use rayon::prelude::*;
     let t0 = std::time::Instant::now();
-    let mut jobs = Vec::new();
-    for which in ["freedoom1", "freedoom2"] {
-        let path = freedoom(which);
-        let wad = Wad::open(&path).unwrap();
-        for name in wad.map_names() {
-            let dm = wad.read_map(&name).unwrap();
-            let (map, warnings) = import(&wad, &dm).unwrap();
-            jobs.push((format!("{which} {name}"), path.clone(), map, warnings));
-        }
-    }
+    let jobs: Vec<_> = super::helpers::freedoom_maps()
+        .into_iter()
+        .map(|(which, name, path, map, warnings)| (format!("{which} {name}"), path, map, warnings))
+        .collect();
     let options = CompileOptions { vis: sightline::vis::VisMode::Full, ..CompileOptions::default() };
     let results: Vec<(String, usize, usize, u64)> = jobs
         .into_par_iter()

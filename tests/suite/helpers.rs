@@ -114,3 +114,20 @@ pub fn freedoom(which: &str) -> PathBuf {
     );
     p
 }
+
+/// Every map of both Freedoom IWADs, imported: (IWAD name, map name, the WAD's path, the map, its
+/// import warnings), in directory order.
+pub fn freedoom_maps() -> Vec<(&'static str, String, PathBuf, sightline::source::Map2D, Vec<sightline::diag::Warning>)>
+{
+    let mut out = Vec::new();
+    for which in ["freedoom1", "freedoom2"] {
+        let path = freedoom(which);
+        let wad = sightline::source::wad::Wad::open(&path).unwrap();
+        for name in wad.map_names() {
+            let dm = wad.read_map(&name).unwrap();
+            let (map, warnings) = sightline::source::wad::import::import(&wad, &dm).unwrap();
+            out.push((which, name, path.clone(), map, warnings));
+        }
+    }
+    out
+}

@@ -12,11 +12,9 @@ use sightline::level::Level;
 use sightline::render::cameras::{random_cameras, CameraPath};
 use sightline::render::golden::{self, Golden};
 use sightline::render::{Camera, Scene};
-use sightline::source::wad::import::import;
-use sightline::source::wad::Wad;
 use sightline::source::Source;
 
-use super::helpers::{compile as compile_path, freedoom, root};
+use super::helpers::{compile as compile_path, root};
 
 const SIZE: (usize, usize) = (160, 100);
 
@@ -94,15 +92,9 @@ fn our_maps_and_stress_scenes_match_the_ray_cast_and_their_goldens() {
 #[test]
 fn freedoom_maps_match_the_ray_cast_and_their_goldens() {
     let mut totals = (0, 0, Vec::new());
-    for which in ["freedoom1", "freedoom2"] {
-        let path = freedoom(which);
-        let wad = Wad::open(&path).unwrap();
-        for name in wad.map_names() {
-            let dm = wad.read_map(&name).unwrap();
-            let (map, warnings) = import(&wad, &dm).unwrap();
-            let (level, _) = compile(&Source::Map2D(map), &path, &CompileOptions::default(), warnings).unwrap();
-            run(&format!("{which}-{name}"), level, |l| random_cameras(l, 3, 41), false, &mut totals);
-        }
+    for (which, name, path, map, warnings) in super::helpers::freedoom_maps() {
+        let (level, _) = compile(&Source::Map2D(map), &path, &CompileOptions::default(), warnings).unwrap();
+        run(&format!("{which}-{name}"), level, |l| random_cameras(l, 3, 41), false, &mut totals);
     }
     finish("Freedoom", totals);
 }
