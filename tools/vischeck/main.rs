@@ -10,7 +10,7 @@ use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use sightline::compile::CompileOptions;
 use sightline::render::{
-    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene,
+    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, Shading, RenderOptions, Renderer, Scene,
 };
 use sightline::vis::VisMode;
 use sightline_tools::cli::{self, ImportArgs, Size};
@@ -131,6 +131,13 @@ struct RenderArgs {
     /// Shade props by their LOD level instead of by light.
     #[arg(long)]
     lod_tint: bool,
+    /// How faces are coloured: `textured` (textures and the level's light) or `flat` (one colour
+    /// per face, dimmed with distance: the debug look).
+    #[arg(long, default_value = "textured", value_parser = cli::named(&Shading::ALL, Shading::name))]
+    light: Shading,
+    /// Leave monsters out (as Doom's `-nomonsters`), for comparisons with a real engine.
+    #[arg(long)]
+    no_monsters: bool,
 }
 
 impl RenderArgs {
@@ -145,6 +152,8 @@ impl RenderArgs {
             objects: self.objects,
             lod_tau: self.lod_tau,
             lod_tint: self.lod_tint,
+            shading: self.light,
+            no_monsters: self.no_monsters,
             count_writes: view == DebugView::Overdraw,
             ..RenderOptions::default()
         }

@@ -38,6 +38,8 @@ pub struct LevelBuilder {
     pub brush_planes: Vec<Plane>,
     pub leaf_brushes: Vec<u32>,
     pub(crate) pending_portals: Vec<(u32, u32, u32, Vec<u32>)>,
+    /// Textures and per-face texinfo, when the source has textures (kept in face order).
+    pub surfaces: Option<crate::level::surfaces::Surfaces>,
     plane_ids: HashMap<[u64; 4], u32>,
     vertex_ids: HashMap<(u32, u64), u32>,
     vertex_grid: HashMap<(i64, i64, i64), Vec<u32>>,
@@ -72,6 +74,7 @@ impl LevelBuilder {
             brush_planes: Vec::new(),
             leaf_brushes: Vec::new(),
             pending_portals: Vec::new(),
+            surfaces: None,
             plane_ids: HashMap::new(),
             vertex_ids: HashMap::new(),
             vertex_grid: HashMap::new(),
@@ -214,6 +217,7 @@ impl LevelBuilder {
             brush_planes: self.brush_planes,
             leaf_brushes: self.leaf_brushes,
             pvs: None,
+            surfaces: self.surfaces,
         }
     }
 

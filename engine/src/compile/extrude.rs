@@ -12,6 +12,7 @@ use std::time::Instant;
 use glam::{DVec2, DVec3};
 
 use super::nodes2d::{PartitionChild, PartitionTree};
+use super::skins2d::{Part, Skins};
 use super::subsectors::{EdgeKind, SubsectorPolygon};
 use super::LevelBuilder;
 use crate::diag::{Location, Warning};
@@ -43,6 +44,7 @@ pub(crate) fn extrude(
     for (name, c) in &map.materials {
         lb.set_material_colour(name, [c.r, c.g, c.b]);
     }
+    let mut skins = map.art.clone().map(Skins::new);
 
     // Which subsector and edge lies across each directed polygon edge.
     let mut edge_owner: HashMap<(u32, u32), (u32, usize)> = HashMap::new();
@@ -110,31 +112,53 @@ pub(crate) fn extrude(
         let floor_plane = lb.plane(Plane::new(DVec3::Z, f));
         let fm = lb.material(&sector.floor_material);
         lb.push_face(floor_plane, &floor, fm, sector.light, FaceKind::Floor, leaf);
+        if let Some(sk) = &mut skins {
+            sk.flat(&sector.floor_material);
+        }
         // Ceiling: facing down.
         let ceil: Vec<u32> = p.vertices.iter().map(|&v| lb.vertex_at(v, bsp.vertices[v as usize], c)).collect();
         let ceil_plane = lb.plane(Plane::new(-DVec3::Z, -c));
         let cm = lb.material(&sector.ceiling_material);
         lb.push_face(ceil_plane, &ceil, cm, sector.light, FaceKind::Ceiling, leaf);
+        if let Some(sk) = &mut skins {
+            sk.flat(&sector.ceiling_material);
+        }
 
         for i in 0..n {
             let (va, vb) = (p.vertices[i], p.vertices[(i + 1) % n]);
             let (a, b) = (bsp.vertices[va as usize], bsp.vertices[vb as usize]);
             let wall_plane = lb.plane(Line2::through(a, b).plane());
-            let side = match p.edges[i] {
+            let (side, line) = match p.edges[i] {
                 EdgeKind::Seg(si) => {
                     let seg = &bsp.segs[si as usize];
                     let l = &map.lines[seg.line as usize];
                     if seg.side == 0 {
-                        Some(&l.front)
+                        (Some(&l.front), Some((l, l.v1)))
                     } else {
-                        l.back.as_ref()
+                        (l.back.as_ref(), Some((l, l.v2)))
                     }
                 }
-                EdgeKind::Miniseg => None,
+                EdgeKind::Miniseg => (None, None),
+            };
+            // Where this side's texture starts and runs, its offsets and the line's pegging.
+            let placement = line.zip(side).map(|((l, start), sd)| {
+                let s = map.vertices[start as usize];
+                (DVec2::new(s.0, s.1), (sd.x_offset, sd.y_offset), (l.upper_unpegged, l.lower_unpegged))
+            });
+            let dir = (b - a).normalize_or_zero();
+            let mut skin = |name: &str, part: Option<Part>| {
+                if let Some(sk) = &mut skins {
+                    match (part, placement) {
+                        (None, _) => sk.sky(),
+                        (Some(part), Some((start, offsets, pegging))) => sk.wall(name, start, dir, offsets, pegging, part),
+                        (Some(_), None) => sk.none(),
+                    }
+                }
             };
             let partner = edge_owner.get(&(vb, va)).map(|&(t, _)| t);
-            let wall = |lb: &mut LevelBuilder, lo: f64, hi: f64, name: &str, kind: FaceKind| {
+            let mut wall = |lb: &mut LevelBuilder, lo: f64, hi: f64, name: &str, kind: FaceKind, part: Option<Part>| {
                 if hi - lo > PLANE_EPSILON {
+                    skin(name, part);
                     let q = [
                         lb.vertex_at(va, a, lo),
                         lb.vertex_at(vb, b, lo),
@@ -154,15 +178,13 @@ pub(crate) fn extrude(
                     let lower_top = tf.clamp(f, c);
                     let upper_bottom = tc.clamp(f, c).max(lower_top);
                     let (up, mid, low) = side.map_or(("", "", ""), |s| (&s.upper[..], &s.middle[..], &s.lower[..]));
-                    wall(&mut lb, f, lower_top, &pick([low, mid, up]), FaceKind::Lower);
+                    wall(&mut lb, f, lower_top, &pick([low, mid, up]), FaceKind::Lower, Some(Part::Lower { ceiling: c, back_floor: tf }));
                     let t_sector = &map.sectors[bsp.subsectors[t as usize].sector as usize];
                     // Doom's sky hack: between two sky ceilings the upper wall shows sky.
-                    let upper_name = if is_sky(&sector.ceiling_material) && is_sky(&t_sector.ceiling_material) {
-                        sector.ceiling_material.clone()
-                    } else {
-                        pick([up, mid, low])
-                    };
-                    wall(&mut lb, upper_bottom, c, &upper_name, FaceKind::Upper);
+                    let both_sky = is_sky(&sector.ceiling_material) && is_sky(&t_sector.ceiling_material);
+                    let upper_name = if both_sky { sector.ceiling_material.clone() } else { pick([up, mid, low]) };
+                    let part = (!both_sky).then_some(Part::Upper { ceiling: c, back_ceiling: tc });
+                    wall(&mut lb, upper_bottom, c, &upper_name, FaceKind::Upper, part);
                     let (lo, hi) = (f.max(tf), c.min(tc));
                     if hi - lo > PLANE_EPSILON && open(t) && s < t {
                         let q = [
@@ -190,7 +212,7 @@ pub(crate) fn extrude(
                     }
                     let name =
                         side.map_or_else(|| sector.floor_material.clone(), |s| pick([&s.middle, &s.lower, &s.upper]));
-                    wall(&mut lb, f, c, &name, FaceKind::Middle);
+                    wall(&mut lb, f, c, &name, FaceKind::Middle, Some(Part::Middle { floor: f, ceiling: c }));
                 }
             }
         }
@@ -229,7 +251,12 @@ pub(crate) fn extrude(
     // Things and the player start.
     for t in &map.things {
         let p = DVec2::new(t.x, t.y);
-        let z = map.sector_at(p).map_or(0.0, |s| map.sectors[s].floor);
+        let here = map.sector_at(p).map(|s| &map.sectors[s]);
+        let z = here.map_or(0.0, |s| s.floor);
+        if let Some(sk) = &mut skins {
+            let (light, f, c) = here.map_or((0, 0.0, 0.0), |s| (s.light, s.floor, s.ceiling));
+            sk.thing(t.doom_type.unwrap_or(0), light, f, c);
+        }
         lb.things.push(crate::level::Thing {
             kind: t.kind,
             position: DVec3::new(t.x, t.y, z),
@@ -244,6 +271,7 @@ pub(crate) fn extrude(
         lb.player_start =
             crate::level::PlayerStart { eye: DVec3::new(t.x, t.y, z + Family::Doom.eye_height()), yaw: t.angle };
     }
+    lb.surfaces = skins.map(Skins::finish);
     stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     (lb, stats)
 }

@@ -29,6 +29,7 @@ pub mod outside;
 mod pipeline2d;
 mod pipeline3d;
 mod portals3d;
+mod skins2d;
 pub mod subsectors;
 mod tjunc;
 

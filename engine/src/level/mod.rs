@@ -18,6 +18,7 @@ pub mod io;
 pub mod pvs;
 pub mod query;
 pub mod sample;
+pub mod surfaces;
 mod validate;
 
 use glam::DVec3;
@@ -375,6 +376,8 @@ pub struct Level {
     pub leaf_brushes: Vec<u32>,
     /// The potentially-visible set over clusters (`None`: not computed, everything visible).
     pub pvs: Option<pvs::Pvs>,
+    /// Textures, palette and per-face texinfo (`None`: drawn in flat material colours).
+    pub surfaces: Option<surfaces::Surfaces>,
 }
 
 impl Level {
@@ -407,6 +410,7 @@ impl Level {
             brush_planes: Vec::new(),
             leaf_brushes: Vec::new(),
             pvs: None,
+            surfaces: None,
         }
     }
 

@@ -30,6 +30,9 @@ fn check_range(
 
 /// Check every invariant documented on [`Level`].
 pub(crate) fn validate(level: &Level) -> Result<(), LoadError> {
+    if let Some(surf) = &level.surfaces {
+        validate_surfaces(surf, level.faces.len(), level.things.len())?;
+    }
     // Props: every index in range, every level a whole number of triangles, sane sizes.
     for (mi, m) in level.meshes.iter().enumerate() {
         if m.levels.is_empty() {
@@ -207,6 +210,62 @@ pub(crate) fn validate(level: &Level) -> Result<(), LoadError> {
             });
         }
         pvs.check().map_err(|reason| LoadError::BadValue { what: "PVS", index: 0, reason })?;
+    }
+    Ok(())
+}
+
+/// Textures whole, every texinfo finite and pointing at a texture, the palette complete.
+fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usize) -> Result<(), LoadError> {
+    use super::surfaces::{TexInfo, MAX_TEXTURES, MAX_TEXTURE_SIDE};
+    let bad = |what: &'static str, index: usize, reason: String| Err(LoadError::BadValue { what, index, reason });
+    if surf.palette.rgb.len() != 256 || surf.palette.colormap.len() % 256 != 0 || surf.palette.rows() > 64 {
+        return bad("palette", 0, format!("{} colours and {} colormap bytes", surf.palette.rgb.len(), surf.palette.colormap.len()));
+    }
+    if surf.textures.len() > MAX_TEXTURES {
+        return bad("textures", 0, format!("{} textures (limit {MAX_TEXTURES})", surf.textures.len()));
+    }
+    for (i, t) in surf.textures.iter().enumerate() {
+        if t.width == 0 || t.height == 0 || t.width > MAX_TEXTURE_SIDE || t.height > MAX_TEXTURE_SIDE {
+            return bad("texture", i, format!("{}: size {}x{} (each side 1 to {MAX_TEXTURE_SIDE})", t.name, t.width, t.height));
+        }
+        if t.pixels.len() != usize::from(t.width) * usize::from(t.height) {
+            return bad("texture", i, format!("{}: {} pixels for {}x{}", t.name, t.pixels.len(), t.width, t.height));
+        }
+    }
+    if surf.texinfo.len() != faces {
+        return Err(LoadError::BadCount { section: "TEXS".into(), count: surf.texinfo.len() as u64, length: faces as u64 });
+    }
+    let n = surf.textures.len() as u64;
+    for (i, ti) in surf.texinfo.iter().enumerate() {
+        if ti.texture != TexInfo::NONE {
+            check("texinfo", i, "texture", u64::from(ti.texture), n)?;
+        }
+        if ti.s.iter().chain(&ti.t).any(|v| !(v.is_finite() && v.abs() < 1e9)) {
+            return bad("texinfo", i, "texture axes not finite".into());
+        }
+    }
+    if surf.sky != TexInfo::NONE {
+        check("textures", 0, "sky", u64::from(surf.sky), n)?;
+    }
+    for (i, sp) in surf.sprites.iter().enumerate() {
+        let size = usize::from(sp.width) * usize::from(sp.height);
+        if sp.width == 0 || sp.height == 0 || sp.width > MAX_TEXTURE_SIDE || sp.height > MAX_TEXTURE_SIDE
+            || sp.pixels.len() != size
+            || sp.mask.len() != size
+        {
+            return bad("sprite", i, format!("{}: size {}x{} or its pixels", sp.name, sp.width, sp.height));
+        }
+    }
+    if !surf.thing_sprites.is_empty() && surf.thing_sprites.len() != things {
+        return Err(LoadError::BadCount { section: "TEXS".into(), count: surf.thing_sprites.len() as u64, length: things as u64 });
+    }
+    for (i, ts) in surf.thing_sprites.iter().enumerate() {
+        let none = ts.rotations.iter().all(|r| r.0 == TexInfo::NONE);
+        if !none {
+            for r in ts.rotations {
+                check("thing sprite", i, "sprite", u64::from(r.0), surf.sprites.len() as u64)?;
+            }
+        }
     }
     Ok(())
 }

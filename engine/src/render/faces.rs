@@ -4,7 +4,8 @@
 
 use super::camera::View;
 use super::framebuffer::Framebuffer;
-use super::options::{FrameStats, RenderOptions};
+use super::options::{FrameStats, RenderOptions, Shading};
+use super::texture::Paint;
 use super::raster::{Coverage, FaceShade, RasterScratch, SpanSink};
 use super::scene::Scene;
 use super::visible::LeafFilter;
@@ -16,6 +17,8 @@ pub(crate) struct Frame<'a> {
     pub view: &'a View,
     pub options: &'a RenderOptions,
     pub filter: &'a LeafFilter,
+    /// The sky's texture column per screen column (empty: no sky, or flat shading).
+    pub sky_cols: &'a [i32],
 }
 
 /// Pixels some face covers (depth set), for the methods that may write a pixel more than once.
@@ -25,10 +28,17 @@ pub(crate) fn covered_pixels(fb: &Framebuffer) -> u64 {
 
 /// Set up the shading of face `fi` for this view, or `None` if the eye lies in its plane.
 #[inline]
-pub(crate) fn face_shade<'s>(scene: &'s Scene, view: &View, fi: usize) -> Option<FaceShade<'s>> {
+pub(crate) fn face_shade<'s>(frame: &Frame<'s>, fi: usize) -> Option<FaceShade<'s>> {
+    let (scene, view) = (frame.scene, frame.view);
     let face = &scene.level.faces[fi];
-    let (a, b, c) = view.inverse_depth_gradient(&scene.level.planes[face.plane as usize])?;
-    Some(FaceShade { a: a as f32, b: b as f32, c: c as f32, ramp: scene.ramp(fi), id: fi as u32 + 1 })
+    let g = view.inverse_depth_gradient(&scene.level.planes[face.plane as usize])?;
+    let paint = match (scene.skin(), &scene.level.surfaces) {
+        (Some(skin), Some(surf)) if frame.options.shading == Shading::Textured => {
+            skin.paint(&scene.level, surf, view, frame.sky_cols, fi, g)
+        }
+        _ => Paint::Ramp,
+    };
+    Some(FaceShade { a: g.0 as f32, b: g.1 as f32, c: g.2 as f32, ramp: scene.ramp(fi), id: fi as u32 + 1, paint })
 }
 
 /// Draw one face through a sink; true if it produced any span.
@@ -40,7 +50,7 @@ pub(crate) fn draw_face<S: SpanSink>(
     sink: &mut S,
     stats: &mut FrameStats,
 ) -> bool {
-    let Some(shade) = face_shade(frame.scene, frame.view, fi) else { return false };
+    let Some(shade) = face_shade(frame, fi) else { return false };
     let level = &frame.scene.level;
     let spans = raster.draw(frame.view, level.face_points(&level.faces[fi]), &shade, sink);
     stats.spans += spans as u64;

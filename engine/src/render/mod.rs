@@ -31,6 +31,8 @@ mod portals;
 mod props;
 pub mod raster;
 mod scene;
+mod sprites;
+pub mod texture;
 pub mod shade;
 mod visible;
 mod walk;
@@ -42,7 +44,8 @@ pub use camera::{Camera, View};
 pub use framebuffer::Framebuffer;
 pub use methods::raycast;
 pub use options::{
-    Cull, DepthFormat, DepthRange, FrameStats, Method, PainterKey, RenderOptions, UnknownCullStage, PROP_BANDS, PROP_ID,
+    Cull, DepthFormat, DepthRange, FrameStats, Method, PainterKey, RenderOptions, Shading, UnknownCullStage, PROP_BANDS,
+    PROP_ID,
 };
 pub use scene::Scene;
 
@@ -54,6 +57,10 @@ pub struct Renderer {
     methods: methods::Scratch,
     filter: visible::LeafFilter,
     props: props::PropScratch,
+    /// The sky texture's column for each screen column, this frame.
+    sky_cols: Vec<i32>,
+    /// The sprites' drawing order, this frame.
+    sprite_order: Vec<(f64, usize)>,
 }
 
 impl Renderer {
@@ -100,7 +107,11 @@ impl Renderer {
         };
         // 2. The leaves this frame may draw.
         self.filter.decide(&scene.level, &view, options, &mut stats);
-        let frame = Frame { scene, view: &view, options, filter: &self.filter };
+        match scene.skin() {
+            Some(skin) if options.shading == Shading::Textured => skin.sky_columns(&view, &mut self.sky_cols),
+            _ => self.sky_cols.clear(),
+        }
+        let frame = Frame { scene, view: &view, options, filter: &self.filter, sky_cols: &self.sky_cols };
         // 3. The world, by the chosen method.
         let scratch = &mut self.methods;
         match options.method {
@@ -113,10 +124,13 @@ impl Renderer {
         stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
         // 4. Dynamic objects and props through the depth buffer.
         let props = options.lod_tau >= 0.0 && !scene.level.props.is_empty();
-        if options.objects || props {
+        let sprites = !options.objects && options.shading == Shading::Textured && scene.skin().is_some();
+        if options.objects || props || sprites {
             let t = Instant::now();
             if options.objects {
                 objects::draw(&frame, &mut self.props.raster, fb, &mut stats);
+            } else if sprites {
+                sprites::draw(&frame, &mut self.sprite_order, fb, &mut stats);
             }
             if props {
                 props::draw(&frame, &mut self.props, fb, &mut stats);

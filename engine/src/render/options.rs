@@ -39,6 +39,34 @@ impl Method {
     }
 }
 
+/// How faces are coloured.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+pub enum Shading {
+    /// Textures and the level's light (Doom's `COLORMAP` light for WAD maps); faces without a
+    /// texture in their material's colour.
+    #[default]
+    Textured,
+    /// Every face one colour (its texture's average), dimmed with distance: the debug look.
+    Flat,
+}
+
+impl Shading {
+    pub const ALL: [Shading; 2] = [Shading::Textured, Shading::Flat];
+
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Textured => "textured",
+            Shading::Flat => "flat",
+        }
+    }
+
+    #[must_use]
+    pub fn parse(s: &str) -> Option<Shading> {
+        Shading::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
 /// How the z-buffer stores depth. The default keeps the interpolated inverse depth `1/z` as
 /// f32 (exact enough that the z-buffer matches the ray cast); the others store what hardware
 /// depth buffers store, between a near and a far plane, to show where each runs out of
@@ -223,6 +251,10 @@ pub struct RenderOptions {
     /// Keep every prop at the level it was drawn at last frame (no selection): with the frame
     /// before's levels, a frame shows what a level switch changes (the popping measure).
     pub lod_hold: bool,
+    /// Textured and lit, or flat colours.
+    pub shading: Shading,
+    /// Leave monsters out of the objects pass (as a game started with `-nomonsters` would).
+    pub no_monsters: bool,
 }
 
 impl Default for RenderOptions {
@@ -241,6 +273,8 @@ impl Default for RenderOptions {
             lod_tint: false,
             lod_hold: false,
             prop_ids: false,
+            shading: Shading::Textured,
+            no_monsters: false,
         }
     }
 }

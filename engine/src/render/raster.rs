@@ -10,7 +10,8 @@
 use glam::DVec3;
 
 use super::camera::View;
-use super::shade::{ramp_index, RAMP_LEN};
+use super::shade::RAMP_LEN;
+use super::texture::{Paint, RowColour};
 
 /// What a span writer needs to know about the face being drawn.
 #[derive(Clone, Copy, Debug)]
@@ -23,7 +24,31 @@ pub struct FaceShade<'a> {
     pub ramp: &'a [u32; RAMP_LEN],
     /// Face index + 1 (0 = no face).
     pub id: u32,
+    /// Textured, sky, or the ramp.
+    pub paint: Paint<'a>,
 }
+
+/// Run `$body` with `$row` bound to the [`RowColour`] of `$face` at row `$y`: the paint is
+/// chosen once per span, and each arm is its own monomorphised loop.
+macro_rules! with_row_colour {
+    ($face:expr, $y:expr, |$row:ident| $body:expr) => {
+        match &$face.paint {
+            $crate::render::texture::Paint::Ramp => {
+                let $row = $crate::render::texture::RampRow($face.ramp);
+                $body
+            }
+            $crate::render::texture::Paint::Texture(t) => {
+                let $row = t.row($y);
+                $body
+            }
+            $crate::render::texture::Paint::Sky(s) => {
+                let $row = s.row($y);
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_row_colour;
 
 impl FaceShade<'_> {
     /// `w` at the start of row `y` (before adding `a·xc`).
@@ -44,7 +69,8 @@ impl FaceShade<'_> {
     #[inline(always)]
     #[must_use]
     pub fn colour_at(&self, x: usize, y: usize) -> u32 {
-        self.ramp[ramp_index(self.w_at(x, y))]
+        let w = self.w_at(x, y);
+        with_row_colour!(self, y, |row| row.colour(x, x as f32 + 0.5, w))
     }
 }
 

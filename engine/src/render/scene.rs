@@ -3,6 +3,7 @@
 
 use super::options::PROP_BANDS;
 use super::shade::{build_ramp, RAMP_LEN};
+use super::texture::Skin;
 use crate::geom::Aabb;
 use crate::level::{FaceKind, Level, MaterialFlags, ThingKind};
 
@@ -22,6 +23,8 @@ pub struct Scene {
     face_ramp: Vec<u32>,
     ramps: Vec<[u32; RAMP_LEN]>,
     face_bounds: Vec<Aabb>,
+    /// Textures and light tables, for levels that have them.
+    skin: Option<Skin>,
 }
 
 impl Scene {
@@ -82,12 +85,18 @@ impl Scene {
         .map(|&c| build_ramp(c, 230, 1.0, false))
         .collect();
         let prop_boxes = level.props.iter().map(|p| p.world_box(&level.meshes[p.mesh as usize])).collect();
-        Self { level, thing_ramps, prop_ramps, tint_ramps, prop_boxes, face_ramp, ramps, face_bounds }
+        let skin = level.surfaces.as_ref().map(|s| Skin::new(&level, s));
+        Self { level, thing_ramps, prop_ramps, tint_ramps, prop_boxes, face_ramp, ramps, face_bounds, skin }
     }
 
     #[must_use]
     pub(crate) fn ramp(&self, face: usize) -> &[u32; RAMP_LEN] {
         &self.ramps[self.face_ramp[face] as usize]
+    }
+
+    #[must_use]
+    pub(crate) fn skin(&self) -> Option<&Skin> {
+        self.skin.as_ref()
     }
 
     #[must_use]

@@ -5,8 +5,9 @@
 //! every method (see [`super::shade`]).
 
 use super::framebuffer::Framebuffer;
-use super::raster::{Coverage, FaceShade, SpanSink};
+use super::raster::{with_row_colour, Coverage, FaceShade, SpanSink};
 use super::shade::{ramp_index, RAMP_LEN};
+use super::texture::RowColour;
 
 /// Call `$f::<IDS, COUNT>` with the options' id and write-count flags as constants.
 macro_rules! with_sink_flags {
@@ -67,6 +68,13 @@ impl<'a, const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'a, TES
 impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSink<'_, TEST, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
+    }
+}
+
+impl<const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'_, TEST, IDS, COUNT> {
+    #[inline(always)]
+    fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
         let row = face.row(y);
         let base = y * self.width;
         let color = &mut self.color[base + x0..base + x1];
@@ -75,6 +83,7 @@ impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSin
         let mut written = 0u64;
         for (k, (c, d)) in color.iter_mut().zip(depth.iter_mut()).enumerate() {
             let w = row + face.a * xc;
+            let xk = xc;
             xc += 1.0;
             // TEST is a constant: the overwriting writer has no test in its loop. (Written as
             // `!(w > d)` so a NaN never passes.)
@@ -83,7 +92,7 @@ impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSin
                 continue;
             }
             *d = w;
-            *c = face.ramp[ramp_index(w)];
+            *c = paint.colour(x0 + k, xk, w);
             if IDS {
                 self.ids[base + x0 + k] = face.id;
             }
@@ -173,18 +182,26 @@ impl<'a, K: DepthKey, const IDS: bool, const COUNT: bool> KeySink<'a, K, IDS, CO
 impl<K: DepthKey, const IDS: bool, const COUNT: bool> SpanSink for KeySink<'_, K, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
+    }
+}
+
+impl<K: DepthKey, const IDS: bool, const COUNT: bool> KeySink<'_, K, IDS, COUNT> {
+    #[inline(always)]
+    fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
         let row = face.row(y);
         let base = y * self.width;
         let mut xc = x0 as f32 + 0.5;
         let mut written = 0u64;
         for i in base + x0..base + x1 {
             let w = row + face.a * xc;
+            let xk = xc;
             xc += 1.0;
             let k = self.enc.key(w);
             if k > self.zkeys[i] {
                 self.zkeys[i] = k;
                 self.depth[i] = w;
-                self.color[i] = face.ramp[ramp_index(w)];
+                self.color[i] = paint.colour(i - base, xk, w);
                 if IDS {
                     self.ids[i] = face.id;
                 }
@@ -226,6 +243,13 @@ impl<'a, const IDS: bool, const COUNT: bool> CoverSink<'a, IDS, COUNT> {
 impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
+    }
+}
+
+impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
+    #[inline(always)]
+    fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
         let row = face.row(y);
         let base = y * self.width;
         let (color, depth, ids, writes) = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
@@ -233,14 +257,14 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> 
         self.coverage.fill(y, x0 as u32, x1 as u32, |a, b| {
             let (a, b) = (a as usize, b as usize);
             // w from each pixel's own centre (exact in f32, the same value the incremental
-            // form gives), so no add chains from pixel to pixel; slices drop the bounds checks.
-            let ramp = face.ramp;
+            // form gives); slices drop the bounds checks.
             let mut xc = a as f32 + 0.5;
-            for (d, c) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]) {
+            for (k, (d, c)) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]).enumerate() {
                 let w = row + face.a * xc;
+                let xk = xc;
                 xc += 1.0;
                 *d = w;
-                *c = ramp[ramp_index(w)];
+                *c = paint.colour(a + k, xk, w);
             }
             if IDS {
                 ids[base + a..base + b].fill(face.id);

@@ -178,7 +178,7 @@ impl MapBuilder {
                 None => Sidedef { sector: sector as u32, middle: spec.wall.clone(), ..Sidedef::default() },
                 Some(o) => {
                     let trim = &self.sectors[o].trim;
-                    Sidedef { sector: sector as u32, upper: trim.clone(), lower: trim.clone(), middle: String::new() }
+                    Sidedef { sector: sector as u32, upper: trim.clone(), lower: trim.clone(), ..Sidedef::default() }
                 }
             }
         };
@@ -188,10 +188,10 @@ impl MapBuilder {
             let back: Vec<usize> = sides.iter().filter(|x| x.0 == hi).map(|x| x.1).collect();
             let line = match (fwd.first(), back.first()) {
                 (Some(&f), Some(&b)) => {
-                    Linedef { v1: lo, v2: hi, front: side(f, Some(b)), back: Some(side(b, Some(f))) }
+                    Linedef { v1: lo, v2: hi, front: side(f, Some(b)), back: Some(side(b, Some(f))), ..Linedef::default() }
                 }
-                (Some(&f), None) => Linedef { v1: lo, v2: hi, front: side(f, None), back: None },
-                (None, Some(&b)) => Linedef { v1: hi, v2: lo, front: side(b, None), back: None },
+                (Some(&f), None) => Linedef { v1: lo, v2: hi, front: side(f, None), ..Linedef::default() },
+                (None, Some(&b)) => Linedef { v1: hi, v2: lo, front: side(b, None), ..Linedef::default() },
                 (None, None) => continue,
             };
             lines.push(line);
@@ -214,6 +214,7 @@ impl MapBuilder {
             lines,
             things: self.things.clone(),
             materials: self.materials.clone(),
+            art: None,
         }
     }
 }
@@ -229,6 +230,11 @@ impl Map2D {
             for (k, v) in [("upper", &s.upper), ("middle", &s.middle), ("lower", &s.lower)] {
                 if !v.is_empty() {
                     let _ = write!(out, ", {k}: {v:?}");
+                }
+            }
+            for (k, v) in [("x_offset", s.x_offset), ("y_offset", s.y_offset)] {
+                if v != 0.0 {
+                    let _ = write!(out, ", {k}: {}", f(v));
                 }
             }
             out.push(')');
@@ -257,6 +263,11 @@ impl Map2D {
             let _ = write!(o, "        (v1: {}, v2: {}, front: {}", l.v1, l.v2, side(&l.front));
             if let Some(b) = &l.back {
                 let _ = write!(o, ", back: {}", side(b));
+            }
+            for (k, v) in [("upper_unpegged", l.upper_unpegged), ("lower_unpegged", l.lower_unpegged)] {
+                if v {
+                    let _ = write!(o, ", {k}: true");
+                }
             }
             let _ = writeln!(o, "), // {i}");
         }

@@ -35,6 +35,10 @@ pub struct Map2D {
     /// Optional colours for material names; others get a colour derived from the name.
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialColour>,
+    /// Pictures for the material names (a WAD's textures, flats, palette and light tables), when
+    /// the source has them; not part of the RON format.
+    #[serde(skip)]
+    pub art: Option<std::sync::Arc<crate::source::wad::textures::WadArt>>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -68,7 +72,7 @@ fn default_flat() -> String {
 }
 
 /// A line from `v1` to `v2`. Its **front side is on the right** of `v1 → v2`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Linedef {
     pub v1: u32,
@@ -77,6 +81,14 @@ pub struct Linedef {
     /// Present for a two-sided line (a window, a step, an opening).
     #[serde(default)]
     pub back: Option<Sidedef>,
+    /// Doom's "upper unpegged": the upper texture hangs from the ceiling (else it rests on the
+    /// back sector's ceiling), and a one-sided wall's texture starts at the ceiling.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub upper_unpegged: bool,
+    /// Doom's "lower unpegged": the lower texture starts at the front ceiling's height and a
+    /// one-sided wall's texture rests on the floor.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub lower_unpegged: bool,
 }
 
 /// One side of a line: the sector it faces and the materials of its wall parts.
@@ -91,6 +103,17 @@ pub struct Sidedef {
     pub middle: String,
     #[serde(default)]
     pub lower: String,
+    /// Texture offset along the line, in texels (Doom's sidedef x offset).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub x_offset: f64,
+    /// Texture offset downwards, in texels (Doom's sidedef y offset).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub y_offset: f64,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 pub use crate::level::ThingKind;

@@ -16,12 +16,14 @@ use bytes::{Reader, Writer};
 use records::{read_list, write_list, LeafBrushes};
 
 use super::pvs::{Pvs, VisMode};
+use super::surfaces::{LightModel, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
 use super::{BuildStats, ChildRef, Family, Level, PlayerStart, Prop};
 use crate::lod::{LodChain, LodLevel};
 
 pub const MAGIC: &[u8; 4] = b"SLVL";
-/// 5: the build statistics in `META` are binary fields (were RON text).
-pub const VERSION: u32 = 5;
+/// 5: the build statistics in `META` are binary fields (were RON text); 6: the optional `TEXS`
+/// section (textures, palette, texinfo).
+pub const VERSION: u32 = 6;
 const HEADER_LEN: usize = 20;
 /// Bytes of one directory entry: tag, offset, length.
 const DIRECTORY_ENTRY: usize = 20;
@@ -113,6 +115,10 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
         write_props(&mut o, level);
         sections.push((*b"PROP", o.take()));
     }
+    if let Some(surf) = &level.surfaces {
+        write_surfaces(&mut o, surf);
+        sections.push((*b"TEXS", o.take()));
+    }
 
     // Directory, then payloads; the checksum covers everything after the header.
     let mut body = Vec::new();
@@ -196,6 +202,51 @@ fn write_props(o: &mut Writer, level: &Level) {
     write_list(o, &level.prop_clusters);
 }
 
+fn write_surfaces(o: &mut Writer, surf: &Surfaces) {
+    o.u8(surf.light as u8);
+    for c in &surf.palette.rgb {
+        o.bytes(c);
+    }
+    o.u32(surf.palette.rows() as u32);
+    o.bytes(&surf.palette.colormap);
+    o.u32(surf.sky);
+    o.u32(surf.textures.len() as u32);
+    for t in &surf.textures {
+        o.str(&t.name);
+        o.u16(t.width);
+        o.u16(t.height);
+        o.bytes(&t.pixels);
+    }
+    o.u32(surf.texinfo.len() as u32);
+    for ti in &surf.texinfo {
+        for v in ti.s.iter().chain(&ti.t) {
+            o.bytes(&v.to_le_bytes());
+        }
+        o.u32(ti.texture);
+    }
+    o.u32(surf.sprites.len() as u32);
+    for sp in &surf.sprites {
+        o.str(&sp.name);
+        o.u16(sp.width);
+        o.u16(sp.height);
+        o.u16(sp.left as u16);
+        o.u16(sp.top as u16);
+        o.bytes(&sp.pixels);
+        o.bytes(&sp.mask);
+    }
+    o.u32(surf.thing_sprites.len() as u32);
+    for ts in &surf.thing_sprites {
+        for (s, m) in ts.rotations {
+            o.u32(s);
+            o.u8(u8::from(m));
+        }
+        o.u8(ts.light);
+        o.u8(u8::from(ts.fullbright) | (u8::from(ts.hanging) << 1));
+        o.bytes(&ts.floor.to_le_bytes());
+        o.bytes(&ts.ceiling.to_le_bytes());
+    }
+}
+
 /// Save a level atomically.
 pub fn save(level: &Level, path: &Path) -> Result<(), crate::atomic::WriteError> {
     crate::atomic::write(path, &to_bytes(level))
@@ -274,6 +325,9 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     if has(b"PROP") {
         read_props(&mut section("PROP")?, &mut level)?;
     }
+    if has(b"TEXS") {
+        level.surfaces = Some(read_surfaces(&mut section("TEXS")?)?);
+    }
     level.validate()?;
     Ok(level)
 }
@@ -305,6 +359,66 @@ fn read_meta(m: &mut Reader<'_>) -> Result<Level, LoadError> {
     level.bounds = bounds;
     level.build = build;
     Ok(level)
+}
+
+fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
+    let light = match r.u8()? {
+        0 => LightModel::None,
+        1 => LightModel::Doom,
+        k => return Err(LoadError::BadValue { what: "surfaces", index: 0, reason: format!("unknown light model {k}") }),
+    };
+    let rgb = r.take(768)?.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let rows = r.count(256)?;
+    let colormap = r.take(rows * 256)?.to_vec();
+    let sky = r.u32()?;
+    let n = r.count(6)?;
+    let mut textures = Vec::with_capacity(n);
+    for _ in 0..n {
+        let name = r.str()?;
+        let (width, height) = (r.u16()?, r.u16()?);
+        let pixels = r.take(usize::from(width) * usize::from(height))?.to_vec();
+        textures.push(Texture { name, width, height, pixels });
+    }
+    let n = r.count(36)?;
+    let mut texinfo = Vec::with_capacity(n);
+    for _ in 0..n {
+        let mut v = [0f32; 8];
+        for x in &mut v {
+            *x = r.f32()?;
+        }
+        texinfo.push(TexInfo { s: [v[0], v[1], v[2], v[3]], t: [v[4], v[5], v[6], v[7]], texture: r.u32()? });
+    }
+    let n = r.count(14)?;
+    let mut sprites = Vec::with_capacity(n);
+    for _ in 0..n {
+        let name = r.str()?;
+        let (width, height) = (r.u16()?, r.u16()?);
+        let (left, top) = (r.u16()? as i16, r.u16()? as i16);
+        let size = usize::from(width) * usize::from(height);
+        let pixels = r.take(size)?.to_vec();
+        let mask = r.take(size)?.to_vec();
+        sprites.push(Sprite { name, width, height, left, top, pixels, mask });
+    }
+    let n = r.count(50)?;
+    let mut thing_sprites = Vec::with_capacity(n);
+    for _ in 0..n {
+        let mut rotations = [(0u32, false); 8];
+        for rot in &mut rotations {
+            *rot = (r.u32()?, r.u8()? != 0);
+        }
+        let light = r.u8()?;
+        let flags = r.u8()?;
+        let (floor, ceiling) = (r.f32()?, r.f32()?);
+        thing_sprites.push(ThingSprite {
+            rotations,
+            light,
+            fullbright: flags & 1 != 0,
+            hanging: flags & 2 != 0,
+            floor,
+            ceiling,
+        });
+    }
+    Ok(Surfaces { light, palette: Palette { rgb, colormap }, textures, texinfo, sky, sprites, thing_sprites })
 }
 
 fn read_pvs(s: &mut Reader<'_>) -> Result<Pvs, LoadError> {

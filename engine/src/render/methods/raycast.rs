@@ -23,7 +23,7 @@ pub(crate) fn render(frame: &Frame, fb: &mut Framebuffer, stats: &mut FrameStats
             let Some((fi, _t)) = level.first_hit(&ray, &mut stack) else {
                 continue;
             };
-            let shade = *shades[fi as usize].get_or_insert_with(|| face_shade(scene, view, fi as usize));
+            let shade = *shades[fi as usize].get_or_insert_with(|| face_shade(frame, fi as usize));
             let Some(shade) = shade else { continue };
             let i = y * fb.width + x;
             let w = shade.w_at(x, y);

@@ -8,7 +8,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use super::textures::average_colours;
+use super::textures::{average_colours, load_art, sky_texture_name};
 use super::{DoomMap, Wad, WadError, WadErrorKind, NO_SIDE};
 use crate::diag::{Location, Warning};
 use crate::source::map2d::{Linedef, Map2D, MaterialColour, Sector, Sidedef, Thing, ThingKind, MAP2D_VERSION};
@@ -35,6 +35,11 @@ pub fn thing_class(doom_type: u16) -> (ThingKind, f64, f64) {
         _ => (ThingKind::Decoration, 16.0, 48.0),
     }
 }
+
+/// Linedef flags: the upper texture is not pegged to the back ceiling.
+const ML_DONTPEGTOP: u16 = 8;
+/// Linedef flags: the lower texture is not pegged to the back floor.
+const ML_DONTPEGBOTTOM: u16 = 16;
 
 /// How doors are imported.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -90,6 +95,8 @@ pub fn import_with(wad: &Wad, map: &DoomMap, doors: Doors) -> Result<(Map2D, Vec
     }
     m.materials =
         average_colours(wad, &names).into_iter().map(|(k, [r, g, b])| (k, MaterialColour { r, g, b })).collect();
+    let types: BTreeSet<u16> = m.things.iter().filter_map(|t| t.doom_type).collect();
+    m.art = load_art(wad, &names, &sky_texture_name(&map.name), &types).map(std::sync::Arc::new);
     Ok((m, warnings))
 }
 
@@ -112,6 +119,8 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
             upper: s.upper.clone(),
             middle: s.middle.clone(),
             lower: s.lower.clone(),
+            x_offset: f64::from(s.x_offset),
+            y_offset: f64::from(s.y_offset),
         }
     };
     let mut lines = Vec::with_capacity(map.linedefs.len());
@@ -158,6 +167,8 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
             v2: u32::from(v2),
             front: side(right),
             back: (left != NO_SIDE).then(|| side(left)),
+            upper_unpegged: l.flags & ML_DONTPEGTOP != 0,
+            lower_unpegged: l.flags & ML_DONTPEGBOTTOM != 0,
         });
     }
     if flipped > 10 {
@@ -228,6 +239,7 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
         lines,
         things,
         materials: BTreeMap::new(),
+        art: None,
     };
 
     let (sx, sy) = (m.things[start].x, m.things[start].y);

@@ -8,6 +8,7 @@
 //! refused, not misread.
 
 pub mod import;
+pub mod sprites;
 pub mod textures;
 
 use std::fmt;

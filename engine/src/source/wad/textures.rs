@@ -141,3 +141,191 @@ fn patch_sum(d: &[u8], pal: &[u8]) -> Sum {
     }
     s
 }
+
+/// A map's pictures from its WAD: the palette, the light tables, and the wall textures and
+/// flats it names, composed as vanilla Doom composes them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WadArt {
+    pub palette: Vec<[u8; 3]>,
+    /// `COLORMAP`'s 32 light rows (row 0 brightest), 256 bytes each.
+    pub colormap: Vec<u8>,
+    pub walls: BTreeMap<String, Texture>,
+    pub flats: BTreeMap<String, Texture>,
+    /// The sky texture's name (in `walls`) when the map has sky and the WAD the texture.
+    pub sky: Option<String>,
+    /// Each placed thing type's spawn frame: rotations, full bright, hanging.
+    pub things: BTreeMap<u16, (super::sprites::Rotations, bool, bool)>,
+    /// The sprite pictures those rotations name.
+    pub sprites: BTreeMap<String, crate::level::surfaces::Sprite>,
+}
+
+pub use crate::level::surfaces::Texture;
+
+/// Light rows of `COLORMAP` used for sector light (the rest are the invulnerability map and black).
+pub const COLORMAP_ROWS: usize = 32;
+
+/// Vanilla's sky texture for a map: `SKY1`–`SKY4` by episode, Doom II's by map number (1–11
+/// `SKY1`, 12–20 `SKY2`, 21 on `SKY3`).
+#[must_use]
+pub fn sky_texture_name(map: &str) -> String {
+    let m = map.to_ascii_uppercase();
+    let b = m.as_bytes();
+    if b.len() == 4 && b[0] == b'E' && b[2] == b'M' && b[1].is_ascii_digit() {
+        return format!("SKY{}", (b[1] - b'0').clamp(1, 4));
+    }
+    match m.strip_prefix("MAP").and_then(|n| n.parse::<u32>().ok()) {
+        Some(n) if n >= 21 => "SKY3".into(),
+        Some(n) if n >= 12 => "SKY2".into(),
+        _ => "SKY1".into(),
+    }
+}
+
+/// The pictures of `names` (wall textures and flats) and of the sky, or `None` when the WAD has
+/// no usable `PLAYPAL` or `COLORMAP`. Names the WAD lacks are left out (drawn in flat colour).
+#[must_use]
+pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BTreeSet<u16>) -> Option<WadArt> {
+    let pal = wad.find("PLAYPAL").map(|i| wad.lump_data(i)).filter(|p| p.len() >= 768)?;
+    let palette: Vec<[u8; 3]> = pal[..768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let cmap = wad.find("COLORMAP").map(|i| wad.lump_data(i)).filter(|c| c.len() >= COLORMAP_ROWS * 256)?;
+    let colormap = cmap[..COLORMAP_ROWS * 256].to_vec();
+
+    let mut flats = BTreeMap::new();
+    let mut in_flats = false;
+    for (i, l) in wad.lumps.iter().enumerate() {
+        match l.name.as_str() {
+            "F_START" | "FF_START" => in_flats = true,
+            "F_END" | "FF_END" => in_flats = false,
+            n if in_flats && names.contains(n) && l.size >= 4096 => {
+                let pixels = wad.lump_data(i)[..4096].to_vec();
+                flats.insert(n.to_string(), Texture { name: n.to_string(), width: 64, height: 64, pixels });
+            }
+            _ => {}
+        }
+    }
+
+    let pnames: Vec<String> = wad
+        .find("PNAMES")
+        .map(|i| wad.lump_data(i))
+        .and_then(|d| {
+            let n = rd_i32(d, 0)?;
+            (0..n.clamp(0, 65_536) as usize).map(|k| d.get(4 + 8 * k..12 + 8 * k).map(name8)).collect()
+        })
+        .unwrap_or_default();
+    let has_sky = names.iter().any(|n| n == "F_SKY1");
+    let mut walls = BTreeMap::new();
+    for lump in ["TEXTURE1", "TEXTURE2"] {
+        let Some(d) = wad.find(lump).map(|i| wad.lump_data(i)) else { continue };
+        let Some(count) = rd_i32(d, 0) else { continue };
+        for k in 0..count.clamp(0, 65_536) as usize {
+            let Some(off) = rd_i32(d, 4 + 4 * k) else { break };
+            let o = off.max(0) as usize;
+            let Some(tex) = d.get(o..o + 8).map(name8) else { continue };
+            let wanted = names.contains(&tex) || (has_sky && tex == sky);
+            if !wanted || walls.contains_key(&tex) {
+                continue;
+            }
+            if let Some(t) = compose(wad, d, o, &tex, &pnames) {
+                walls.insert(tex, t);
+            }
+        }
+    }
+    let sky = (has_sky && walls.contains_key(sky)).then(|| sky.to_string());
+
+    let lumps = super::sprites::sprite_lumps(wad);
+    let mut things = BTreeMap::new();
+    let mut sprites = BTreeMap::new();
+    for &t in thing_types {
+        let Some((name, frame, bright, hang)) = super::sprites::spawn_sprite(t) else { continue };
+        let Some(rot) = super::sprites::rotations(&lumps, name, frame) else { continue };
+        let mut ok = true;
+        for (lump, _) in &rot {
+            if !sprites.contains_key(lump) {
+                match super::sprites::read_sprite(lump, wad.lump_data(lumps[lump])) {
+                    Some(sp) => {
+                        sprites.insert(lump.clone(), sp);
+                    }
+                    None => ok = false,
+                }
+            }
+        }
+        if ok {
+            things.insert(t, (rot, bright, hang));
+        }
+    }
+    Some(WadArt { palette, colormap, walls, flats, sky, things, sprites })
+}
+
+/// Compose the texture defined at `o` in a `TEXTURE1/2` lump from its patches. Pixels no patch
+/// covers are index 0.
+fn compose(wad: &Wad, d: &[u8], o: usize, name: &str, pnames: &[String]) -> Option<Texture> {
+    let width = rd_i16(d, o + 12)?;
+    let height = rd_i16(d, o + 14)?;
+    let side = i16::try_from(crate::level::surfaces::MAX_TEXTURE_SIDE).unwrap_or(i16::MAX);
+    if width <= 0 || height <= 0 || width > side || height > side {
+        return None;
+    }
+    let (w, h) = (width as usize, height as usize);
+    let mut pixels = vec![0u8; w * h];
+    let patches = rd_i16(d, o + 20)?;
+    // Which patch covers each column, and how many do (vanilla's `R_GenerateLookup`).
+    let mut count = vec![0u32; w];
+    let mut single: Vec<Option<(usize, usize)>> = vec![None; w];
+    for p in 0..patches.max(0) as usize {
+        let b = o + 22 + 10 * p;
+        let (ox, oy, pi) = (rd_i16(d, b)?, rd_i16(d, b + 2)?, rd_i16(d, b + 4)?);
+        let Some(lump) = pnames.get(pi.max(0) as usize).and_then(|n| wad.find(n)) else { continue };
+        let data = wad.lump_data(lump);
+        draw_patch(data, i32::from(ox), i32::from(oy), &mut pixels, w, h);
+        let pw = i32::from(rd_i16(data, 0).unwrap_or(0));
+        for x in i32::from(ox).max(0)..(i32::from(ox) + pw).min(w as i32) {
+            count[x as usize] += 1;
+            single[x as usize] = Some((lump, (x - i32::from(ox)) as usize));
+        }
+    }
+    // Vanilla draws a column only one patch covers straight from the patch: its first post's
+    // pixels from the texture's top, the patch's y origin ignored (Chocolate Doom keeps this).
+    for x in 0..w {
+        if let (1, Some((lump, px))) = (count[x], single[x]) {
+            let data = wad.lump_data(lump);
+            let Some(col) = rd_i32(data, 8 + 4 * px) else { continue };
+            let start = col.max(0) as usize + 3;
+            for y in 0..h {
+                pixels[y * w + x] = data.get(start + y).copied().unwrap_or(0);
+            }
+        }
+    }
+    Some(Texture { name: name.to_string(), width: width as u16, height: height as u16, pixels })
+}
+
+/// Draw a picture-format patch at `(ox, oy)` into a `w`×`h` canvas, clipped. Tall patches (a
+/// post's top not below the previous one's: the offset is relative) are read as the ports do.
+fn draw_patch(d: &[u8], ox: i32, oy: i32, canvas: &mut [u8], w: usize, h: usize) {
+    let Some(pw) = rd_i16(d, 0) else { return };
+    for x in 0..pw.max(0) as usize {
+        let cx = ox + x as i32;
+        let Some(col) = rd_i32(d, 8 + 4 * x) else { break };
+        if cx < 0 || cx >= w as i32 {
+            continue;
+        }
+        let mut p = col.max(0) as usize;
+        let mut top = -1i32;
+        let mut posts = 0;
+        while let Some(&delta) = d.get(p) {
+            if delta == 0xFF || posts > 1024 {
+                break;
+            }
+            let delta = i32::from(delta);
+            top = if delta <= top { top + delta } else { delta };
+            let Some(&len) = d.get(p + 1) else { break };
+            let Some(px) = d.get(p + 3..p + 3 + len as usize) else { break };
+            for (i, &c) in px.iter().enumerate() {
+                let y = oy + top + i as i32;
+                if y >= 0 && (y as usize) < h {
+                    canvas[y as usize * w + cx as usize] = c;
+                }
+            }
+            p += len as usize + 4;
+            posts += 1;
+        }
+    }
+}

@@ -1,0 +1,198 @@
+//! Texture coordinates of a floor plan's faces, as vanilla Doom places them: flats world-aligned
+//! (`u = x`, `v = −y`), walls from the side's start vertex along the line plus the sidedef's x
+//! offset, and vertically from the pegging reference (the ceiling, the floor, or the back
+//! sector's ceiling or floor by the unpegged flags) plus the y offset. Used by `extrude`.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use glam::DVec2;
+
+use crate::level::surfaces::{LightModel, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
+use crate::source::wad::textures::WadArt;
+
+/// The textures a level uses, collected as faces name them, and the faces' texinfo.
+pub(crate) struct Skins {
+    art: Arc<WadArt>,
+    textures: Vec<Texture>,
+    walls: HashMap<String, u32>,
+    flats: HashMap<String, u32>,
+    pub texinfo: Vec<TexInfo>,
+    sprites: Vec<Sprite>,
+    sprite_ids: HashMap<String, u32>,
+    thing_sprites: Vec<ThingSprite>,
+}
+
+/// Which wall part a face is, with what its vertical reference needs.
+#[derive(Clone, Copy)]
+pub(crate) enum Part {
+    /// A one-sided wall: front floor and ceiling.
+    Middle { floor: f64, ceiling: f64 },
+    /// Above an opening: front ceiling, back ceiling.
+    Upper { ceiling: f64, back_ceiling: f64 },
+    /// Below an opening: front ceiling, back floor.
+    Lower { ceiling: f64, back_floor: f64 },
+}
+
+impl Skins {
+    pub fn new(art: Arc<WadArt>) -> Self {
+        Self {
+            art,
+            textures: Vec::new(),
+            walls: HashMap::new(),
+            flats: HashMap::new(),
+            texinfo: Vec::new(),
+            sprites: Vec::new(),
+            sprite_ids: HashMap::new(),
+            thing_sprites: Vec::new(),
+        }
+    }
+
+    fn wall_id(&mut self, name: &str) -> Option<u32> {
+        let key = name.to_ascii_uppercase();
+        if let Some(&i) = self.walls.get(&key) {
+            return Some(i);
+        }
+        let t = self.art.walls.get(&key)?.clone();
+        let i = self.textures.len() as u32;
+        self.textures.push(t);
+        self.walls.insert(key, i);
+        Some(i)
+    }
+
+    fn flat_id(&mut self, name: &str) -> Option<u32> {
+        let key = name.to_ascii_uppercase();
+        if let Some(&i) = self.flats.get(&key) {
+            return Some(i);
+        }
+        let t = self.art.flats.get(&key)?.clone();
+        let i = self.textures.len() as u32;
+        self.textures.push(t);
+        self.flats.insert(key, i);
+        Some(i)
+    }
+
+    /// A floor or ceiling of flat `name` (the sky for `F_SKY1`).
+    pub fn flat(&mut self, name: &str) {
+        let texture = if crate::compile::is_sky_name(name) {
+            self.sky_id()
+        } else {
+            self.flat_id(name).unwrap_or(TexInfo::NONE)
+        };
+        self.texinfo.push(TexInfo { s: [1.0, 0.0, 0.0, 0.0], t: [0.0, -1.0, 0.0, 0.0], texture });
+    }
+
+    fn sky_id(&mut self) -> u32 {
+        match self.art.sky.clone() {
+            Some(s) => self.wall_id(&s).unwrap_or(TexInfo::NONE),
+            None => TexInfo::NONE,
+        }
+    }
+
+    /// A face with no texture (a miniseg closed with a wall).
+    pub fn none(&mut self) {
+        self.texinfo.push(TexInfo::UNTEXTURED);
+    }
+
+    /// A sky wall (the upper part between two sky ceilings).
+    pub fn sky(&mut self) {
+        let texture = self.sky_id();
+        self.texinfo.push(TexInfo { texture, ..TexInfo::UNTEXTURED });
+    }
+
+    /// A wall of texture `name` on the side that runs from `start` in direction `dir` (unit),
+    /// with the sidedef's offsets and the line's pegging.
+    #[allow(clippy::too_many_arguments)]
+    pub fn wall(
+        &mut self,
+        name: &str,
+        start: DVec2,
+        dir: DVec2,
+        offsets: (f64, f64),
+        pegging: (bool, bool),
+        part: Part,
+    ) {
+        let Some(texture) = self.wall_id(name) else {
+            self.none();
+            return;
+        };
+        let height = f64::from(self.textures[texture as usize].height);
+        let (upper_unpegged, lower_unpegged) = pegging;
+        let top = match part {
+            Part::Middle { floor, ceiling } => {
+                if lower_unpegged {
+                    floor + height
+                } else {
+                    ceiling
+                }
+            }
+            Part::Upper { ceiling, back_ceiling } => {
+                if upper_unpegged {
+                    ceiling
+                } else {
+                    back_ceiling + height
+                }
+            }
+            Part::Lower { ceiling, back_floor } => {
+                if lower_unpegged {
+                    ceiling
+                } else {
+                    back_floor
+                }
+            }
+        };
+        // Keep the constant terms small (exact in f32) by whole texture repeats.
+        let width = f64::from(self.textures[texture as usize].column_mask() + 1);
+        let s0 = (offsets.0 - dir.dot(start)).rem_euclid(width);
+        let t0 = (top + offsets.1).rem_euclid(height);
+        self.texinfo.push(TexInfo {
+            s: [dir.x as f32, dir.y as f32, 0.0, s0 as f32],
+            t: [0.0, 0.0, -1.0, t0 as f32],
+            texture,
+        });
+    }
+
+    /// How a thing of `doom_type` standing where the sector has `light`, `floor` and `ceiling`
+    /// is drawn.
+    pub fn thing(&mut self, doom_type: u16, light: u8, floor: f64, ceiling: f64) {
+        let Some((rot, fullbright, hanging)) = self.art.things.get(&doom_type) else {
+            self.thing_sprites.push(ThingSprite::NONE);
+            return;
+        };
+        let mut rotations = [(TexInfo::NONE, false); 8];
+        for (r, (lump, mirrored)) in rotations.iter_mut().zip(rot) {
+            let id = match self.sprite_ids.get(lump) {
+                Some(&i) => i,
+                None => {
+                    let i = self.sprites.len() as u32;
+                    self.sprites.push(self.art.sprites[lump].clone());
+                    self.sprite_ids.insert(lump.clone(), i);
+                    i
+                }
+            };
+            *r = (id, *mirrored);
+        }
+        self.thing_sprites.push(ThingSprite {
+            rotations,
+            light,
+            fullbright: *fullbright,
+            hanging: *hanging,
+            floor: floor as f32,
+            ceiling: ceiling as f32,
+        });
+    }
+
+    /// The level's surfaces.
+    pub fn finish(self) -> Surfaces {
+        let sky = self.walls.get(self.art.sky.as_deref().unwrap_or("")).copied().unwrap_or(TexInfo::NONE);
+        Surfaces {
+            light: LightModel::Doom,
+            palette: Palette { rgb: self.art.palette.clone(), colormap: self.art.colormap.clone() },
+            textures: self.textures,
+            texinfo: self.texinfo,
+            sky,
+            sprites: self.sprites,
+            thing_sprites: self.thing_sprites,
+        }
+    }
+}

@@ -1,0 +1,344 @@
+//! Textured, lit pixels. The colour of a textured pixel is a pure function of (face, pixel
+//! centre): `u·w`, `v·w` and `w` are affine in the screen and evaluated in f32 in one fixed
+//! order (`(c + b·yc) + a·xc`) by every method, then `u = (u·w)/w` exactly per pixel — perspective
+//! correct, and the same bits in the rasterizers and the ray caster. Light is Doom's: a light
+//! row of `COLORMAP` from the sector light and the pixel's `w` (walls by scale, flats by
+//! distance, the fake contrast on axis-aligned walls), then `palette[colormap[row][texel]]`.
+//! The sky is the map's sky texture mapped to the screen as vanilla maps it (a column per
+//! angle, 1024 per turn; rows from the screen row), at full brightness.
+
+use super::camera::View;
+use super::shade::{pack, ramp_index, RAMP_LEN};
+use crate::level::surfaces::{LightModel, Surfaces, TexInfo};
+use crate::level::{FaceKind, Level, MaterialFlags};
+
+/// Entries of a light table (vanilla's `MAXLIGHTZ`; wall tables, 48 long, are padded).
+const LIGHT_TABLE: usize = 128;
+/// Vanilla's light levels (sector light >> 4).
+const LIGHT_LEVELS: usize = 16;
+/// Vanilla's `MAXLIGHTSCALE`.
+const MAX_LIGHT_SCALE: usize = 48;
+/// Where walls sample `v` in a pixel (see [`TexShade`]).
+const WALL_V_SHIFT: f32 = -0.5;
+const U_SHIFT: f32 = -0.5;
+/// Sky texture columns per full turn (vanilla: angle >> 22).
+const SKY_COLUMNS: f64 = 1024.0;
+
+/// How one face is painted, decided at load.
+#[derive(Clone, Copy, Debug)]
+enum FacePaint {
+    Ramp,
+    Texture { texture: u32, light: u16, wall: bool },
+    Sky,
+}
+
+/// A level's textures prepared for drawing: colours per light row, light tables, each face's paint.
+pub(crate) struct Skin {
+    /// `lut[row * 256 + index]`: the colour of palette index `index` at light row `row`.
+    lut: Vec<u32>,
+    /// Light tables: walls then flats, [`LIGHT_LEVELS`] each, a light row per index.
+    tables: Vec<[u8; LIGHT_TABLE]>,
+    faces: Vec<FacePaint>,
+    /// Textures as (offset into `pixels`, width, height, column mask).
+    textures: Vec<(usize, u32, u32, u32)>,
+    pixels: Vec<u8>,
+    sky: Option<u32>,
+}
+
+/// vanilla's `zlight`/`scalelight` start: `((LIGHTLEVELS − 1 − i)·2)·NUMCOLORMAPS/LIGHTLEVELS`.
+fn start_map(level: usize) -> i32 {
+    ((LIGHT_LEVELS - 1 - level) as i32 * 2) * 32 / LIGHT_LEVELS as i32
+}
+
+/// vanilla's `scalelight[level][j]` (320 columns, full view width).
+fn wall_row(level: usize, j: usize) -> u8 {
+    (start_map(level) - j as i32 / 2).clamp(0, 31) as u8
+}
+
+/// vanilla's `zlight[level][j]`.
+fn flat_row(level: usize, j: usize) -> u8 {
+    // FixedDiv(160 << 16, (j + 1) << 20) >> 12
+    let scale = ((160i64 << 16) << 16) / ((j as i64 + 1) << 20) >> 12;
+    (start_map(level) - (scale / 2) as i32).clamp(0, 31) as u8
+}
+
+impl Skin {
+    pub fn new(level: &Level, surf: &Surfaces) -> Self {
+        let rows = surf.palette.rows().max(1);
+        let mut lut = Vec::with_capacity(rows * 256);
+        for r in 0..rows {
+            for i in 0..256 {
+                let idx = if surf.palette.colormap.is_empty() { i } else { surf.palette.colormap[r * 256 + i] as usize };
+                lut.push(pack(surf.palette.rgb[idx]));
+            }
+        }
+        let mut tables = Vec::with_capacity(2 * LIGHT_LEVELS);
+        for l in 0..LIGHT_LEVELS {
+            let mut t = [0u8; LIGHT_TABLE];
+            for (j, e) in t.iter_mut().enumerate() {
+                *e = wall_row(l, j.min(MAX_LIGHT_SCALE - 1));
+            }
+            tables.push(t);
+        }
+        for l in 0..LIGHT_LEVELS {
+            let mut t = [0u8; LIGHT_TABLE];
+            for (j, e) in t.iter_mut().enumerate() {
+                *e = flat_row(l, j);
+            }
+            tables.push(t);
+        }
+        let doom = surf.light == LightModel::Doom && rows >= 32;
+        let faces = level
+            .faces
+            .iter()
+            .zip(&surf.texinfo)
+            .map(|(f, ti)| {
+                let m = &level.materials[f.material as usize];
+                if m.flags.has(MaterialFlags::SKY) {
+                    return if surf.sky != TexInfo::NONE { FacePaint::Sky } else { FacePaint::Ramp };
+                }
+                if ti.texture == TexInfo::NONE || !doom {
+                    return FacePaint::Ramp;
+                }
+                let wall = !matches!(f.kind, FaceKind::Floor | FaceKind::Ceiling);
+                let mut l = i32::from(f.light >> 4);
+                if wall {
+                    // Fake contrast: walls along x (v1.y == v2.y) a level darker, along y brighter.
+                    let n = level.planes[f.plane as usize].normal;
+                    if n.y.abs() == 1.0 {
+                        l -= 1;
+                    } else if n.x.abs() == 1.0 {
+                        l += 1;
+                    }
+                }
+                let l = l.clamp(0, LIGHT_LEVELS as i32 - 1) as u16;
+                FacePaint::Texture { texture: ti.texture, light: if wall { l } else { LIGHT_LEVELS as u16 + l }, wall }
+            })
+            .collect();
+        let mut pixels = Vec::new();
+        let mut textures = Vec::with_capacity(surf.textures.len());
+        for t in &surf.textures {
+            textures.push((pixels.len(), u32::from(t.width), u32::from(t.height), t.column_mask()));
+            pixels.extend_from_slice(&t.pixels);
+        }
+        let sky = (surf.sky != TexInfo::NONE).then_some(surf.sky);
+        Self { lut, tables, faces, textures, pixels, sky }
+    }
+
+    /// The colours (by palette index) of a sprite at `scale` (screen pixels per texel, for a
+    /// 320-wide screen) in a sector of `light`: Doom's `spritelights`, or full bright.
+    pub fn sprite_colours(&self, light: u8, fullbright: bool, scale: f64) -> &[u32] {
+        let row = if fullbright || self.lut.len() < 32 * 256 {
+            0
+        } else {
+            // vanilla: xscale >> LIGHTSCALESHIFT, xscale = projection / z in 16.16.
+            let index = ((scale * 16.0) as usize).min(MAX_LIGHT_SCALE - 1);
+            usize::from(self.tables[usize::from(light >> 4)][index])
+        };
+        &self.lut[row * 256..row * 256 + 256]
+    }
+
+    /// The sky's texture columns of each screen column for this view (empty without sky).
+    pub fn sky_columns(&self, view: &View, out: &mut Vec<i32>) {
+        out.clear();
+        if self.sky.is_none() {
+            return;
+        }
+        for x in 0..view.width {
+            // vanilla takes the column's angle at its left edge (`xtoviewangle[x]`).
+            let d = view.forward + view.right * ((x as f64 - view.cx) / view.focal);
+            let turns = d.y.atan2(d.x) / std::f64::consts::TAU;
+            out.push((turns * SKY_COLUMNS).floor() as i64 as i32);
+        }
+    }
+
+    /// How face `fi` is painted in this view, given its `w` gradient `(a, b, c)`.
+    pub fn paint<'s>(
+        &'s self,
+        level: &Level,
+        surf: &Surfaces,
+        view: &View,
+        sky_cols: &'s [i32],
+        fi: usize,
+        (a, b, c): (f64, f64, f64),
+    ) -> Paint<'s> {
+        match self.faces[fi] {
+            FacePaint::Ramp => Paint::Ramp,
+            FacePaint::Sky => {
+                let Some(sky) = self.sky else { return Paint::Ramp };
+                if sky_cols.len() != view.width {
+                    return Paint::Ramp;
+                }
+                let (off, w, h, mask) = self.textures[sky as usize];
+                // Vanilla: texture row = 100 + (y − centre)·(200 / height) at 320x200.
+                let scale = 200.0 / view.height as f64;
+                Paint::Sky(SkyShade {
+                    pixels: &self.pixels[off..off + (w * h) as usize],
+                    width: w,
+                    height: h as i32,
+                    mask,
+                    cols: sky_cols,
+                    row0: (100.0 - view.cy * scale) as f32,
+                    row_step: scale as f32,
+                    lut: &self.lut[..256],
+                })
+            }
+            FacePaint::Texture { texture, light, wall } => {
+                let ti = &surf.texinfo[fi];
+                let (off, w, h, mask) = self.textures[texture as usize];
+                let axis = |v: &[f32; 4], period: f64| {
+                    let sv = glam::DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
+                    let k = (sv.dot(view.origin) + f64::from(v[3])).rem_euclid(period);
+                    let (r, u, fw) = (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
+                    [
+                        (k * a + r) as f32,
+                        (k * b - u) as f32,
+                        (k * c + fw - r * view.cx + u * view.cy) as f32,
+                    ]
+                };
+                let u = axis(&ti.s, f64::from(mask + 1));
+                let v = axis(&ti.t, f64::from(h));
+                let _ = level;
+                // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
+                let (kw, kz) = if wall { ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0) } else { (0.0, 1.0 / 16.0) };
+                Paint::Texture(TexShade {
+                    u,
+                    v,
+                    pixels: &self.pixels[off..off + (w * h) as usize],
+                    width: w,
+                    height: h as f32,
+                    inv_height: 1.0 / h as f32,
+                    hmax: h as i32 - 1,
+                    mask,
+                    light: &self.tables[light as usize],
+                    kw,
+                    kz,
+                    lut: &self.lut,
+                    v_shift: if wall { WALL_V_SHIFT } else { 0.0 },
+                })
+            }
+        }
+    }
+}
+
+/// How a face's pixels get their colour (chosen per face, per frame).
+#[derive(Clone, Copy, Debug)]
+pub enum Paint<'a> {
+    /// The face's ramp by `w` (flat colour with distance light).
+    Ramp,
+    Texture(TexShade<'a>),
+    Sky(SkyShade<'a>),
+}
+
+/// `floor(x)` as an integer without a libm call (baseline x86-64 has no `roundss`).
+#[inline(always)]
+fn floor_i(x: f32) -> i32 {
+    let t = x as i32;
+    t - i32::from(x < t as f32)
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct TexShade<'a> {
+    /// `u·w = (u[2] + u[1]·yc) + u[0]·xc`; likewise `v`.
+    u: [f32; 3],
+    v: [f32; 3],
+    pixels: &'a [u8],
+    width: u32,
+    height: f32,
+    inv_height: f32,
+    hmax: i32,
+    mask: u32,
+    light: &'a [u8; LIGHT_TABLE],
+    kw: f32,
+    kz: f32,
+    lut: &'a [u32],
+    /// Rows at which `v` is sampled, relative to the pixel centre: walls at the pixel's top
+    /// edge (−0.5), as vanilla steps its columns from `(y − centre)`; flats at the centre.
+    v_shift: f32,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct SkyShade<'a> {
+    pixels: &'a [u8],
+    width: u32,
+    height: i32,
+    mask: u32,
+    cols: &'a [i32],
+    row0: f32,
+    row_step: f32,
+    lut: &'a [u32],
+}
+
+/// A colour per pixel of one row, for a span writer's inner loop.
+pub trait RowColour {
+    /// The colour of pixel `x` (centre `xc = x + 0.5`) whose inverse depth is `w`.
+    fn colour(&self, x: usize, xc: f32, w: f32) -> u32;
+}
+
+/// The ramp of a flat-coloured face.
+pub struct RampRow<'a>(pub &'a [u32; RAMP_LEN]);
+
+impl RowColour for RampRow<'_> {
+    #[inline(always)]
+    fn colour(&self, _x: usize, _xc: f32, w: f32) -> u32 {
+        self.0[ramp_index(w)]
+    }
+}
+
+pub struct TexRow<'a> {
+    t: &'a TexShade<'a>,
+    urow: f32,
+    vrow: f32,
+}
+
+impl<'a> TexShade<'a> {
+    #[inline(always)]
+    pub fn row(&'a self, y: usize) -> TexRow<'a> {
+        let yc = y as f32 + 0.5;
+        TexRow {
+            t: self,
+            urow: self.u[2] + self.u[1] * yc + self.u[0] * U_SHIFT,
+            vrow: self.v[2] + self.v[1] * (yc + self.v_shift) + self.v[0] * U_SHIFT,
+        }
+    }
+}
+
+impl RowColour for TexRow<'_> {
+    #[inline(always)]
+    fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
+        let t = self.t;
+        let uw = self.urow + t.u[0] * xc;
+        let vw = self.vrow + t.v[0] * xc;
+        let inv = 1.0 / w;
+        let u = uw * inv;
+        let v = vw * inv;
+        let col = (floor_i(u) as u32) & t.mask;
+        let vr = v - t.height * floor_i(v * t.inv_height) as f32;
+        let row = (vr as i32).clamp(0, t.hmax) as u32;
+        let texel = t.pixels[(row * t.width + col) as usize];
+        let li = ((w * t.kw + inv * t.kz) as i32).clamp(0, LIGHT_TABLE as i32 - 1) as usize;
+        t.lut[(usize::from(t.light[li]) << 8) | usize::from(texel)]
+    }
+}
+
+pub struct SkyRow<'a> {
+    s: &'a SkyShade<'a>,
+    base: u32,
+}
+
+impl<'a> SkyShade<'a> {
+    #[inline(always)]
+    pub fn row(&'a self, y: usize) -> SkyRow<'a> {
+        let r = floor_i(self.row0 + self.row_step * (y as f32 + 0.5)).rem_euclid(self.height.max(1));
+        SkyRow { s: self, base: r as u32 * self.width }
+    }
+}
+
+impl RowColour for SkyRow<'_> {
+    #[inline(always)]
+    fn colour(&self, x: usize, _xc: f32, _w: f32) -> u32 {
+        let s = self.s;
+        let col = (s.cols[x] as u32) & s.mask;
+        s.lut[usize::from(s.pixels[(self.base + col) as usize])]
+    }
+}
