@@ -15,6 +15,11 @@ pub struct Display {
 
 impl Display {
     pub fn start() -> Display {
+        Self::start_sized("1024x768x24")
+    }
+
+    /// A display whose root window is `screen` (`WxHxDEPTH`).
+    pub fn start_sized(screen: &str) -> Display {
         use std::sync::atomic::{AtomicU32, Ordering};
         // Tests run in parallel threads: hand out display numbers from one counter so two tests
         // never race for the same free number.
@@ -35,7 +40,7 @@ impl Display {
             }
             let name = format!(":{n}");
             let Ok(mut server) = Command::new(&xvfb)
-                .args([&name, "-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+                .args([&name, "-screen", "0", screen, "-nolisten", "tcp"])
                 .stdout(Stdio::null())
                 .stderr(Stdio::null())
                 .spawn()
@@ -188,6 +193,17 @@ fn every_movement_key_and_the_mouse_change_the_view() {
         std::thread::sleep(Duration::from_millis(600));
         xdo(&["keyup", "--window", &id, key]);
         std::thread::sleep(Duration::from_millis(300));
+        let after = snap();
+        let n = differing_below_hud(&before, &after);
+        if n < 1000 {
+            dead.push(format!("{key} ({n} pixels)"));
+        }
+        before = after;
+    }
+    // The look keys: T to flat colours and back, F11 a gamma step; each must change the frame.
+    for key in ["t", "t", "F11"] {
+        xdo(&["key", "--window", &id, key]);
+        std::thread::sleep(Duration::from_millis(400));
         let after = snap();
         let n = differing_below_hud(&before, &after);
         if n < 1000 {

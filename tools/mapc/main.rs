@@ -341,6 +341,42 @@ fn export_wad(
     Ok(())
 }
 
+/// What a level's surfaces hold: textures found, and the material names its faces use that
+/// have no picture (sky and no-texture names aside).
+struct TextureStats {
+    textures: usize,
+    bytes: usize,
+    sprites: usize,
+    textured_faces: usize,
+    missing: Vec<String>,
+}
+
+fn texture_stats(level: &sightline::level::Level) -> TextureStats {
+    use sightline::level::surfaces::TexInfo;
+    use sightline::level::MaterialFlags;
+    let Some(s) = &level.surfaces else {
+        return TextureStats { textures: 0, bytes: 0, sprites: 0, textured_faces: 0, missing: Vec::new() };
+    };
+    let mut missing = std::collections::BTreeSet::new();
+    let mut textured = 0;
+    for (f, ti) in level.faces.iter().zip(&s.texinfo) {
+        let m = &level.materials[f.material as usize];
+        if ti.texture != TexInfo::NONE {
+            textured += 1;
+        } else if !m.flags.has(MaterialFlags::SKY) && m.name != "-" && !m.name.is_empty() {
+            missing.insert(m.name.clone());
+        }
+    }
+    TextureStats {
+        textures: s.textures.len(),
+        bytes: s.textures.iter().map(|t| t.pixels.len()).sum::<usize>()
+            + s.sprites.iter().map(|t| 2 * t.pixels.len()).sum::<usize>(),
+        sprites: s.sprites.len(),
+        textured_faces: textured,
+        missing: missing.into_iter().collect(),
+    }
+}
+
 fn info(path: &Path, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
     let level = sightline::level::io::load(path)?;
@@ -348,6 +384,7 @@ fn info(path: &Path, json: bool) -> Result<()> {
     let b = &level.build;
     let (depth_max, depth_avg) = level.depth();
     let ps = level.player_start;
+    let tex = texture_stats(&level);
     let v = json!({
         "level": path.display().to_string(),
         "name": level.name,
@@ -370,6 +407,11 @@ fn info(path: &Path, json: bool) -> Result<()> {
         "vertices": level.vertices.len(),
         "materials": level.materials.len(),
         "things": level.things.len(),
+        "textures": tex.textures,
+        "texture_bytes": tex.bytes,
+        "sprites": tex.sprites,
+        "textured_faces": tex.textured_faces,
+        "textures_missing": tex.missing,
         "bounds": [[level.bounds.min.x, level.bounds.min.y, level.bounds.min.z], [level.bounds.max.x, level.bounds.max.y, level.bounds.max.z]],
         "player_start": [ps.eye.x, ps.eye.y, ps.eye.z, ps.yaw],
         // How long loading and validating the file took (a level does not record its build

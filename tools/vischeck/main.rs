@@ -10,7 +10,7 @@ use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use sightline::compile::CompileOptions;
 use sightline::render::{
-    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, Shading, RenderOptions, Renderer, Scene,
+    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene, Shading,
 };
 use sightline::vis::VisMode;
 use sightline_tools::cli::{self, ImportArgs, Size};

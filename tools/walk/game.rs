@@ -4,7 +4,7 @@
 use sightline::collide::{BspTracer, MoveInput, Player, PlayerConfig};
 use sightline::glam::DVec3;
 use sightline::render::overlay::{draw_text, shade_rect, text_width};
-use sightline::render::{debug, Camera, FrameStats, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::render::{debug, Camera, FrameStats, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
 
 /// Controls held down (keyboard or script).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -78,6 +78,8 @@ pub struct Game {
     /// A leak's path (a pointfile), drawn over the frame while `show_pointfile` is on.
     pub pointfile: Option<Vec<DVec3>>,
     pub show_pointfile: bool,
+    /// Gamma correction level 0–4 (F11 cycles).
+    pub gamma: u8,
 }
 
 impl Game {
@@ -119,6 +121,7 @@ impl Game {
             message: None,
             pointfile: None,
             show_pointfile: false,
+            gamma: 0,
         }
     }
 
@@ -223,7 +226,23 @@ impl Game {
             let view = sightline::render::View::new(&cam, fb.width, fb.height, options.near);
             debug::polyline(fb, &view, points, 0x00FF_2020);
         }
+        apply_gamma(fb, self.gamma);
         self.draw_hud(fb, &cam);
+    }
+
+    /// T: textured and lit, or flat colours.
+    pub fn toggle_shading(&mut self) {
+        self.options.shading = match self.options.shading {
+            Shading::Textured => Shading::Flat,
+            Shading::Flat => Shading::Textured,
+        };
+        self.say(format!("light: {}", self.options.shading.name()));
+    }
+
+    /// F11: the next gamma level.
+    pub fn cycle_gamma(&mut self) {
+        self.gamma = (self.gamma + 1) % 5;
+        self.say(format!("gamma correction level {}", self.gamma));
     }
 
     fn draw_hud(&mut self, fb: &mut Framebuffer, cam: &Camera) {
@@ -384,7 +403,20 @@ fn hud_lines(parts: Vec<String>, width: usize) -> Vec<String> {
     lines
 }
 
-pub const HELP: [&str; 27] = [
+/// Brighten the frame by gamma level `level` (0: unchanged): `c' = 255·(c/255)^(1/(1 + level/4))`.
+pub fn apply_gamma(fb: &mut Framebuffer, level: u8) {
+    if level == 0 {
+        return;
+    }
+    let g = 1.0 / (1.0 + f64::from(level) / 4.0);
+    let table: Vec<u32> = (0..256).map(|c| (255.0 * (f64::from(c) / 255.0).powf(g)).round() as u32).collect();
+    for p in &mut fb.color {
+        let (r, gr, b) = ((*p >> 16) & 255, (*p >> 8) & 255, *p & 255);
+        *p = (table[r as usize] << 16) | (table[gr as usize] << 8) | table[b as usize];
+    }
+}
+
+pub const HELP: [&str; 29] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
@@ -395,7 +427,9 @@ pub const HELP: [&str; 27] = [
     "Shift              run",
     "Page Up / Down     look up / down",
     "N                  noclip on / off",
-    "O                  objects (things as boxes) on / off",
+    "O                  objects: things as boxes instead of sprites",
+    "T                  textured and lit / flat colours",
+    "F11                gamma correction level (0-4)",
     "[ ]                LOD tau (props' allowed error, px) halve / double",
     "L                  tint props by LOD level",
     "1 2 3 4 5          zbuffer, front-to-back, raycast, painter, bsp-painter",

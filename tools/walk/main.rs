@@ -14,7 +14,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
 use sightline::compile::CompileOptions;
 use sightline::level::Level;
-use sightline::render::{Camera, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::render::{Camera, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
 use sightline_tools::cli::{self, ImportArgs, Size};
 
 /// The map `walk` opens when given none (built into the binary).
@@ -50,6 +50,12 @@ struct Cli {
     /// Horizontal field of view, degrees (1 to 179).
     #[arg(long, default_value = "90", value_parser = cli::parse_fov)]
     fov: f64,
+    /// How faces are coloured at the start: `textured` (textures and light) or `flat` (T toggles).
+    #[arg(long, default_value = "textured", value_parser = cli::named(&Shading::ALL, Shading::name))]
+    light: Shading,
+    /// Gamma correction level, 0 (none) to 4 (brightest), as Doom's F11 (which cycles it here too).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=4))]
+    gamma: u8,
     /// Frame rate cap (frames per second); 0 = the display's refresh rate, or 120 if unknown.
     #[arg(long, default_value_t = 0.0)]
     fps_cap: f64,
@@ -84,10 +90,13 @@ fn main() -> ExitCode {
         }
         let script = cli.script.as_deref().map(script::WalkScript::load).transpose()?;
         let (level, name, leak) = load(&cli)?;
+        // Things are drawn as sprites where the level has them, else as boxes (O toggles boxes).
+        let sprites = level.surfaces.as_ref().is_some_and(|s| !s.sprites.is_empty());
+        let options = RenderOptions { method, objects: !sprites, shading: cli.light, ..RenderOptions::default() };
         let scene = Scene::new(level);
-        let options = RenderOptions { method, objects: true, ..RenderOptions::default() };
         let tick_rate = script.as_ref().map_or(cli.tick_rate, |s| s.tick_rate);
         let mut game = game::Game::new(scene, options, cli.fov, tick_rate, cli.noclip);
+        game.gamma = cli.gamma;
         game.pointfile = pointfile(&cli, leak)?;
         game.show_pointfile = game.pointfile.is_some();
 

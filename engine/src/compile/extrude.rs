@@ -44,7 +44,8 @@ pub(crate) fn extrude(
     for (name, c) in &map.materials {
         lb.set_material_colour(name, [c.r, c.g, c.b]);
     }
-    let mut skins = map.art.clone().map(Skins::new);
+    let art = map.art.clone().unwrap_or_else(|| std::sync::Arc::new(procedural_art(map)));
+    let mut skins = Some(Skins::new(art));
 
     // Which subsector and edge lies across each directed polygon edge.
     let mut edge_owner: HashMap<(u32, u32), (u32, usize)> = HashMap::new();
@@ -150,7 +151,9 @@ pub(crate) fn extrude(
                 if let Some(sk) = &mut skins {
                     match (part, placement) {
                         (None, _) => sk.sky(),
-                        (Some(part), Some((start, offsets, pegging))) => sk.wall(name, start, dir, offsets, pegging, part),
+                        (Some(part), Some((start, offsets, pegging))) => {
+                            sk.wall(name, start, dir, offsets, pegging, part)
+                        }
                         (Some(_), None) => sk.none(),
                     }
                 }
@@ -178,7 +181,14 @@ pub(crate) fn extrude(
                     let lower_top = tf.clamp(f, c);
                     let upper_bottom = tc.clamp(f, c).max(lower_top);
                     let (up, mid, low) = side.map_or(("", "", ""), |s| (&s.upper[..], &s.middle[..], &s.lower[..]));
-                    wall(&mut lb, f, lower_top, &pick([low, mid, up]), FaceKind::Lower, Some(Part::Lower { ceiling: c, back_floor: tf }));
+                    wall(
+                        &mut lb,
+                        f,
+                        lower_top,
+                        &pick([low, mid, up]),
+                        FaceKind::Lower,
+                        Some(Part::Lower { ceiling: c, back_floor: tf }),
+                    );
                     let t_sector = &map.sectors[bsp.subsectors[t as usize].sector as usize];
                     // Doom's sky hack: between two sky ceilings the upper wall shows sky.
                     let both_sky = is_sky(&sector.ceiling_material) && is_sky(&t_sector.ceiling_material);
@@ -274,6 +284,34 @@ pub(crate) fn extrude(
     lb.surfaces = skins.map(Skins::finish);
     stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     (lb, stats)
+}
+
+/// Procedural pictures for a map that brings none, each material in its colour.
+fn procedural_art(map: &Map2D) -> crate::source::wad::textures::WadArt {
+    let mut walls = std::collections::BTreeSet::new();
+    let mut flats = std::collections::BTreeSet::new();
+    for l in &map.lines {
+        for sd in std::iter::once(&l.front).chain(&l.back) {
+            for n in [&sd.upper, &sd.middle, &sd.lower] {
+                if !n.is_empty() && n != "-" {
+                    walls.insert(n.to_ascii_uppercase());
+                }
+            }
+        }
+    }
+    for sec in &map.sectors {
+        for n in [&sec.floor_material, &sec.ceiling_material] {
+            if !is_sky(n) {
+                flats.insert(n.to_ascii_uppercase());
+            }
+        }
+    }
+    // Floors can be closed with a wall of the floor's material (a miniseg): walls get them too.
+    walls.extend(flats.iter().cloned());
+    let colours: HashMap<String, [u8; 3]> =
+        map.materials.iter().map(|(k, c)| (k.to_ascii_uppercase(), [c.r, c.g, c.b])).collect();
+    let colour = |n: &str| colours.get(n).copied().unwrap_or_else(|| super::materials::colour_for_name(n));
+    crate::source::procedural::art(&walls, &flats, &colour)
 }
 
 fn map_is_two_sided(map: &Map2D, bsp: &PartitionTree, e: EdgeKind) -> bool {

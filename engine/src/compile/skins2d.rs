@@ -74,11 +74,8 @@ impl Skins {
 
     /// A floor or ceiling of flat `name` (the sky for `F_SKY1`).
     pub fn flat(&mut self, name: &str) {
-        let texture = if crate::compile::is_sky_name(name) {
-            self.sky_id()
-        } else {
-            self.flat_id(name).unwrap_or(TexInfo::NONE)
-        };
+        let texture =
+            if crate::compile::is_sky_name(name) { self.sky_id() } else { self.flat_id(name).unwrap_or(TexInfo::NONE) };
         self.texinfo.push(TexInfo { s: [1.0, 0.0, 0.0, 0.0], t: [0.0, -1.0, 0.0, 0.0], texture });
     }
 

@@ -219,21 +219,33 @@ fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usi
     use super::surfaces::{TexInfo, MAX_TEXTURES, MAX_TEXTURE_SIDE};
     let bad = |what: &'static str, index: usize, reason: String| Err(LoadError::BadValue { what, index, reason });
     if surf.palette.rgb.len() != 256 || surf.palette.colormap.len() % 256 != 0 || surf.palette.rows() > 64 {
-        return bad("palette", 0, format!("{} colours and {} colormap bytes", surf.palette.rgb.len(), surf.palette.colormap.len()));
+        return bad(
+            "palette",
+            0,
+            format!("{} colours and {} colormap bytes", surf.palette.rgb.len(), surf.palette.colormap.len()),
+        );
     }
     if surf.textures.len() > MAX_TEXTURES {
         return bad("textures", 0, format!("{} textures (limit {MAX_TEXTURES})", surf.textures.len()));
     }
     for (i, t) in surf.textures.iter().enumerate() {
         if t.width == 0 || t.height == 0 || t.width > MAX_TEXTURE_SIDE || t.height > MAX_TEXTURE_SIDE {
-            return bad("texture", i, format!("{}: size {}x{} (each side 1 to {MAX_TEXTURE_SIDE})", t.name, t.width, t.height));
+            return bad(
+                "texture",
+                i,
+                format!("{}: size {}x{} (each side 1 to {MAX_TEXTURE_SIDE})", t.name, t.width, t.height),
+            );
         }
         if t.pixels.len() != usize::from(t.width) * usize::from(t.height) {
             return bad("texture", i, format!("{}: {} pixels for {}x{}", t.name, t.pixels.len(), t.width, t.height));
         }
     }
     if surf.texinfo.len() != faces {
-        return Err(LoadError::BadCount { section: "TEXS".into(), count: surf.texinfo.len() as u64, length: faces as u64 });
+        return Err(LoadError::BadCount {
+            section: "TEXS".into(),
+            count: surf.texinfo.len() as u64,
+            length: faces as u64,
+        });
     }
     let n = surf.textures.len() as u64;
     for (i, ti) in surf.texinfo.iter().enumerate() {
@@ -249,7 +261,10 @@ fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usi
     }
     for (i, sp) in surf.sprites.iter().enumerate() {
         let size = usize::from(sp.width) * usize::from(sp.height);
-        if sp.width == 0 || sp.height == 0 || sp.width > MAX_TEXTURE_SIDE || sp.height > MAX_TEXTURE_SIDE
+        if sp.width == 0
+            || sp.height == 0
+            || sp.width > MAX_TEXTURE_SIDE
+            || sp.height > MAX_TEXTURE_SIDE
             || sp.pixels.len() != size
             || sp.mask.len() != size
         {
@@ -257,7 +272,11 @@ fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usi
         }
     }
     if !surf.thing_sprites.is_empty() && surf.thing_sprites.len() != things {
-        return Err(LoadError::BadCount { section: "TEXS".into(), count: surf.thing_sprites.len() as u64, length: things as u64 });
+        return Err(LoadError::BadCount {
+            section: "TEXS".into(),
+            count: surf.thing_sprites.len() as u64,
+            length: things as u64,
+        });
     }
     for (i, ts) in surf.thing_sprites.iter().enumerate() {
         let none = ts.rotations.iter().all(|r| r.0 == TexInfo::NONE);

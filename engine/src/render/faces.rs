@@ -5,9 +5,9 @@
 use super::camera::View;
 use super::framebuffer::Framebuffer;
 use super::options::{FrameStats, RenderOptions, Shading};
-use super::texture::Paint;
 use super::raster::{Coverage, FaceShade, RasterScratch, SpanSink};
 use super::scene::Scene;
+use super::texture::Paint;
 use super::visible::LeafFilter;
 use crate::geom::Aabb;
 

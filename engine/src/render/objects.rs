@@ -67,7 +67,8 @@ fn boxes<const COUNT: bool>(frame: &Frame, raster: &mut RasterScratch, fb: &mut 
                 continue;
             }
             let Some((a, b, cc)) = view.inverse_depth_gradient(&plane) else { continue };
-            let shade = FaceShade { a: a as f32, b: b as f32, c: cc as f32, ramp, id: 0, paint: super::texture::Paint::Ramp };
+            let shade =
+                FaceShade { a: a as f32, b: b as f32, c: cc as f32, ramp, id: 0, paint: super::texture::Paint::Ramp };
             stats.spans += raster.draw(view, pts.iter().copied(), &shade, &mut sink) as u64;
         }
     }

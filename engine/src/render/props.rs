@@ -113,7 +113,14 @@ fn lit<const IDS: bool, const COUNT: bool>(
             let [i0, i1, i2] = [t[0], t[1], t[2]].map(|i| f64::from(lit[i as usize]));
             sink.light = light_gradient(view, [a, b, c], n, [i0, i1, i2], (ga, gb, gc));
             let id = PROP_ID | pi as u32;
-            let fs = FaceShade { a: ga as f32, b: gb as f32, c: gc as f32, ramp: &bands[0], id, paint: super::texture::Paint::Ramp };
+            let fs = FaceShade {
+                a: ga as f32,
+                b: gb as f32,
+                c: gc as f32,
+                ramp: &bands[0],
+                id,
+                paint: super::texture::Paint::Ramp,
+            };
             let spans = r.raster.draw(view, [a, b, c].into_iter(), &fs, &mut sink);
             stats.spans += spans as u64;
             stats.triangles_drawn += u64::from(spans > 0);

@@ -58,7 +58,7 @@ fn wall_row(level: usize, j: usize) -> u8 {
 /// vanilla's `zlight[level][j]`.
 fn flat_row(level: usize, j: usize) -> u8 {
     // FixedDiv(160 << 16, (j + 1) << 20) >> 12
-    let scale = ((160i64 << 16) << 16) / ((j as i64 + 1) << 20) >> 12;
+    let scale = (((160i64 << 16) << 16) / ((j as i64 + 1) << 20)) >> 12;
     (start_map(level) - (scale / 2) as i32).clamp(0, 31) as u8
 }
 
@@ -68,7 +68,8 @@ impl Skin {
         let mut lut = Vec::with_capacity(rows * 256);
         for r in 0..rows {
             for i in 0..256 {
-                let idx = if surf.palette.colormap.is_empty() { i } else { surf.palette.colormap[r * 256 + i] as usize };
+                let idx =
+                    if surf.palette.colormap.is_empty() { i } else { surf.palette.colormap[r * 256 + i] as usize };
                 lut.push(pack(surf.palette.rgb[idx]));
             }
         }
@@ -189,18 +190,19 @@ impl Skin {
                 let axis = |v: &[f32; 4], period: f64| {
                     let sv = glam::DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
                     let k = (sv.dot(view.origin) + f64::from(v[3])).rem_euclid(period);
-                    let (r, u, fw) = (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
-                    [
-                        (k * a + r) as f32,
-                        (k * b - u) as f32,
-                        (k * c + fw - r * view.cx + u * view.cy) as f32,
-                    ]
+                    let (r, u, fw) =
+                        (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
+                    [(k * a + r) as f32, (k * b - u) as f32, (k * c + fw - r * view.cx + u * view.cy) as f32]
                 };
                 let u = axis(&ti.s, f64::from(mask + 1));
                 let v = axis(&ti.t, f64::from(h));
                 let _ = level;
                 // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
-                let (kw, kz) = if wall { ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0) } else { (0.0, 1.0 / 16.0) };
+                let (kw, kz) = if wall {
+                    ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0)
+                } else {
+                    (0.0, 1.0 / 16.0)
+                };
                 Paint::Texture(TexShade {
                     u,
                     v,

@@ -187,9 +187,13 @@ impl MapBuilder {
             let fwd: Vec<usize> = sides.iter().filter(|x| x.0 == lo).map(|x| x.1).collect();
             let back: Vec<usize> = sides.iter().filter(|x| x.0 == hi).map(|x| x.1).collect();
             let line = match (fwd.first(), back.first()) {
-                (Some(&f), Some(&b)) => {
-                    Linedef { v1: lo, v2: hi, front: side(f, Some(b)), back: Some(side(b, Some(f))), ..Linedef::default() }
-                }
+                (Some(&f), Some(&b)) => Linedef {
+                    v1: lo,
+                    v2: hi,
+                    front: side(f, Some(b)),
+                    back: Some(side(b, Some(f))),
+                    ..Linedef::default()
+                },
                 (Some(&f), None) => Linedef { v1: lo, v2: hi, front: side(f, None), ..Linedef::default() },
                 (None, Some(&b)) => Linedef { v1: hi, v2: lo, front: side(b, None), ..Linedef::default() },
                 (None, None) => continue,

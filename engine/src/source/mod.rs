@@ -4,6 +4,7 @@
 pub mod builder;
 pub mod map2d;
 pub mod map3d;
+pub mod procedural;
 pub mod quake;
 pub mod ron_locate;
 pub mod wad;

@@ -365,7 +365,9 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
     let light = match r.u8()? {
         0 => LightModel::None,
         1 => LightModel::Doom,
-        k => return Err(LoadError::BadValue { what: "surfaces", index: 0, reason: format!("unknown light model {k}") }),
+        k => {
+            return Err(LoadError::BadValue { what: "surfaces", index: 0, reason: format!("unknown light model {k}") })
+        }
     };
     let rgb = r.take(768)?.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
     let rows = r.count(256)?;
