@@ -166,17 +166,24 @@ impl ThreadArgs {
 }
 
 /// How a source is read (`ImportOptions`).
-#[derive(clap::Args, Clone, Copy, Debug, Default)]
+#[derive(clap::Args, Clone, Debug, Default)]
 pub struct ImportArgs {
     /// Draw a WAD's doors shut, as in the map, instead of open.
     #[arg(long)]
     pub closed_doors: bool,
+    /// A folder where a Quake map's texture WADs (its worldspawn `wad` key, by file name) and
+    /// `palette.lmp` are looked for after the map's own folder. Repeatable.
+    #[arg(long = "wad-path", value_name = "DIR")]
+    pub wad_paths: Vec<std::path::PathBuf>,
 }
 
 impl ImportArgs {
     #[must_use]
-    pub fn options(self) -> ImportOptions {
-        ImportOptions { doors: if self.closed_doors { Doors::AsDrawn } else { Doors::Open } }
+    pub fn options(&self) -> ImportOptions {
+        ImportOptions {
+            doors: if self.closed_doors { Doors::AsDrawn } else { Doors::Open },
+            wad_paths: self.wad_paths.clone(),
+        }
     }
 }
 

@@ -5,8 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use sightline::compile::{compile, compile_file, CompileError, CompileOptions};
+use sightline::diag::Warning;
 use sightline::glam::DVec3;
 use sightline::level::query::Ray;
+use sightline::level::surfaces::TexInfo;
 use sightline::level::{Contents, Level};
 use sightline::render::cameras::random_cameras;
 use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
@@ -489,4 +491,98 @@ fn a_nan_or_infinite_angle_is_refused_where_it_is_read() {
         let e = sightline::source::quake::parse(&text, Path::new("angle.map")).unwrap_err().to_string();
         assert!(e.contains("angle.map:") && e.contains("bad angle"), "{bad}: {e}");
     }
+}
+
+/// The LibreQuake maps drawn with their WAD2 textures (the shared `textures` folder beside the
+/// maps, given as a `--wad-path`): most faces textured, the missing names counted in one warning
+/// and drawn as checkerboards, and the exact methods still agreeing pixel for pixel.
+#[test]
+fn libre_quake_maps_take_their_wad2_textures_and_exact_methods_still_agree() {
+    let Some(maps) = shared_maps() else { return };
+    let textures = maps[0].parent().unwrap().parent().unwrap().join("textures");
+    assert!(textures.join("palette.lmp").is_file(), "{}: no palette.lmp", textures.display());
+    let import = sightline::source::ImportOptions { wad_paths: vec![textures.clone()], ..Default::default() };
+    let mut checked = 0;
+    for path in maps.iter().filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("lq_")) {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let (source, warnings) = sightline::source::load_file_with(path, &import).unwrap();
+        let missing: Vec<&Warning> = warnings.iter().filter(|w| w.message.contains("checkerboards")).collect();
+        assert!(missing.len() <= 1, "{name}: the missing textures are one warning, not {}", missing.len());
+        let (level, _) = compile(&source, path, &opts(VisMode::Fast), warnings).unwrap();
+        let surf = level.surfaces.as_ref().unwrap_or_else(|| panic!("{name}: no textures"));
+        let textured = surf.texinfo.iter().filter(|t| t.texture != TexInfo::NONE).count();
+        assert!(
+            textured * 10 > level.faces.len() * 8,
+            "{name}: only {textured} of {} faces textured",
+            level.faces.len()
+        );
+        assert!(surf.mips.contains(&4), "{name}: no texture has its four mip levels");
+        let cams = random_cameras(&level, 6, 99);
+        let scene = Scene::new(level);
+        let mut r = Renderer::new();
+        let (mut rc, mut zb) = (Framebuffer::new(160, 100), Framebuffer::new(160, 100));
+        for cam in &cams {
+            r.render(&scene, cam, &RenderOptions { method: Method::Raycast, ..RenderOptions::default() }, &mut rc);
+            r.render(&scene, cam, &RenderOptions { method: Method::ZBuffer, ..RenderOptions::default() }, &mut zb);
+            // Pixels where both show the same face must have the same colour (ties between faces
+            // are the documented exception of the regression suite).
+            let differ = (0..rc.color.len()).filter(|&i| rc.ids[i] == zb.ids[i] && rc.color[i] != zb.color[i]).count();
+            assert_eq!(differ, 0, "{name} {cam:?}: {differ} pixels of the same face differ in colour");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 3, "only {checked} LibreQuake maps");
+}
+
+#[test]
+fn a_missing_texture_wad_and_texture_are_named_and_counted() {
+    let dir = super::helpers::scratch("wad2-missing");
+    // A WAD2 with one 16x16 miptex "ONE" and a palette file beside the map.
+    let mut lump = Vec::new();
+    let mut name = [0u8; 16];
+    name[..3].copy_from_slice(b"ONE");
+    lump.extend_from_slice(&name);
+    lump.extend_from_slice(&16u32.to_le_bytes());
+    lump.extend_from_slice(&16u32.to_le_bytes());
+    let mut off = 40u32;
+    for m in 0..4 {
+        lump.extend_from_slice(&off.to_le_bytes());
+        off += (16 >> m) * (16 >> m);
+    }
+    for m in 0..4u32 {
+        lump.extend(std::iter::repeat_n(7 + m as u8, ((16 >> m) * (16 >> m)) as usize));
+    }
+    let mut wad = b"WAD2".to_vec();
+    wad.extend_from_slice(&1u32.to_le_bytes());
+    wad.extend_from_slice(&((12 + lump.len()) as u32).to_le_bytes());
+    wad.extend_from_slice(&lump);
+    wad.extend_from_slice(&12u32.to_le_bytes());
+    wad.extend_from_slice(&(lump.len() as u32).to_le_bytes());
+    wad.extend_from_slice(&(lump.len() as u32).to_le_bytes());
+    wad.extend_from_slice(&[0x44, 0, 0, 0]);
+    wad.extend_from_slice(&name);
+    std::fs::write(dir.join("one.wad"), &wad).unwrap();
+    let palette: Vec<u8> = (0..768).map(|i| (i % 256) as u8).collect();
+    std::fs::write(dir.join("palette.lmp"), palette).unwrap();
+    let text = room("")
+        .replace("\"classname\" \"worldspawn\"", "\"classname\" \"worldspawn\"\n\"wad\" \"gfx/one.wad;gone.wad\"");
+    // The floor slab (the first brush, six sides) in ONE, the rest in WALL, which no WAD has.
+    let text = text.replacen("WALL", "ONE", 6);
+    let path = dir.join("room.map");
+    std::fs::write(&path, text).unwrap();
+    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let msgs: Vec<&str> = warnings.iter().map(|w| w.message.as_str()).collect();
+    assert!(msgs.iter().any(|m| m.contains("gone.wad")), "the missing WAD is not named: {msgs:?}");
+    assert_eq!(msgs.iter().filter(|m| m.contains("checkerboards")).count(), 1, "{msgs:?}");
+    let (level, _) = compile(&source, &path, &opts(VisMode::Fast), warnings).unwrap();
+    let surf = level.surfaces.expect("textured");
+    let one = surf.textures.iter().position(|t| t.name == "ONE").expect("ONE is loaded");
+    assert_eq!(surf.mips[one], 4);
+    assert!(surf.textures[one].pixels.iter().all(|&p| p == 7), "mip 0 is the lump's first level");
+    assert!(
+        surf.textures
+            .iter()
+            .any(|t| t.name == "WALL" && t.pixels.iter().collect::<std::collections::BTreeSet<_>>().len() == 2),
+        "WALL is a two-colour checkerboard"
+    );
 }

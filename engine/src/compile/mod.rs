@@ -30,6 +30,7 @@ mod pipeline2d;
 mod pipeline3d;
 mod portals3d;
 mod skins2d;
+mod skins3d;
 pub mod subsectors;
 mod tjunc;
 

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use super::{
-    brushes, bsp3d, collision, detail, emit3d, entities, faces3d, outside, portals3d, tjunc, CompileError,
+    brushes, bsp3d, collision, detail, emit3d, entities, faces3d, outside, portals3d, skins3d, tjunc, CompileError,
     CompileOptions, CompileReport, LevelBuilder,
 };
 use crate::diag::{Location, Warning};
@@ -78,6 +78,7 @@ pub(super) fn compile(
 
     let (faces, _) = report.stage("faces", || faces3d::make_faces(&tree, &portals, &brushes, &contents));
     report.stage("level", || emit3d::emit(&tree, &portals, faces, &contents, &planes, &mut lb));
+    report.stage("textures", || skins3d::build(map, &mut lb));
     let tj = report.stage("tjunctions", || tjunc::fix_tjunctions(&mut lb));
     report.stage("collision", || collision::build_3d(&brushes, &planes, &tree, &mut lb));
     let lod = report.stage("lod", || detail::build(map, file, &mut lb.meshes, &mut lb.props))?;

@@ -190,6 +190,7 @@ impl Skins {
             sky,
             sprites: self.sprites,
             thing_sprites: self.thing_sprites,
+            mips: Vec::new(),
         }
     }
 }

@@ -53,6 +53,9 @@ pub enum LightModel {
     None = 0,
     /// Doom: walls by scale, flats by distance, through `COLORMAP`.
     Doom = 1,
+    /// Until a level has baked light: each face lit by its orientation (as the flat look), by
+    /// distance through the light rows.
+    Orientation = 2,
 }
 
 /// Palette and light tables: `colormap[row * 256 + index]` is the palette index of `index` at
@@ -124,6 +127,9 @@ pub struct Surfaces {
     pub sprites: Vec<Sprite>,
     /// One per thing (in thing order), or none at all.
     pub thing_sprites: Vec<ThingSprite>,
+    /// Per texture, how many mip levels are stored from it on (level `k` of texture `i` is
+    /// texture `i + k`, half the size each); empty: one level each.
+    pub mips: Vec<u8>,
 }
 
 /// Largest texture side the format accepts (vanilla's limit is 1024 wide; tall patches go

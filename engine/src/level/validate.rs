@@ -259,6 +259,14 @@ fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usi
     if surf.sky != TexInfo::NONE {
         check("textures", 0, "sky", u64::from(surf.sky), n)?;
     }
+    if !surf.mips.is_empty() && surf.mips.len() != surf.textures.len() {
+        return Err(LoadError::BadCount { section: "TEXS".into(), count: surf.mips.len() as u64, length: n });
+    }
+    for (i, &m) in surf.mips.iter().enumerate() {
+        if m == 0 || m > 4 || i + usize::from(m) > surf.textures.len() {
+            return bad("texture", i, format!("{m} mip levels"));
+        }
+    }
     for (i, sp) in surf.sprites.iter().enumerate() {
         let size = usize::from(sp.width) * usize::from(sp.height);
         if sp.width == 0

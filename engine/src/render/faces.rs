@@ -34,7 +34,7 @@ pub(crate) fn face_shade<'s>(frame: &Frame<'s>, fi: usize) -> Option<FaceShade<'
     let g = view.inverse_depth_gradient(&scene.level.planes[face.plane as usize])?;
     let paint = match (scene.skin(), &scene.level.surfaces) {
         (Some(skin), Some(surf)) if frame.options.shading == Shading::Textured => {
-            skin.paint(&scene.level, surf, view, frame.sky_cols, fi, g)
+            skin.paint(surf, view, frame.sky_cols, fi, scene.face_bounds(fi), g)
         }
         _ => Paint::Ramp,
     };

@@ -28,7 +28,7 @@ const SKY_COLUMNS: f64 = 1024.0;
 #[derive(Clone, Copy, Debug)]
 enum FacePaint {
     Ramp,
-    Texture { texture: u32, light: u16, wall: bool },
+    Texture { texture: u32, light: u16, wall: bool, mips: u8, texel_scale: f32 },
     Sky,
 }
 
@@ -88,7 +88,8 @@ impl Skin {
             }
             tables.push(t);
         }
-        let doom = surf.light == LightModel::Doom && rows >= 32;
+        let lit = matches!(surf.light, LightModel::Doom | LightModel::Orientation) && rows >= 32;
+        let orientation = surf.light == LightModel::Orientation;
         let faces = level
             .faces
             .iter()
@@ -98,14 +99,35 @@ impl Skin {
                 if m.flags.has(MaterialFlags::SKY) {
                     return if surf.sky != TexInfo::NONE { FacePaint::Sky } else { FacePaint::Ramp };
                 }
-                if ti.texture == TexInfo::NONE || !doom {
+                if ti.texture == TexInfo::NONE || !lit {
                     return FacePaint::Ramp;
+                }
+                let mips = surf.mips.get(ti.texture as usize).copied().unwrap_or(1).max(1);
+                let texel_scale = (ti.s[0] * ti.s[0] + ti.s[1] * ti.s[1] + ti.s[2] * ti.s[2]).sqrt();
+                let n = level.planes[f.plane as usize].normal;
+                if orientation {
+                    // As the flat look: up and down faces as lit, x-facing darker, y-facing brighter.
+                    let l = i32::from(f.light >> 4)
+                        + if n.z.abs() > 0.7 {
+                            0
+                        } else if n.x.abs() > 0.95 {
+                            -1
+                        } else {
+                            i32::from(n.y.abs() > 0.95)
+                        };
+                    let l = l.clamp(0, LIGHT_LEVELS as i32 - 1) as u16;
+                    return FacePaint::Texture {
+                        texture: ti.texture,
+                        light: LIGHT_LEVELS as u16 + l,
+                        wall: false,
+                        mips,
+                        texel_scale,
+                    };
                 }
                 let wall = !matches!(f.kind, FaceKind::Floor | FaceKind::Ceiling);
                 let mut l = i32::from(f.light >> 4);
                 if wall {
                     // Fake contrast: walls along x (v1.y == v2.y) a level darker, along y brighter.
-                    let n = level.planes[f.plane as usize].normal;
                     if n.y.abs() == 1.0 {
                         l -= 1;
                     } else if n.x.abs() == 1.0 {
@@ -113,7 +135,13 @@ impl Skin {
                     }
                 }
                 let l = l.clamp(0, LIGHT_LEVELS as i32 - 1) as u16;
-                FacePaint::Texture { texture: ti.texture, light: if wall { l } else { LIGHT_LEVELS as u16 + l }, wall }
+                FacePaint::Texture {
+                    texture: ti.texture,
+                    light: if wall { l } else { LIGHT_LEVELS as u16 + l },
+                    wall,
+                    mips,
+                    texel_scale,
+                }
             })
             .collect();
         let mut pixels = Vec::new();
@@ -156,11 +184,11 @@ impl Skin {
     /// How face `fi` is painted in this view, given its `w` gradient `(a, b, c)`.
     pub fn paint<'s>(
         &'s self,
-        level: &Level,
         surf: &Surfaces,
         view: &View,
         sky_cols: &'s [i32],
         fi: usize,
+        bounds: &crate::geom::Aabb,
         (a, b, c): (f64, f64, f64),
     ) -> Paint<'s> {
         match self.faces[fi] {
@@ -184,19 +212,29 @@ impl Skin {
                     lut: &self.lut[..256],
                 })
             }
-            FacePaint::Texture { texture, light, wall } => {
+            FacePaint::Texture { texture, light, wall, mips, texel_scale } => {
                 let ti = &surf.texinfo[fi];
+                // The mip level: texels per pixel at the face's nearest point, as a power of two.
+                let mip = if mips > 1 {
+                    let o = view.origin;
+                    let d = (bounds.min - o).max(o - bounds.max).max(glam::DVec3::ZERO).length().max(1.0);
+                    let tpp = f64::from(texel_scale) * d / view.focal;
+                    (tpp.max(1.0).log2().floor() as u8).min(mips - 1)
+                } else {
+                    0
+                };
+                let texture = texture + u32::from(mip);
+                let k = 1.0 / f64::from(1u32 << mip);
                 let (off, w, h, mask) = self.textures[texture as usize];
                 let axis = |v: &[f32; 4], period: f64| {
-                    let sv = glam::DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
-                    let k = (sv.dot(view.origin) + f64::from(v[3])).rem_euclid(period);
+                    let sv = glam::DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])) * k;
+                    let k = (sv.dot(view.origin) + f64::from(v[3]) * k).rem_euclid(period);
                     let (r, u, fw) =
                         (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
                     [(k * a + r) as f32, (k * b - u) as f32, (k * c + fw - r * view.cx + u * view.cy) as f32]
                 };
                 let u = axis(&ti.s, f64::from(mask + 1));
                 let v = axis(&ti.t, f64::from(h));
-                let _ = level;
                 // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
                 let (kw, kz) = if wall {
                     ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0)
@@ -342,5 +380,37 @@ impl RowColour for SkyRow<'_> {
         let s = self.s;
         let col = (s.cols[x] as u32) & s.mask;
         s.lut[usize::from(s.pixels[(self.base + col) as usize])]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn light_tables_are_vanillas() {
+        // Light level 15 (sector light 240+): full light near, a little darker far.
+        assert_eq!(flat_row(15, 0), 0);
+        assert_eq!(wall_row(15, 0), 0);
+        // Level 0: startmap 60, always the darkest row but near.
+        assert_eq!(wall_row(0, 0), 31);
+        assert_eq!(wall_row(8, 0), 28);
+        assert_eq!(wall_row(8, 47), 5);
+        // zlight: FixedDiv(160 << 16, (j + 1) << 20) >> 12 = 160 / (j + 1), halved.
+        assert_eq!(flat_row(8, 0), 0);
+        assert_eq!(flat_row(8, 9), 28 - 8);
+        assert_eq!(flat_row(8, 127), 28);
+        for l in 0..LIGHT_LEVELS {
+            for j in 1..LIGHT_TABLE {
+                assert!(flat_row(l, j) >= flat_row(l, j - 1), "farther is never brighter");
+            }
+        }
+    }
+
+    #[test]
+    fn floor_is_exact_without_libm() {
+        for x in [-2.5f32, -2.0, -0.5, 0.0, 0.25, 1.0, 7.999, -1e-7] {
+            assert_eq!(floor_i(x), x.floor() as i32, "{x}");
+        }
     }
 }

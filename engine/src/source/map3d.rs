@@ -59,6 +59,76 @@ pub struct SideDef {
     pub material: String,
     /// False for `skip`-like sides that are never drawn.
     pub visible: bool,
+    /// The texture's axes on this side (`None`: Quake's default for the plane).
+    pub axes: Option<TexAxes>,
+}
+
+/// Texture axes of a brush side, in texels: `u = s·p + s[3]`, `v = t·p + t[3]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TexAxes {
+    pub s: [f64; 4],
+    pub t: [f64; 4],
+}
+
+/// qbsp's `baseaxis`: per axis-aligned orientation, the normal and the texture's s and t axes.
+const BASE_AXES: [[[f64; 3]; 3]; 6] = [
+    [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+    [[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]],
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+    [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+    [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]],
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]],
+];
+
+impl TexAxes {
+    /// The standard format's `xoff yoff rotation xscale yscale` on a side of `normal`, as qbsp
+    /// turns them into texture vectors (`TextureAxisFromPlane`, then the rotation).
+    #[must_use]
+    pub fn standard(normal: DVec3, shift: [f64; 2], rotation: f64, scale: [f64; 2]) -> TexAxes {
+        let mut best = 0;
+        let mut best_dot = 0.0;
+        for (i, b) in BASE_AXES.iter().enumerate() {
+            let d = normal.dot(DVec3::from(b[0]));
+            if d > best_dot {
+                best_dot = d;
+                best = i;
+            }
+        }
+        let mut vecs = [BASE_AXES[best][1], BASE_AXES[best][2]];
+        // The right angles exactly, as qbsp special-cases them.
+        let (sinv, cosv) = if rotation == 0.0 {
+            (0.0, 1.0)
+        } else if rotation == 90.0 {
+            (1.0, 0.0)
+        } else if rotation == 180.0 {
+            (0.0, -1.0)
+        } else if rotation == 270.0 {
+            (-1.0, 0.0)
+        } else {
+            rotation.to_radians().sin_cos()
+        };
+        let sv = vecs[0].iter().position(|&c| c != 0.0).unwrap_or(0);
+        let tv = vecs[1].iter().position(|&c| c != 0.0).unwrap_or(0);
+        for v in &mut vecs {
+            let (a, b) = (v[sv], v[tv]);
+            v[sv] = cosv * a - sinv * b;
+            v[tv] = sinv * a + cosv * b;
+        }
+        let sc = |k: f64| if k == 0.0 || !k.is_finite() { 1.0 } else { k };
+        let (sx, sy) = (sc(scale[0]), sc(scale[1]));
+        TexAxes {
+            s: [vecs[0][0] / sx, vecs[0][1] / sx, vecs[0][2] / sx, shift[0]],
+            t: [vecs[1][0] / sy, vecs[1][1] / sy, vecs[1][2] / sy, shift[1]],
+        }
+    }
+
+    /// Valve 220's `[ux uy uz uoff] [vx vy vz voff] rotation xscale yscale`.
+    #[must_use]
+    pub fn valve(u: [f64; 4], v: [f64; 4], scale: [f64; 2]) -> TexAxes {
+        let sc = |k: f64| if k == 0.0 || !k.is_finite() { 1.0 } else { k };
+        let (sx, sy) = (sc(scale[0]), sc(scale[1]));
+        TexAxes { s: [u[0] / sx, u[1] / sx, u[2] / sx, u[3]], t: [v[0] / sy, v[1] / sy, v[2] / sy, v[3]] }
+    }
 }
 
 /// A convex brush: the intersection of the back sides of its side planes.
@@ -111,6 +181,8 @@ pub struct Map3D {
     pub entities: Vec<Entity>,
     /// Colours given to material names (others get one derived from the name).
     pub colours: BTreeMap<String, [u8; 3]>,
+    /// The textures the map's `wad` key names, when they were found (see `source::wad2`).
+    pub art: Option<std::sync::Arc<crate::source::wad2::QuakeArt>>,
 }
 
 impl Map3D {
@@ -325,7 +397,7 @@ impl RonMap3D {
                             _ => c.material.clone(),
                         };
                         let visible = material_role(&material) != MaterialRole::Invisible;
-                        sides.push(SideDef { plane: Plane::new(n, d), material, visible });
+                        sides.push(SideDef { plane: Plane::new(n, d), material, visible, axes: None });
                     }
                 }
             }
@@ -362,7 +434,7 @@ impl RonMap3D {
                     }
                 };
                 let visible = material_role(&material) != MaterialRole::Invisible;
-                sides.push(SideDef { plane, material, visible });
+                sides.push(SideDef { plane, material, visible, axes: None });
             }
             brushes.push(BrushDef {
                 sides,
@@ -435,7 +507,7 @@ impl RonMap3D {
             });
         }
         let colours = self.materials.iter().map(|(k, &(r, g, b))| (k.clone(), [r, g, b])).collect();
-        let map = Map3D { name: self.name, brushes, patches, entities, colours };
+        let map = Map3D { name: self.name, brushes, patches, entities, colours, art: None };
         if map.player_start().is_none() {
             let mut loc = Location::file(path).element("entities");
             loc.line_col = index.field("entities");
@@ -468,4 +540,28 @@ pub fn from_ron(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), Source
     let m: RonMap3D = options.from_str(text).map_err(|e| SourceError::syntax(path, &e))?;
     let index = RonIndex::scan(text);
     m.into_map(path, &index)
+}
+
+#[cfg(test)]
+mod tex_axes_tests {
+    use super::*;
+
+    #[test]
+    fn standard_axes_follow_qbsps_base_axes_rotation_and_scale() {
+        // A floor: s along +x, t along −y.
+        let a = TexAxes::standard(DVec3::Z, [8.0, 4.0], 0.0, [1.0, 1.0]);
+        assert_eq!(a.s, [1.0, 0.0, 0.0, 8.0]);
+        assert_eq!(a.t, [0.0, -1.0, 0.0, 4.0]);
+        // A wall facing +x: s along +y, t down.
+        let a = TexAxes::standard(DVec3::X, [0.0, 0.0], 0.0, [2.0, 0.5]);
+        assert_eq!(a.s, [0.0, 0.5, 0.0, 0.0]);
+        assert_eq!(a.t, [0.0, 0.0, -2.0, 0.0]);
+        // 90° on a floor turns s onto +y.
+        let a = TexAxes::standard(DVec3::Z, [0.0, 0.0], 90.0, [1.0, 1.0]);
+        assert_eq!(&a.s[..3], &[0.0, 1.0, 0.0]);
+        // Valve 220: the axes as written, divided by the scales.
+        let v = TexAxes::valve([1.0, 0.0, 0.0, 3.0], [0.0, 0.0, -1.0, 5.0], [0.5, 2.0]);
+        assert_eq!(v.s, [2.0, 0.0, 0.0, 3.0]);
+        assert_eq!(v.t, [0.0, 0.0, -0.5, 5.0]);
+    }
 }

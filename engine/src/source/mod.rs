@@ -8,6 +8,7 @@ pub mod procedural;
 pub mod quake;
 pub mod ron_locate;
 pub mod wad;
+pub mod wad2;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -167,10 +168,12 @@ pub fn is_wad(path: &Path) -> bool {
 }
 
 /// How a source is read into a map (settings of the importers, not of the compile).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct ImportOptions {
     /// How a WAD's doors are drawn.
     pub doors: wad::import::Doors,
+    /// Folders where a Quake map's texture WADs are looked for (after the map's own folder).
+    pub wad_paths: Vec<std::path::PathBuf>,
 }
 
 /// Read a map source: a native RON map, or map `map` of a WAD (default import options).
@@ -189,18 +192,25 @@ pub fn load_map_with(path: &Path, map: Option<&str>, import: &ImportOptions) -> 
         let (m, w) = wad::import::import_with(&wad, &dm, import.doors)?;
         return Ok((Source::Map2D(m), w));
     }
-    load_file(path)
+    load_file_with(path, import)
 }
 
-/// Read a map source file: native RON (2D or 3D) or a Quake `.map`.
+/// Read a map source file: native RON (2D or 3D) or a Quake `.map` (its texture WADs looked
+/// for in its own folder).
 pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
+    load_file_with(path, &ImportOptions::default())
+}
+
+/// [`load_file`] with import options (the folders of a Quake map's texture WADs).
+pub fn load_file_with(path: &Path, import: &ImportOptions) -> Result<Loaded, SourceError> {
     let bytes = crate::input::read(path, crate::input::Kind::Map)
         .map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("map")) {
         // Quake maps are often Latin-1: read bytes as characters.
         let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
         let text: String = body.iter().map(|&b| b as char).collect();
-        let (m, w) = quake::parse(&text, path)?;
+        let (mut m, mut w) = quake::parse(&text, path)?;
+        m.art = wad2::load(&m, path, &import.wad_paths, &mut w).map(std::sync::Arc::new);
         return Ok((Source::Map3D(m), w));
     }
     let text = String::from_utf8(bytes).map_err(|e| SourceError::Invalid {

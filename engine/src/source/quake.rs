@@ -14,7 +14,9 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::map3d::{material_role, plane_from_points, BrushContents, BrushDef, Entity, Map3D, MaterialRole, SideDef};
+use super::map3d::{
+    material_role, plane_from_points, BrushContents, BrushDef, Entity, Map3D, MaterialRole, SideDef, TexAxes,
+};
 use super::{Invalid, SourceError};
 use crate::diag::{Location, Warning};
 
@@ -152,6 +154,14 @@ fn entity_role(classname: &str) -> Option<(bool, bool)> {
     }
 }
 
+/// A side's texture numbers as written: Valve 220 (two axes with offsets, scales) or standard
+/// (offsets, rotation, scales).
+#[derive(Clone, Copy, Debug)]
+enum RawAxes {
+    Valve([f64; 4], [f64; 4], [f64; 2]),
+    Standard([f64; 2], f64, [f64; 2]),
+}
+
 /// Read a Quake `.map`.
 pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceError> {
     let mut c = Cursor { s: text.as_bytes(), pos: 0, line: 1, col: 1, path };
@@ -168,7 +178,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         c.expect(b'{', &ename)?;
         let mut keys = BTreeMap::new();
         // Per brush: where it starts, and its sides (three points, texture name, where).
-        type RawSide = (DVec3, DVec3, DVec3, String, Location);
+        type RawSide = (DVec3, DVec3, DVec3, String, Location, Option<RawAxes>);
         let mut raw_brushes: Vec<(Location, Vec<RawSide>)> = Vec::new();
         loop {
             match c.peek() {
@@ -204,23 +214,44 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                                 let p2 = c.point(&bname)?;
                                 let tex = c.word(&bname)?;
                                 // Texture axes and scales (standard: 5 numbers; Valve 220: two
-                                // bracketed axes and 3 numbers; some editors add more): not used.
+                                // bracketed axes and 3 numbers; some editors add more).
+                                let mut brackets: Vec<[f64; 4]> = Vec::new();
+                                let mut numbers: Vec<f64> = Vec::new();
                                 loop {
                                     match c.peek() {
                                         Some(b'[') => {
                                             c.bump();
-                                            for _ in 0..4 {
-                                                c.number(&bname)?;
+                                            let mut v = [0.0; 4];
+                                            for x in &mut v {
+                                                *x = c.number(&bname)?;
                                             }
                                             c.expect(b']', &bname)?;
+                                            brackets.push(v);
                                         }
                                         Some(x) if x == b'-' || x == b'+' || x == b'.' || x.is_ascii_digit() => {
-                                            c.number(&bname)?;
+                                            numbers.push(c.number(&bname)?);
                                         }
                                         _ => break,
                                     }
                                 }
-                                faces.push((p0, p1, p2, tex, floc));
+                                let n =
+                                    |i: usize, d: f64| numbers.get(i).copied().filter(|v| v.is_finite()).unwrap_or(d);
+                                let axes = if let [u, v] = brackets[..] {
+                                    Some(RawAxes::Valve(u, v, [n(1, 1.0), n(2, 1.0)]))
+                                } else if numbers.len() >= 5 {
+                                    Some(RawAxes::Standard([n(0, 0.0), n(1, 0.0)], n(2, 0.0), [n(3, 1.0), n(4, 1.0)]))
+                                } else {
+                                    None
+                                };
+                                let axes = axes.filter(|a| match a {
+                                    RawAxes::Valve(u, v, _) => {
+                                        u.iter().chain(v).all(|x| x.is_finite() && x.abs() < 1e9)
+                                    }
+                                    RawAxes::Standard(s, r, k) => {
+                                        s.iter().chain(k).all(|x| x.abs() < 1e9) && r.abs() < 1e9
+                                    }
+                                });
+                                faces.push((p0, p1, p2, tex, floc, axes));
                             }
                             Some(x) => {
                                 return Err(
@@ -269,7 +300,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
             for (bloc, faces) in raw_brushes {
                 let mut sides = Vec::with_capacity(faces.len());
                 let mut roles = Vec::with_capacity(faces.len());
-                for (p0, p1, p2, tex, floc) in faces {
+                for (p0, p1, p2, tex, floc, raw_axes) in faces {
                     let Some(plane) = plane_from_points(p0, p1, p2) else {
                         warnings.push(Warning {
                             location: floc,
@@ -279,10 +310,15 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                     };
                     let role = material_role(&tex);
                     roles.push(role);
+                    let axes = raw_axes.map(|a| match a {
+                        RawAxes::Valve(u, v, k) => TexAxes::valve(u, v, k),
+                        RawAxes::Standard(shift, rot, k) => TexAxes::standard(plane.normal, shift, rot, k),
+                    });
                     sides.push(SideDef {
                         plane,
                         visible: !matches!(role, MaterialRole::Invisible | MaterialRole::Clip),
                         material: tex,
+                        axes,
                     });
                 }
                 // Hint and origin brushes are not structure. A `trigger` side is only a texture:

@@ -245,6 +245,8 @@ fn write_surfaces(o: &mut Writer, surf: &Surfaces) {
         o.bytes(&ts.floor.to_le_bytes());
         o.bytes(&ts.ceiling.to_le_bytes());
     }
+    o.u32(surf.mips.len() as u32);
+    o.bytes(&surf.mips);
 }
 
 /// Save a level atomically.
@@ -365,6 +367,7 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
     let light = match r.u8()? {
         0 => LightModel::None,
         1 => LightModel::Doom,
+        2 => LightModel::Orientation,
         k => {
             return Err(LoadError::BadValue { what: "surfaces", index: 0, reason: format!("unknown light model {k}") })
         }
@@ -420,7 +423,9 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
             ceiling,
         });
     }
-    Ok(Surfaces { light, palette: Palette { rgb, colormap }, textures, texinfo, sky, sprites, thing_sprites })
+    let n = r.count(1)?;
+    let mips = r.take(n)?.to_vec();
+    Ok(Surfaces { light, palette: Palette { rgb, colormap }, textures, texinfo, sky, sprites, thing_sprites, mips })
 }
 
 fn read_pvs(s: &mut Reader<'_>) -> Result<Pvs, LoadError> {

@@ -1,0 +1,192 @@
+//! Quake's textures: WAD2 files of miptex (a name, a size and four mip levels of palette
+//! indices), found as the Quake tools find them — the worldspawn `wad` key lists files, each
+//! resolved by its file name in the map's folder and then in every `--wad-path` directory —
+//! and the palette (`palette.lmp` in those folders, or a `PALETTE` lump). A name the map uses
+//! that no WAD holds gets a checkerboard and is counted in one warning.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use super::map3d::Map3D;
+use crate::diag::{Location, Warning};
+use crate::level::surfaces::Texture;
+
+/// The textures of one map, ready for the compile.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuakeArt {
+    pub palette: Vec<[u8; 3]>,
+    /// Each used texture's mip levels (1 to 4; level 0 full size), by upper-case name.
+    pub textures: BTreeMap<String, Vec<Texture>>,
+    /// Names the map uses that no WAD holds (drawn as checkerboards).
+    pub missing: BTreeSet<String>,
+}
+
+/// Miptex lump type in a WAD2 directory.
+const TYPE_MIPTEX: u8 = 0x44;
+/// Palette lump type.
+const TYPE_PALETTE: u8 = 0x40;
+
+fn rd_u32(b: &[u8], o: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(o..o + 4)?.try_into().ok()?))
+}
+
+fn name16(b: &[u8]) -> String {
+    let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
+    String::from_utf8_lossy(&b[..end]).to_ascii_uppercase()
+}
+
+/// A WAD2's lumps: (name, type, data range).
+fn wad2_lumps(data: &[u8]) -> Option<Vec<(String, u8, std::ops::Range<usize>)>> {
+    if data.get(0..4)? != b"WAD2" {
+        return None;
+    }
+    let (n, dir) = (rd_u32(data, 4)? as usize, rd_u32(data, 8)? as usize);
+    if n > 1 << 16 || dir.checked_add(n * 32)? > data.len() {
+        return None;
+    }
+    let mut out = Vec::with_capacity(n);
+    for k in 0..n {
+        let e = dir + 32 * k;
+        let (pos, size) = (rd_u32(data, e)? as usize, rd_u32(data, e + 4)? as usize);
+        let (ty, compression) = (data[e + 12], data[e + 13]);
+        if compression != 0 || pos.checked_add(size).is_none_or(|end| end > data.len()) {
+            continue;
+        }
+        out.push((name16(&data[e + 16..e + 32]), ty, pos..pos + size));
+    }
+    Some(out)
+}
+
+/// The mip levels of a miptex lump (those that fit).
+fn miptex(name: &str, d: &[u8]) -> Option<Vec<Texture>> {
+    let (w, h) = (rd_u32(d, 16)?, rd_u32(d, 20)?);
+    if w == 0 || h == 0 || w > 4096 || h > 4096 {
+        return None;
+    }
+    let mut mips = Vec::new();
+    for m in 0..4 {
+        let (mw, mh) = ((w >> m).max(1), (h >> m).max(1));
+        let off = rd_u32(d, 24 + 4 * m)? as usize;
+        let Some(pixels) = d.get(off..off + (mw * mh) as usize) else { break };
+        if off == 0 {
+            break;
+        }
+        mips.push(Texture { name: name.to_string(), width: mw as u16, height: mh as u16, pixels: pixels.to_vec() });
+    }
+    (!mips.is_empty()).then_some(mips)
+}
+
+/// A 64x64 checkerboard of two palette colours, for a texture no WAD holds.
+fn checkerboard(name: &str, palette: &[[u8; 3]]) -> Vec<Texture> {
+    // The palette's brightest and darkest non-fullbright colours.
+    let lum = |c: [u8; 3]| u32::from(c[0]) * 3 + u32::from(c[1]) * 6 + u32::from(c[2]);
+    let range = 0..palette.len().min(224);
+    let hi = range.clone().max_by_key(|&i| (lum(palette[i]), i)).unwrap_or(15) as u8;
+    let lo = range.min_by_key(|&i| (lum(palette[i]), i)).unwrap_or(0) as u8;
+    (0..4)
+        .map(|m| {
+            let s = 64usize >> m;
+            let cell = 8usize >> m;
+            let pixels = (0..s * s)
+                .map(|i| if ((i % s) / cell.max(1) + (i / s) / cell.max(1)) % 2 == 0 { hi } else { lo })
+                .collect();
+            Texture { name: name.to_string(), width: s as u16, height: s as u16, pixels }
+        })
+        .collect()
+}
+
+/// Where a file the `wad` key names is: by its file name, in the map's folder, then in `dirs`.
+fn find(file: &str, map_dir: &Path, dirs: &[PathBuf]) -> Option<PathBuf> {
+    let base = Path::new(file.trim()).file_name()?;
+    std::iter::once(map_dir).chain(dirs.iter().map(PathBuf::as_path)).map(|d| d.join(base)).find(|p| p.is_file())
+}
+
+/// The textures `map` uses, from the WADs its `wad` key names; `None` (and a warning) when it
+/// names none that can be found or no palette is found.
+pub fn load(map: &Map3D, map_path: &Path, dirs: &[PathBuf], warnings: &mut Vec<Warning>) -> Option<QuakeArt> {
+    let used: BTreeSet<String> = map
+        .brushes
+        .iter()
+        .flat_map(|b| &b.sides)
+        .filter(|s| s.visible)
+        .map(|s| s.material.to_ascii_uppercase())
+        .collect();
+    let key = map.entities.first().and_then(|e| e.keys.get("wad")).cloned().unwrap_or_default();
+    let map_dir = map_path.parent().unwrap_or(Path::new("."));
+    let names: Vec<&str> = key.split([';', ',']).map(str::trim).filter(|s| !s.is_empty()).collect();
+    let mut found = Vec::new();
+    let mut not_found = Vec::new();
+    for n in &names {
+        match find(n, map_dir, dirs) {
+            Some(p) => found.push(p),
+            None => not_found.push(*n),
+        }
+    }
+    let here = Location::file(map_path).element("worldspawn".to_string());
+    if !not_found.is_empty() && !names.is_empty() {
+        warnings.push(Warning {
+            location: here.clone(),
+            message: format!(
+                "{} of the {} texture WADs the map names are not in its folder{}: {}",
+                not_found.len(),
+                names.len(),
+                if dirs.is_empty() { " (add folders with --wad-path DIR)" } else { " or the --wad-path folders" },
+                not_found.join(", ")
+            ),
+        });
+    }
+    if found.is_empty() {
+        return None;
+    }
+    let mut palette: Option<Vec<[u8; 3]>> = std::iter::once(map_dir)
+        .chain(dirs.iter().map(PathBuf::as_path))
+        .map(|d| d.join("palette.lmp"))
+        .find_map(|p| std::fs::read(p).ok().filter(|b| b.len() >= 768))
+        .map(|b| b[..768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
+    let mut textures: BTreeMap<String, Vec<Texture>> = BTreeMap::new();
+    for path in &found {
+        let Ok(data) = crate::input::read(path, crate::input::Kind::Wad) else { continue };
+        let Some(lumps) = wad2_lumps(&data) else {
+            warnings.push(Warning { location: Location::file(path), message: "not a WAD2 file; ignored".into() });
+            continue;
+        };
+        for (name, ty, range) in lumps {
+            if ty == TYPE_PALETTE && palette.is_none() && range.len() >= 768 {
+                palette = Some(data[range.start..range.start + 768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
+            }
+            if ty == TYPE_MIPTEX && used.contains(&name) && !textures.contains_key(&name) {
+                if let Some(m) = miptex(&name, &data[range]) {
+                    textures.insert(name, m);
+                }
+            }
+        }
+    }
+    let Some(palette) = palette else {
+        warnings.push(Warning {
+            location: here,
+            message: "no palette (palette.lmp beside the map or the WADs, or a PALETTE lump): drawn untextured".into(),
+        });
+        return None;
+    };
+    let missing: BTreeSet<String> = used
+        .iter()
+        .filter(|n| !textures.contains_key(*n) && !crate::compile::is_sky_name(n) && !n.starts_with("SKIP"))
+        .cloned()
+        .collect();
+    if !missing.is_empty() {
+        let list: Vec<&str> = missing.iter().take(10).map(String::as_str).collect();
+        warnings.push(Warning {
+            location: here,
+            message: format!(
+                "{} texture(s) in no WAD, drawn as checkerboards: {}{}",
+                missing.len(),
+                list.join(", "),
+                if missing.len() > 10 { ", …" } else { "" }
+            ),
+        });
+    }
+    for n in &missing {
+        textures.insert(n.clone(), checkerboard(n, &palette));
+    }
+    Some(QuakeArt { palette, textures, missing })
+}
