@@ -3,10 +3,14 @@
 //!     cargo bench --bench render -- [--maps N] [--cameras N] [--out FILE.md]
 //!
 //! 1. Freedoom at 640x400: `front-to-back` with frustum + back-face + PVS culling, median frame
-//!    time per map over seeded cameras (anchor: crispy-doom's render-only cost, about 0.38 ms a
-//!    frame on the issue's machine — quoted, not re-measured).
+//!    time per map over seeded cameras, textured and lit (the default) and flat, same cameras;
+//!    anchor: crispy-doom's render-only cost at 640x400, measured in this run by
+//!    `../shared/tools/doom_render_anchor.py` (`SIGHTLINE_ANCHOR=PATH` points elsewhere; without
+//!    crispy-doom the table says so).
 //! 2. 1920x1080: the same, against the machine's own depth-tested span fill for the same pixel
-//!    count (a tight loop writing colour and depth with a depth test, measured in this run).
+//!    count (a tight loop writing colour and depth with a depth test, measured in this run), and
+//!    textured against a textured span fill (per pixel: a divide, two products, the texel and
+//!    its light row, as the renderer's textured writer does).
 //! 3. The largest Freedoom map: `front-to-back` + culling against `zbuffer` with no culling.
 //!
 //! Every configuration renders the same cameras interleaved, so they share the machine's state.
@@ -18,7 +22,7 @@ use std::time::Instant;
 use sightline::compile::{compile, CompileOptions};
 use sightline::level::Level;
 use sightline::render::cameras::random_cameras;
-use sightline::render::{Camera, Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use sightline::render::{Camera, Cull, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
 use sightline::source::wad::import::import;
 use sightline::source::wad::Wad;
 use sightline::source::Source;
@@ -79,6 +83,65 @@ fn span_fill_ms(w: usize, h: usize, reps: usize) -> f64 {
     best
 }
 
+/// The textured span fill kernel: per pixel, interpolate `w`, `u·w`, `v·w`, test depth, divide,
+/// fetch a 64x64 texel and look its colour up in a light row (a light index from `w`), as the
+/// renderer's textured writer does without set-up. Best ms over `reps` fills.
+fn textured_fill_ms(w: usize, h: usize, reps: usize) -> f64 {
+    let tex: Vec<u8> = (0..64 * 64).map(|i| ((i * 7919) % 251) as u8).collect();
+    let lut: Vec<u32> = (0..32 * 256).map(|i| (i as u32).wrapping_mul(2_654_435_761) >> 8).collect();
+    let rows: Vec<u8> = (0..128).map(|j| (j / 4) as u8).collect();
+    let mut color = vec![0u32; w * h];
+    let mut depth = vec![0f32; w * h];
+    let mut best = f64::INFINITY;
+    for rep in 0..reps {
+        depth.fill(0.0);
+        let t = Instant::now();
+        for y in 0..h {
+            let (a, row) = (1e-6f32, 0.01f32 + y as f32 * 1e-6 + rep as f32 * 1e-9);
+            let (au, urow, av, vrow) = (0.003f32, 0.2 + y as f32 * 1e-4, 1e-5f32, 0.5 + y as f32 * 3e-3);
+            let mut xc = 0.5f32;
+            for x in 0..w {
+                let i = y * w + x;
+                let wv = row + a * xc;
+                let (uw, vw) = (urow + au * xc, vrow + av * xc);
+                xc += 1.0;
+                if wv > depth[i] {
+                    depth[i] = wv;
+                    let inv = 1.0 / wv;
+                    let (u, v) = ((uw * inv) as i32 as u32 & 63, (vw * inv) as i32 as u32 & 63);
+                    let li = ((inv * 0.0625) as usize).min(127);
+                    color[i] = lut[(usize::from(rows[li]) << 8) | usize::from(tex[(v * 64 + u) as usize])];
+                }
+            }
+        }
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        std::hint::black_box((&color, &depth));
+    }
+    best
+}
+
+/// crispy-doom's render-only ms per frame at 640x400, measured now (`None` if it cannot be).
+fn crispy_anchor() -> Option<f64> {
+    let script = std::env::var_os("SIGHTLINE_ANCHOR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/tools/doom_render_anchor.py"));
+    if !script.is_file() {
+        eprintln!("anchor: {} not found; the anchor is not measured", script.display());
+        return None;
+    }
+    eprintln!("anchor: crispy-doom at 640x400 (a few minutes) ...");
+    let out = std::process::Command::new("python3")
+        .arg(&script)
+        .args(["--engine", "crispy-hi", "--json"])
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .ok()?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().rev().find(|l| l.trim_start().starts_with('{'))?;
+    let v: serde_json::Value = serde_json::from_str(line).ok()?;
+    v.get("render_ms").and_then(serde_json::Value::as_f64)
+}
+
 fn freedoom_levels(max_maps: usize) -> Vec<(String, Level)> {
     let mut out = Vec::new();
     for which in ["freedoom1", "freedoom2"] {
@@ -117,6 +180,8 @@ fn main() {
     let portals = RenderOptions { cull: Cull::ALL, ..culled };
     let zb_none =
         RenderOptions { method: Method::ZBuffer, cull: Cull::NONE, write_ids: false, ..RenderOptions::default() };
+    let flat = RenderOptions { shading: Shading::Flat, ..culled };
+    let anchor = crispy_anchor();
     let mut md = String::from("# Renderer speed\n\n");
     let _ = writeln!(md, "`cargo bench --bench render` — {} Freedoom maps, {ncams} seeded cameras each, best of 3 renders per camera, median over cameras; one thread.\n", levels.len());
 
@@ -130,24 +195,36 @@ fn main() {
         let scene = Scene::new(level.clone());
         let a = frame_ms(&scene, &cams, &culled, w, h, 3);
         let b = frame_ms(&scene, &cams, &portals, w, h, 3);
-        rows.push((name.clone(), level.faces.len(), a, b));
+        let f = frame_ms(&scene, &cams, &flat, w, h, 3);
+        rows.push((name.clone(), level.faces.len(), a, b, f));
         if largest.is_none_or(|l| level.faces.len() > l.0) {
             largest = Some((level.faces.len(), name, level));
         }
     }
     let med_all = median(rows.iter().map(|r| r.2).collect());
     let med_portals = median(rows.iter().map(|r| r.3).collect());
-    let _ = writeln!(md, "## 640x400, front-to-back + frustum + back-face + PVS\n");
+    let med_flat = median(rows.iter().map(|r| r.4).collect());
+    let _ = writeln!(md, "## 640x400, front-to-back + frustum + back-face + PVS, textured and lit\n");
+    let anchor_text = match anchor {
+        Some(ms) => format!(
+            "Anchor, measured in this run: crispy-doom's render-only cost at 640x400 (textured, lit columns), {ms:.3} ms a frame: ours is **{:.2}×** it.",
+            med_all / ms
+        ),
+        None => "Anchor: NOT MEASURED in this run (crispy-doom or the anchor script is missing; see the bench's docs).".to_string(),
+    };
     let _ = writeln!(
         md,
         "Median over maps of the per-map median frame time: **{med_all:.3} ms** ({:.0} frames/s); with portal culling as well: {med_portals:.3} ms. \
-         Anchor: crispy-doom's render-only cost, about 0.38 ms ({:.2}× of it).\n",
+         The same cameras flat (one colour per face, `--light flat`): {med_flat:.3} ms, so textures and light cost {:.2}× the flat fill. {anchor_text}\n",
         1e3 / med_all,
-        med_all / 0.38
+        med_all / med_flat
     );
-    let _ = writeln!(md, "| map | faces | F+B+PVS ms | F+B+PVS+portals ms |\n|---|---:|---:|---:|");
-    for (n, f, a, b) in &rows {
-        let _ = writeln!(md, "| {n} | {f} | {a:.3} | {b:.3} |");
+    let _ = writeln!(
+        md,
+        "| map | faces | textured F+B+PVS ms | F+B+PVS+portals ms | flat F+B+PVS ms |\n|---|---:|---:|---:|---:|"
+    );
+    for (n, f, a, b, fl) in &rows {
+        let _ = writeln!(md, "| {n} | {f} | {a:.3} | {b:.3} | {fl:.3} |");
     }
 
     // 2. 1920x1080 against the span fill kernel.
@@ -161,14 +238,16 @@ fn main() {
         big.push(frame_ms(&scene, &cams, &culled, w, h, 2));
     }
     let fill2 = span_fill_ms(w, h, 20).min(fill);
+    let tfill = textured_fill_ms(w, h, 20);
     let big_med = median(big);
     let _ = writeln!(
         md,
         "\n## 1920x1080\n\nDepth-tested span fill of the whole screen: {fill2:.3} ms ({:.2} Gpixel/s). front-to-back + culling, median over {} maps: \
-         {big_med:.3} ms = **{:.2}×** the fill (target ≤ 2×).\n",
+         {big_med:.3} ms = {:.2}× the fill. Textured span fill of the same pixels: {tfill:.3} ms; the textured renderer is **{:.2}×** it (target ≤ 2×).\n",
         (w * h) as f64 / fill2 / 1e6,
         levels.iter().step_by((levels.len() / 8).max(1)).count(),
-        big_med / fill2
+        big_med / fill2,
+        big_med / tfill
     );
 
     // 3. The largest map: culling vs none.

@@ -45,15 +45,13 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
                     RenderOptions { method: Method::ZBuffer, cull: Cull::BACKFACE_ONLY, ..RenderOptions::default() };
                 r.render(&scene, cam, &reference, &mut zb);
                 // Every culling stage on (the compile's default fast PVS, and portal culling).
-                let opts = RenderOptions {
-                    method: Method::FrontToBack,
-                    cull: Cull::ALL,
-                    count_writes: true,
-                    ..RenderOptions::default()
-                };
+                let opts = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() };
                 r.render(&scene, cam, &opts, &mut fb);
                 let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
                 assert_eq!(diff, 0, "{tag} camera {c} {cam:?}: zbuffer and front-to-back differ in {diff} pixels");
+                // The world alone writes each pixel once (sprites are drawn over it afterwards).
+                let once = RenderOptions { count_writes: true, sprites: false, ..opts };
+                r.render(&scene, cam, &once, &mut fb);
                 assert!(fb.writes.iter().all(|&n| n <= 1), "{tag} camera {c}: a pixel written twice");
                 frames += 1;
             }

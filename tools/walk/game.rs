@@ -214,6 +214,8 @@ impl Game {
             options.cull.pvs = false;
         }
         options.write_ids = true;
+        // What moves with time (Quake's sky and liquids) follows the simulation's clock.
+        options.time = (self.ticks as f64 + alpha) / self.tick_rate;
         self.last_stats = self.renderer.render(&self.scene, &cam, &options, fb);
         self.frame_ms.push(self.last_stats.time_ms);
         match self.view {

@@ -75,13 +75,15 @@ pub(crate) fn build(map: &Map3D, lb: &mut LevelBuilder) -> SkinStats {
     let mut ids: HashMap<String, u32> = HashMap::new();
     let mut texinfo = Vec::with_capacity(lb.faces.len());
     let mut stats = SkinStats::default();
+    let mut sky: Option<u32> = None;
     for f in &lb.faces {
         let m = &lb.materials[f.material as usize];
         let name = m.name.to_ascii_uppercase();
-        let Some(levels) = art.textures.get(&name).filter(|_| !m.flags.has(MaterialFlags::SKY)) else {
+        let Some(levels) = art.textures.get(&name) else {
             texinfo.push(TexInfo::UNTEXTURED);
             continue;
         };
+        let is_sky = m.flags.has(MaterialFlags::SKY);
         let id = *ids.entry(name.clone()).or_insert_with(|| {
             let i = textures.len() as u32;
             for (k, t) in levels.iter().enumerate() {
@@ -90,6 +92,9 @@ pub(crate) fn build(map: &Map3D, lb: &mut LevelBuilder) -> SkinStats {
             }
             i
         });
+        if is_sky {
+            sky.get_or_insert(id);
+        }
         let p = &lb.planes[f.plane as usize];
         let a = axes
             .get(&(name, plane_key(p.normal, p.dist)))
@@ -106,7 +111,7 @@ pub(crate) fn build(map: &Map3D, lb: &mut LevelBuilder) -> SkinStats {
         palette: Palette { rgb: art.palette.clone(), colormap: light_rows(&art.palette) },
         textures,
         texinfo,
-        sky: TexInfo::NONE,
+        sky: sky.unwrap_or(TexInfo::NONE),
         sprites: Vec::new(),
         thing_sprites: Vec::new(),
         mips,

@@ -124,7 +124,8 @@ impl Renderer {
         stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
         // 4. Dynamic objects and props through the depth buffer.
         let props = options.lod_tau >= 0.0 && !scene.level.props.is_empty();
-        let sprites = !options.objects && options.shading == Shading::Textured && scene.skin().is_some();
+        let sprites =
+            options.sprites && !options.objects && options.shading == Shading::Textured && scene.skin().is_some();
         if options.objects || props || sprites {
             let t = Instant::now();
             if options.objects {

@@ -255,6 +255,12 @@ pub struct RenderOptions {
     pub shading: Shading,
     /// Leave monsters out of the objects pass (as a game started with `-nomonsters` would).
     pub no_monsters: bool,
+    /// Draw things as sprites after the world (textured shading, levels that have sprites, and
+    /// `objects` off).
+    pub sprites: bool,
+    /// Seconds of game time, for what moves with it (Quake's sky layers and liquids); 0 in
+    /// still renders, so a still frame is a function of the view alone.
+    pub time: f64,
 }
 
 impl Default for RenderOptions {
@@ -275,6 +281,8 @@ impl Default for RenderOptions {
             prop_ids: false,
             shading: Shading::Textured,
             no_monsters: false,
+            sprites: true,
+            time: 0.0,
         }
     }
 }

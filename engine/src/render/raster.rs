@@ -38,11 +38,36 @@ macro_rules! with_row_colour {
                 $body
             }
             $crate::render::texture::Paint::Texture(t) => {
-                let $row = t.row($y);
-                $body
+                let w_row = $face.row($y);
+                match (t.pow2(), $face.a == 0.0) {
+                    (true, true) => {
+                        let $row = t.row::<true, true>($y, w_row);
+                        $body
+                    }
+                    (true, false) => {
+                        let $row = t.row::<true, false>($y, w_row);
+                        $body
+                    }
+                    (false, true) => {
+                        let $row = t.row::<false, true>($y, w_row);
+                        $body
+                    }
+                    (false, false) => {
+                        let $row = t.row::<false, false>($y, w_row);
+                        $body
+                    }
+                }
             }
             $crate::render::texture::Paint::Sky(s) => {
                 let $row = s.row($y);
+                $body
+            }
+            $crate::render::texture::Paint::QuakeSky(s) => {
+                let $row = s.row($y);
+                $body
+            }
+            $crate::render::texture::Paint::Warp(t) => {
+                let $row = t.warp_row($y);
                 $body
             }
         }

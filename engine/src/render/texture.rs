@@ -8,6 +8,7 @@
 //! angle, 1024 per turn; rows from the screen row), at full brightness.
 
 use super::camera::View;
+use super::faces::Frame;
 use super::shade::{pack, ramp_index, RAMP_LEN};
 use crate::level::surfaces::{LightModel, Surfaces, TexInfo};
 use crate::level::{FaceKind, Level, MaterialFlags};
@@ -28,8 +29,21 @@ const SKY_COLUMNS: f64 = 1024.0;
 #[derive(Clone, Copy, Debug)]
 enum FacePaint {
     Ramp,
-    Texture { texture: u32, light: u16, wall: bool, mips: u8, texel_scale: f32 },
+    Texture {
+        texture: u32,
+        light: u16,
+        wall: bool,
+        mips: u8,
+        texel_scale: f32,
+    },
+    /// Doom's sky (vanilla's screen mapping).
     Sky,
+    /// Quake's sky: two layers by view direction, scrolling with time.
+    QuakeSky,
+    /// A Quake liquid: its texture warped with time, full bright.
+    Warp {
+        texture: u32,
+    },
 }
 
 /// A level's textures prepared for drawing: colours per light row, light tables, each face's paint.
@@ -97,7 +111,17 @@ impl Skin {
             .map(|(f, ti)| {
                 let m = &level.materials[f.material as usize];
                 if m.flags.has(MaterialFlags::SKY) {
-                    return if surf.sky != TexInfo::NONE { FacePaint::Sky } else { FacePaint::Ramp };
+                    return match (surf.sky != TexInfo::NONE, surf.light) {
+                        (false, _) => FacePaint::Ramp,
+                        (true, LightModel::Orientation) => FacePaint::QuakeSky,
+                        (true, _) => FacePaint::Sky,
+                    };
+                }
+                if m.flags.has(MaterialFlags::LIQUID)
+                    && surf.light == LightModel::Orientation
+                    && ti.texture != TexInfo::NONE
+                {
+                    return FacePaint::Warp { texture: ti.texture };
                 }
                 if ti.texture == TexInfo::NONE || !lit {
                     return FacePaint::Ramp;
@@ -182,17 +206,51 @@ impl Skin {
     }
 
     /// How face `fi` is painted in this view, given its `w` gradient `(a, b, c)`.
-    pub fn paint<'s>(
-        &'s self,
-        surf: &Surfaces,
-        view: &View,
-        sky_cols: &'s [i32],
-        fi: usize,
-        bounds: &crate::geom::Aabb,
-        (a, b, c): (f64, f64, f64),
-    ) -> Paint<'s> {
+    pub fn paint<'s>(&'s self, frame: &Frame<'s>, surf: &Surfaces, fi: usize, (a, b, c): (f64, f64, f64)) -> Paint<'s> {
+        let (view, sky_cols, time) = (frame.view, frame.sky_cols, frame.options.time);
+        let bounds = frame.scene.face_bounds(fi);
         match self.faces[fi] {
             FacePaint::Ramp => Paint::Ramp,
+            FacePaint::QuakeSky => {
+                let Some(sky) = self.sky else { return Paint::Ramp };
+                let (off, w, h, _) = self.textures[sky as usize];
+                if w < 256 || h < 128 {
+                    return Paint::Ramp;
+                }
+                let f = view.focal;
+                let v3 = |d: glam::DVec3| [d.x as f32, d.y as f32, d.z as f32];
+                // The ray through (x, y): forward + right·(x − cx)/f − up·(y − cy)/f.
+                Paint::QuakeSky(QuakeSkyShade {
+                    pixels: &self.pixels[off..off + (w * h) as usize],
+                    width: w,
+                    base: v3(view.forward - view.right * (view.cx / f) + view.up * (view.cy / f)),
+                    dx: v3(view.right / f),
+                    dy: v3(-view.up / f),
+                    time: time as f32,
+                    lut: &self.lut[..256],
+                })
+            }
+            FacePaint::Warp { texture } => {
+                let ti = &surf.texinfo[fi];
+                let (off, w, h, mask) = self.textures[texture as usize];
+                let u = screen_axis(view, &ti.s, 1.0, f64::from(mask + 1), (a, b, c));
+                let v = screen_axis(view, &ti.t, 1.0, f64::from(h), (a, b, c));
+                Paint::Warp(TexShade {
+                    u,
+                    v,
+                    pixels: &self.pixels[off..off + (w * h) as usize],
+                    width: w,
+                    height: h as f32,
+                    inv_height: 1.0 / h as f32,
+                    hmax: h as i32 - 1,
+                    mask,
+                    light: &self.tables[0],
+                    kw: 0.0,
+                    kz: 0.0,
+                    lut: &self.lut,
+                    v_shift: (time as f32).rem_euclid(std::f32::consts::TAU * 8.0),
+                })
+            }
             FacePaint::Sky => {
                 let Some(sky) = self.sky else { return Paint::Ramp };
                 if sky_cols.len() != view.width {
@@ -226,15 +284,8 @@ impl Skin {
                 let texture = texture + u32::from(mip);
                 let k = 1.0 / f64::from(1u32 << mip);
                 let (off, w, h, mask) = self.textures[texture as usize];
-                let axis = |v: &[f32; 4], period: f64| {
-                    let sv = glam::DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2])) * k;
-                    let k = (sv.dot(view.origin) + f64::from(v[3]) * k).rem_euclid(period);
-                    let (r, u, fw) =
-                        (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
-                    [(k * a + r) as f32, (k * b - u) as f32, (k * c + fw - r * view.cx + u * view.cy) as f32]
-                };
-                let u = axis(&ti.s, f64::from(mask + 1));
-                let v = axis(&ti.t, f64::from(h));
+                let u = screen_axis(view, &ti.s, k, f64::from(mask + 1), (a, b, c));
+                let v = screen_axis(view, &ti.t, k, f64::from(h), (a, b, c));
                 // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
                 let (kw, kz) = if wall {
                     ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0)
@@ -261,6 +312,15 @@ impl Skin {
     }
 }
 
+/// The screen gradient `[a, b, c]` of `t·w` for texture axis `axis` (`t = k·(axis·p + axis₃)`),
+/// its constant reduced by whole periods so it stays small in f32.
+fn screen_axis(view: &View, axis: &[f32; 4], k: f64, period: f64, (a, b, c): (f64, f64, f64)) -> [f32; 3] {
+    let sv = glam::DVec3::new(f64::from(axis[0]), f64::from(axis[1]), f64::from(axis[2])) * k;
+    let k0 = (sv.dot(view.origin) + f64::from(axis[3]) * k).rem_euclid(period);
+    let (r, u, fw) = (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
+    [(k0 * a + r) as f32, (k0 * b - u) as f32, (k0 * c + fw - r * view.cx + u * view.cy) as f32]
+}
+
 /// How a face's pixels get their colour (chosen per face, per frame).
 #[derive(Clone, Copy, Debug)]
 pub enum Paint<'a> {
@@ -268,6 +328,98 @@ pub enum Paint<'a> {
     Ramp,
     Texture(TexShade<'a>),
     Sky(SkyShade<'a>),
+    QuakeSky(QuakeSkyShade<'a>),
+    /// A liquid: the texture warped (`v_shift` holds the time).
+    Warp(TexShade<'a>),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct QuakeSkyShade<'a> {
+    /// The 256x128 sky: the left half the front layer (index 0 transparent), the right the back.
+    pixels: &'a [u8],
+    width: u32,
+    base: [f32; 3],
+    dx: [f32; 3],
+    dy: [f32; 3],
+    time: f32,
+    lut: &'a [u32],
+}
+
+#[derive(Clone, Copy)]
+pub struct QuakeSkyRow<'a> {
+    s: &'a QuakeSkyShade<'a>,
+    d: [f32; 3],
+}
+
+impl<'a> QuakeSkyShade<'a> {
+    #[inline(always)]
+    pub fn row(&'a self, y: usize) -> QuakeSkyRow<'a> {
+        let yc = y as f32 + 0.5;
+        let d = [self.base[0] + self.dy[0] * yc, self.base[1] + self.dy[1] * yc, self.base[2] + self.dy[2] * yc];
+        QuakeSkyRow { s: self, d }
+    }
+}
+
+impl RowColour for QuakeSkyRow<'_> {
+    /// Quake's sky: the view direction with z stretched 3×, scaled to 6·63 units; the layers
+    /// at `(speed·t + x, speed·t + y)` texels, the front at 16 and the back at 8 texels a second.
+    #[inline(always)]
+    fn colour(&self, _x: usize, xc: f32, _w: f32) -> u32 {
+        let s = self.s;
+        let dx = self.d[0] + s.dx[0] * xc;
+        let dy = self.d[1] + s.dx[1] * xc;
+        let dz = (self.d[2] + s.dx[2] * xc) * 3.0;
+        let len = 378.0 / (dx * dx + dy * dy + dz * dz).sqrt();
+        let (px, py) = (dx * len, dy * len);
+        let front =
+            |speed: f32| ((floor_i(speed * s.time + px) & 127) as u32, (floor_i(speed * s.time + py) & 127) as u32);
+        let (fx, fy) = front(16.0);
+        let f = s.pixels[(fy * s.width + fx) as usize];
+        if f != 0 {
+            return s.lut[usize::from(f)];
+        }
+        let (bx, by) = front(8.0);
+        s.lut[usize::from(s.pixels[(by * s.width + 128 + bx) as usize])]
+    }
+}
+
+/// Quake's `turbsin`: 8·sin over 256 steps of a turn.
+fn turb(a: f32) -> f32 {
+    8.0 * (a * (std::f32::consts::TAU / 256.0)).sin()
+}
+
+#[derive(Clone, Copy)]
+pub struct WarpRow<'a> {
+    t: &'a TexShade<'a>,
+    urow: f32,
+    vrow: f32,
+}
+
+impl<'a> TexShade<'a> {
+    /// The row of a warped (liquid) face.
+    #[inline(always)]
+    pub fn warp_row(&'a self, y: usize) -> WarpRow<'a> {
+        let yc = y as f32 + 0.5;
+        WarpRow { t: self, urow: self.u[2] + self.u[1] * yc, vrow: self.v[2] + self.v[1] * yc }
+    }
+}
+
+impl RowColour for WarpRow<'_> {
+    /// Quake's turbulence: `s + turbsin((t/8 + time)·256/2π)`, `t + turbsin((s/8 + time)·…)`.
+    #[inline(always)]
+    fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
+        let t = self.t;
+        let inv = 1.0 / w;
+        let u = (self.urow + t.u[0] * xc) * inv;
+        let v = (self.vrow + t.v[0] * xc) * inv;
+        let time = t.v_shift;
+        let k = 256.0 / std::f32::consts::TAU;
+        let (u2, v2) = (u + turb((v * 0.125 + time) * k), v + turb((u * 0.125 + time) * k));
+        let col = (floor_i(u2) as u32) & t.mask;
+        let vr = v2 - t.height * floor_i(v2 * t.inv_height) as f32;
+        let row = (vr as i32).clamp(0, t.hmax) as u32;
+        t.lut[usize::from(t.pixels[(row * t.width + col) as usize])]
+    }
 }
 
 /// `floor(x)` as an integer without a libm call (baseline x86-64 has no `roundss`).
@@ -310,12 +462,13 @@ pub struct SkyShade<'a> {
 }
 
 /// A colour per pixel of one row, for a span writer's inner loop.
-pub trait RowColour {
+pub trait RowColour: Copy {
     /// The colour of pixel `x` (centre `xc = x + 0.5`) whose inverse depth is `w`.
     fn colour(&self, x: usize, xc: f32, w: f32) -> u32;
 }
 
 /// The ramp of a flat-coloured face.
+#[derive(Clone, Copy)]
 pub struct RampRow<'a>(pub &'a [u32; RAMP_LEN]);
 
 impl RowColour for RampRow<'_> {
@@ -325,42 +478,108 @@ impl RowColour for RampRow<'_> {
     }
 }
 
-pub struct TexRow<'a> {
-    t: &'a TexShade<'a>,
+/// `floor(x)` for `|x| < 2²²` by the float-magic rounding of `x − ½` (ties to even: an exact
+/// integer may land one below, the same in every method); outside that range an arbitrary
+/// integer, which every caller masks or clamps. No saturating conversion in the inner loop.
+#[inline(always)]
+fn fast_floor(x: f32) -> i32 {
+    ((x - 0.5 + 12_582_912.0).to_bits() as i32).wrapping_sub(0x4B40_0000)
+}
+
+/// One row of a textured face. `POW2`: the texture's height is a power of two (rows by mask,
+/// else by a float remainder); `CONST_W`: the face's `w` does not change along the row (its `a`
+/// is zero — floors and ceilings seen level — so `1/w` and the light row are computed once;
+/// the same values as per pixel, since every pixel's `w` is then the row's).
+#[derive(Clone, Copy)]
+pub struct TexRow<'a, const POW2: bool, const CONST_W: bool> {
+    au: f32,
+    av: f32,
     urow: f32,
     vrow: f32,
+    mask: u32,
+    vmask: u32,
+    height: f32,
+    inv_height: f32,
+    hmax: i32,
+    width: u32,
+    kw: f32,
+    kz: f32,
+    pixels: &'a [u8],
+    light: &'a [u8; LIGHT_TABLE],
+    lut: &'a [u32],
+    /// With `CONST_W`: `1/w` of the row and its light row (premultiplied by 256).
+    inv: f32,
+    lrow: usize,
 }
 
 impl<'a> TexShade<'a> {
+    /// Is the height a power of two (rows by mask)?
     #[inline(always)]
-    pub fn row(&'a self, y: usize) -> TexRow<'a> {
+    #[must_use]
+    pub fn pow2(&self) -> bool {
+        (self.hmax + 1) & self.hmax == 0
+    }
+
+    #[inline(always)]
+    pub fn row<const POW2: bool, const CONST_W: bool>(&'a self, y: usize, w_row: f32) -> TexRow<'a, POW2, CONST_W> {
         let yc = y as f32 + 0.5;
+        let (inv, lrow) = if CONST_W {
+            let inv = 1.0 / w_row;
+            (inv, usize::from(self.light[light_index(w_row * self.kw + inv * self.kz)]) << 8)
+        } else {
+            (0.0, 0)
+        };
         TexRow {
-            t: self,
+            au: self.u[0],
+            av: self.v[0],
             urow: self.u[2] + self.u[1] * yc + self.u[0] * U_SHIFT,
             vrow: self.v[2] + self.v[1] * (yc + self.v_shift) + self.v[0] * U_SHIFT,
+            mask: self.mask,
+            vmask: self.hmax as u32,
+            height: self.height,
+            inv_height: self.inv_height,
+            hmax: self.hmax,
+            width: self.width,
+            kw: self.kw,
+            kz: self.kz,
+            pixels: self.pixels,
+            light: self.light,
+            lut: self.lut,
+            inv,
+            lrow,
         }
     }
 }
 
-impl RowColour for TexRow<'_> {
+/// The light table index of `x` (`w·kw + z·kz`), clamped to the table.
+#[inline(always)]
+fn light_index(x: f32) -> usize {
+    fast_floor(x).clamp(0, LIGHT_TABLE as i32 - 1) as usize
+}
+
+impl<const POW2: bool, const CONST_W: bool> RowColour for TexRow<'_, POW2, CONST_W> {
     #[inline(always)]
     fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
-        let t = self.t;
-        let uw = self.urow + t.u[0] * xc;
-        let vw = self.vrow + t.v[0] * xc;
-        let inv = 1.0 / w;
+        let uw = self.urow + self.au * xc;
+        let vw = self.vrow + self.av * xc;
+        let inv = if CONST_W { self.inv } else { 1.0 / w };
         let u = uw * inv;
         let v = vw * inv;
-        let col = (floor_i(u) as u32) & t.mask;
-        let vr = v - t.height * floor_i(v * t.inv_height) as f32;
-        let row = (vr as i32).clamp(0, t.hmax) as u32;
-        let texel = t.pixels[(row * t.width + col) as usize];
-        let li = ((w * t.kw + inv * t.kz) as i32).clamp(0, LIGHT_TABLE as i32 - 1) as usize;
-        t.lut[(usize::from(t.light[li]) << 8) | usize::from(texel)]
+        let col = (fast_floor(u) as u32) & self.mask;
+        let row = if POW2 {
+            (fast_floor(v) as u32) & self.vmask
+        } else {
+            let vr = v - self.height * fast_floor(v * self.inv_height) as f32;
+            fast_floor(vr).clamp(0, self.hmax) as u32
+        };
+        let texel = self.pixels[(row * self.width + col) as usize];
+        let lrow =
+            if CONST_W { self.lrow } else { usize::from(self.light[light_index(w * self.kw + inv * self.kz)]) << 8 };
+        self.lut[lrow | usize::from(texel)]
     }
 }
 
+#[derive(Clone, Copy)]
 pub struct SkyRow<'a> {
     s: &'a SkyShade<'a>,
     base: u32,

@@ -75,6 +75,8 @@ impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSin
 impl<const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'_, TEST, IDS, COUNT> {
     #[inline(always)]
     fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
+        // A local copy: its fields stay in registers rather than being reloaded past the writes.
+        let paint = *paint;
         let row = face.row(y);
         let base = y * self.width;
         let color = &mut self.color[base + x0..base + x1];
@@ -189,6 +191,8 @@ impl<K: DepthKey, const IDS: bool, const COUNT: bool> SpanSink for KeySink<'_, K
 impl<K: DepthKey, const IDS: bool, const COUNT: bool> KeySink<'_, K, IDS, COUNT> {
     #[inline(always)]
     fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
+        // A local copy: its fields stay in registers rather than being reloaded past the writes.
+        let paint = *paint;
         let row = face.row(y);
         let base = y * self.width;
         let mut xc = x0 as f32 + 0.5;
@@ -250,6 +254,8 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> 
 impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
     #[inline(always)]
     fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
+        // A local copy: its fields stay in registers rather than being reloaded past the writes.
+        let paint = *paint;
         let row = face.row(y);
         let base = y * self.width;
         let (color, depth, ids, writes) = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
