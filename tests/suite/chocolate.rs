@@ -109,3 +109,50 @@ fn freedoom_start_views_match_chocolate_doom() {
         );
     }
 }
+
+#[test]
+fn animated_flats_and_textures_change_with_time_and_nothing_else_does() {
+    use sightline::level::surfaces::TexInfo;
+    let path = freedoom("freedoom2");
+    let wad = Wad::open(&path).unwrap();
+    let mut checked = 0;
+    for map in ["MAP01", "MAP02", "MAP03", "MAP04", "MAP05"] {
+        let dm = wad.read_map(map).unwrap();
+        let (m, warnings) = sightline::source::wad::import::import(&wad, &dm).unwrap();
+        let options = CompileOptions { vis: VisMode::Fast, ..CompileOptions::default() };
+        let (level, _) = compile(&Source::Map2D(m), &path, &options, warnings).unwrap();
+        let surf = level.surfaces.as_ref().unwrap();
+        if surf.anims.is_empty() {
+            continue;
+        }
+        // Frames of one animation are consecutive and the same size.
+        for (i, &(k, n)) in surf.anims.iter().enumerate() {
+            let first = i - usize::from(k);
+            assert!(first + usize::from(n) <= surf.textures.len());
+            assert_eq!(surf.anims[first].0, 0, "{map}: texture {i}'s animation does not start at frame 0");
+        }
+        let animated: Vec<bool> =
+            surf.texinfo.iter().map(|t| t.texture != TexInfo::NONE && surf.anims[t.texture as usize].1 > 1).collect();
+        let cams = sightline::render::cameras::random_cameras(&level, 30, 3);
+        let scene = Scene::new(level);
+        let mut r = Renderer::new();
+        let (mut a, mut b) = (Framebuffer::new(160, 100), Framebuffer::new(160, 100));
+        let mut changed = 0;
+        for cam in &cams {
+            r.render(&scene, cam, &RenderOptions { sprites: false, ..RenderOptions::default() }, &mut a);
+            let later = RenderOptions { sprites: false, time: 8.0 / 35.0 + 0.01, ..RenderOptions::default() };
+            r.render(&scene, cam, &later, &mut b);
+            for i in 0..a.color.len() {
+                if a.color[i] != b.color[i] {
+                    let face = a.ids[i].checked_sub(1).expect("a changed pixel shows a face") as usize;
+                    assert!(animated[face], "{map}: face {face} changed with time but is not animated");
+                    changed += 1;
+                }
+            }
+        }
+        assert!(changed > 0, "{map}: nothing animated in 30 views");
+        checked += 1;
+        break;
+    }
+    assert_eq!(checked, 1, "no map of MAP01-MAP05 has an animated flat or texture");
+}

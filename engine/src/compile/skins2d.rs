@@ -20,6 +20,8 @@ pub(crate) struct Skins {
     pub texinfo: Vec<TexInfo>,
     sprites: Vec<Sprite>,
     sprite_ids: HashMap<String, u32>,
+    /// Per texture: its frame in its animation and the animation's length (1: still).
+    anims: Vec<(u8, u8)>,
     thing_sprites: Vec<ThingSprite>,
 }
 
@@ -45,31 +47,46 @@ impl Skins {
             sprites: Vec::new(),
             sprite_ids: HashMap::new(),
             thing_sprites: Vec::new(),
+            anims: Vec::new(),
         }
     }
 
     fn wall_id(&mut self, name: &str) -> Option<u32> {
-        let key = name.to_ascii_uppercase();
-        if let Some(&i) = self.walls.get(&key) {
-            return Some(i);
-        }
-        let t = self.art.walls.get(&key)?.clone();
-        let i = self.textures.len() as u32;
-        self.textures.push(t);
-        self.walls.insert(key, i);
-        Some(i)
+        let art = self.art.clone();
+        Self::id(&mut self.textures, &mut self.anims, &mut self.walls, &art.walls, &art.wall_anims, name)
     }
 
     fn flat_id(&mut self, name: &str) -> Option<u32> {
+        let art = self.art.clone();
+        Self::id(&mut self.textures, &mut self.anims, &mut self.flats, &art.flats, &art.flat_anims, name)
+    }
+
+    /// The index of picture `name`, adding it (with every frame of its animation, in order, so
+    /// the frames are consecutive textures) on first use.
+    fn id(
+        textures: &mut Vec<Texture>,
+        anims: &mut Vec<(u8, u8)>,
+        ids: &mut HashMap<String, u32>,
+        pictures: &std::collections::BTreeMap<String, Texture>,
+        sequences: &[Vec<String>],
+        name: &str,
+    ) -> Option<u32> {
         let key = name.to_ascii_uppercase();
-        if let Some(&i) = self.flats.get(&key) {
+        if let Some(&i) = ids.get(&key) {
             return Some(i);
         }
-        let t = self.art.flats.get(&key)?.clone();
-        let i = self.textures.len() as u32;
-        self.textures.push(t);
-        self.flats.insert(key, i);
-        Some(i)
+        pictures.get(&key)?;
+        let seq = sequences.iter().find(|s| s.contains(&key));
+        let frames: Vec<String> = seq.cloned().unwrap_or_else(|| vec![key.clone()]);
+        for (k, f) in frames.iter().enumerate() {
+            if ids.contains_key(f) {
+                continue;
+            }
+            ids.insert(f.clone(), textures.len() as u32);
+            textures.push(pictures[f].clone());
+            anims.push((k as u8, frames.len() as u8));
+        }
+        ids.get(&key).copied()
     }
 
     /// A floor or ceiling of flat `name` (the sky for `F_SKY1`).
@@ -191,6 +208,7 @@ impl Skins {
             sprites: self.sprites,
             thing_sprites: self.thing_sprites,
             mips: Vec::new(),
+            anims: if self.anims.iter().any(|a| a.1 > 1) { self.anims } else { Vec::new() },
         }
     }
 }

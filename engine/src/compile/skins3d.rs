@@ -115,6 +115,7 @@ pub(crate) fn build(map: &Map3D, lb: &mut LevelBuilder) -> SkinStats {
         sprites: Vec::new(),
         thing_sprites: Vec::new(),
         mips,
+        anims: Vec::new(),
     });
     stats
 }

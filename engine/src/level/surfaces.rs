@@ -130,6 +130,9 @@ pub struct Surfaces {
     /// Per texture, how many mip levels are stored from it on (level `k` of texture `i` is
     /// texture `i + k`, half the size each); empty: one level each.
     pub mips: Vec<u8>,
+    /// Per texture, `(frame, frames)` of its animation (frame `j` of the animation of texture `i`
+    /// is texture `i − frame + j`; vanilla's 8 tics a frame); empty: nothing animates.
+    pub anims: Vec<(u8, u8)>,
 }
 
 /// Largest texture side the format accepts (vanilla's limit is 1024 wide; tall patches go

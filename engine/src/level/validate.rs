@@ -267,6 +267,18 @@ fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usi
             return bad("texture", i, format!("{m} mip levels"));
         }
     }
+    if !surf.anims.is_empty() && surf.anims.len() != surf.textures.len() {
+        return Err(LoadError::BadCount { section: "TEXS".into(), count: surf.anims.len() as u64, length: n });
+    }
+    for (i, &(k, frames)) in surf.anims.iter().enumerate() {
+        if frames == 0
+            || k >= frames
+            || i < usize::from(k)
+            || i - usize::from(k) + usize::from(frames) > surf.textures.len()
+        {
+            return bad("texture", i, format!("animation frame {k} of {frames}"));
+        }
+    }
     for (i, sp) in surf.sprites.iter().enumerate() {
         let size = usize::from(sp.width) * usize::from(sp.height);
         if sp.width == 0

@@ -281,6 +281,14 @@ impl Skin {
                 } else {
                     0
                 };
+                // Animated textures and flats: vanilla's 8 tics (of 35 a second) a frame.
+                let texture = match surf.anims.get(texture as usize) {
+                    Some(&(k, n)) if n > 1 && time > 0.0 => {
+                        let frame = ((time * 35.0 / 8.0) as u64 % u64::from(n)) as u32;
+                        texture - u32::from(k) + (u32::from(k) + frame) % u32::from(n)
+                    }
+                    _ => texture,
+                };
                 let texture = texture + u32::from(mip);
                 let k = 1.0 / f64::from(1u32 << mip);
                 let (off, w, h, mask) = self.textures[texture as usize];

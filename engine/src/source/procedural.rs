@@ -161,5 +161,7 @@ pub fn art(walls: &BTreeSet<String>, flats: &BTreeSet<String>, colour: &dyn Fn(&
         sky: Some(sky_name.to_string()),
         things: BTreeMap::new(),
         sprites: BTreeMap::new(),
+        wall_anims: Vec::new(),
+        flat_anims: Vec::new(),
     }
 }

@@ -247,6 +247,11 @@ fn write_surfaces(o: &mut Writer, surf: &Surfaces) {
     }
     o.u32(surf.mips.len() as u32);
     o.bytes(&surf.mips);
+    o.u32(surf.anims.len() as u32);
+    for &(k, n) in &surf.anims {
+        o.u8(k);
+        o.u8(n);
+    }
 }
 
 /// Save a level atomically.
@@ -425,7 +430,19 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
     }
     let n = r.count(1)?;
     let mips = r.take(n)?.to_vec();
-    Ok(Surfaces { light, palette: Palette { rgb, colormap }, textures, texinfo, sky, sprites, thing_sprites, mips })
+    let n = r.count(2)?;
+    let anims = r.take(2 * n)?.chunks(2).map(|c| (c[0], c[1])).collect();
+    Ok(Surfaces {
+        light,
+        palette: Palette { rgb, colormap },
+        textures,
+        texinfo,
+        sky,
+        sprites,
+        thing_sprites,
+        mips,
+        anims,
+    })
 }
 
 fn read_pvs(s: &mut Reader<'_>) -> Result<Pvs, LoadError> {

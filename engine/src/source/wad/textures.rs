@@ -157,6 +157,53 @@ pub struct WadArt {
     pub things: BTreeMap<u16, (super::sprites::Rotations, bool, bool)>,
     /// The sprite pictures those rotations name.
     pub sprites: BTreeMap<String, crate::level::surfaces::Sprite>,
+    /// Animated wall textures and flats the map uses (vanilla's `animdefs`): every frame's
+    /// name in order; every frame is in `walls` or `flats`.
+    pub wall_anims: Vec<Vec<String>>,
+    pub flat_anims: Vec<Vec<String>>,
+}
+
+/// Vanilla's animated flats (`animdefs`, first and last frame; the frames are the lumps between).
+const FLAT_ANIMS: [(&str, &str); 9] = [
+    ("NUKAGE1", "NUKAGE3"),
+    ("FWATER1", "FWATER4"),
+    ("SWATER1", "SWATER4"),
+    ("LAVA1", "LAVA4"),
+    ("BLOOD1", "BLOOD3"),
+    ("RROCK05", "RROCK08"),
+    ("SLIME01", "SLIME04"),
+    ("SLIME05", "SLIME08"),
+    ("SLIME09", "SLIME12"),
+];
+/// Vanilla's animated wall textures (the frames are the textures between, in definition order).
+const WALL_ANIMS: [(&str, &str); 13] = [
+    ("BLODGR1", "BLODGR4"),
+    ("SLADRIP1", "SLADRIP3"),
+    ("BLODRIP1", "BLODRIP4"),
+    ("FIREWALA", "FIREWALL"),
+    ("GSTFONT1", "GSTFONT3"),
+    ("FIRELAV3", "FIRELAVA"),
+    ("FIREMAG1", "FIREMAG3"),
+    ("FIREBLU1", "FIREBLU2"),
+    ("ROCKRED1", "ROCKRED3"),
+    ("BFALL1", "BFALL4"),
+    ("SFALL1", "SFALL4"),
+    ("WFALL1", "WFALL4"),
+    ("DBRAIN1", "DBRAIN4"),
+];
+
+/// The sequences of `defs` within `order` (names in WAD order) that include a name of `used`.
+fn sequences(defs: &[(&str, &str)], order: &[String], used: &BTreeSet<String>) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    for (first, last) in defs {
+        let (Some(a), Some(b)) = (order.iter().position(|n| n == first), order.iter().position(|n| n == last)) else {
+            continue;
+        };
+        if a < b && b - a < 64 && order[a..=b].iter().any(|n| used.contains(n)) {
+            out.push(order[a..=b].to_vec());
+        }
+    }
+    out
 }
 
 pub use crate::level::surfaces::Texture;
@@ -189,19 +236,34 @@ pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BT
     let cmap = wad.find("COLORMAP").map(|i| wad.lump_data(i)).filter(|c| c.len() >= COLORMAP_ROWS * 256)?;
     let colormap = cmap[..COLORMAP_ROWS * 256].to_vec();
 
-    let mut flats = BTreeMap::new();
+    let mut flat_order = Vec::new();
     let mut in_flats = false;
+    for l in &wad.lumps {
+        match l.name.as_str() {
+            "F_START" | "FF_START" => in_flats = true,
+            "F_END" | "FF_END" => in_flats = false,
+            n if in_flats && l.size >= 4096 => flat_order.push(n.to_string()),
+            _ => {}
+        }
+    }
+    let flat_anims = sequences(&FLAT_ANIMS, &flat_order, names);
+    let mut wanted: BTreeSet<String> = names.clone();
+    wanted.extend(flat_anims.iter().flatten().cloned());
+    let mut flats = BTreeMap::new();
+    in_flats = false;
     for (i, l) in wad.lumps.iter().enumerate() {
         match l.name.as_str() {
             "F_START" | "FF_START" => in_flats = true,
             "F_END" | "FF_END" => in_flats = false,
-            n if in_flats && names.contains(n) && l.size >= 4096 => {
+            n if in_flats && wanted.contains(n) && l.size >= 4096 => {
                 let pixels = wad.lump_data(i)[..4096].to_vec();
                 flats.insert(n.to_string(), Texture { name: n.to_string(), width: 64, height: 64, pixels });
             }
             _ => {}
         }
     }
+    let flat_anims: Vec<Vec<String>> =
+        flat_anims.into_iter().filter(|seq| seq.iter().all(|n| flats.contains_key(n))).collect();
 
     let pnames: Vec<String> = wad
         .find("PNAMES")
@@ -212,6 +274,22 @@ pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BT
         })
         .unwrap_or_default();
     let has_sky = names.iter().any(|n| n == "F_SKY1");
+    // Texture names in definition order, for the animated sequences.
+    let mut wall_order = Vec::new();
+    for lump in ["TEXTURE1", "TEXTURE2"] {
+        let Some(d) = wad.find(lump).map(|i| wad.lump_data(i)) else { continue };
+        let Some(count) = rd_i32(d, 0) else { continue };
+        for k in 0..count.clamp(0, 65_536) as usize {
+            let Some(off) = rd_i32(d, 4 + 4 * k) else { break };
+            if let Some(t) = d.get(off.max(0) as usize..off.max(0) as usize + 8).map(name8) {
+                wall_order.push(t);
+            }
+        }
+    }
+    let wall_anims = sequences(&WALL_ANIMS, &wall_order, names);
+    let mut names = names.clone();
+    names.extend(wall_anims.iter().flatten().cloned());
+    let names = &names;
     let mut walls = BTreeMap::new();
     for lump in ["TEXTURE1", "TEXTURE2"] {
         let Some(d) = wad.find(lump).map(|i| wad.lump_data(i)) else { continue };
@@ -252,7 +330,9 @@ pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BT
             things.insert(t, (rot, bright, hang));
         }
     }
-    Some(WadArt { palette, colormap, walls, flats, sky, things, sprites })
+    let wall_anims: Vec<Vec<String>> =
+        wall_anims.into_iter().filter(|seq| seq.iter().all(|n| walls.contains_key(n))).collect();
+    Some(WadArt { palette, colormap, walls, flats, sky, things, sprites, wall_anims, flat_anims })
 }
 
 /// Compose the texture defined at `o` in a `TEXTURE1/2` lump from its patches. Pixels no patch
