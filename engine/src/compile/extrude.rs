@@ -281,6 +281,9 @@ pub(crate) fn extrude(
         lb.player_start =
             crate::level::PlayerStart { eye: DVec3::new(t.x, t.y, z + Family::Doom.eye_height()), yaw: t.angle };
     }
+    if let Some(sk) = &mut skins {
+        sk.masked_walls(map);
+    }
     lb.surfaces = skins.map(Skins::finish);
     stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     (lb, stats)

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use glam::DVec2;
 
-use crate::level::surfaces::{LightModel, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
+use crate::level::surfaces::{LightModel, MaskedWall, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
 use crate::source::wad::textures::WadArt;
 
 /// The textures a level uses, collected as faces name them, and the faces' texinfo.
@@ -22,6 +22,7 @@ pub(crate) struct Skins {
     sprite_ids: HashMap<String, u32>,
     /// Per texture: its frame in its animation and the animation's length (1: still).
     anims: Vec<(u8, u8)>,
+    masked: Vec<MaskedWall>,
     thing_sprites: Vec<ThingSprite>,
 }
 
@@ -48,6 +49,7 @@ impl Skins {
             sprite_ids: HashMap::new(),
             thing_sprites: Vec::new(),
             anims: Vec::new(),
+            masked: Vec::new(),
         }
     }
 
@@ -196,6 +198,58 @@ impl Skins {
         });
     }
 
+    /// The middle textures of `map`'s two-sided lines, drawn masked: each side's picture on a
+    /// quad over the opening, placed as vanilla places it (from the lower ceiling down, or from
+    /// the higher floor up when lower-unpegged, plus the y offset) and not tiled vertically.
+    pub fn masked_walls(&mut self, map: &crate::source::Map2D) {
+        for l in &map.lines {
+            let Some(back) = &l.back else { continue };
+            for (sd, other, v_start, v_end) in [(&l.front, back, l.v1, l.v2), (back, &l.front, l.v2, l.v1)] {
+                let name = sd.middle.to_ascii_uppercase();
+                let Some(pic) = self.art.masked.get(&name) else { continue };
+                let (s, o) = (&map.sectors[sd.sector as usize], &map.sectors[other.sector as usize]);
+                let (floor, ceil) = (s.floor.max(o.floor), s.ceiling.min(o.ceiling));
+                let h = f64::from(pic.height);
+                let top = if l.lower_unpegged { floor + h } else { ceil } + sd.y_offset;
+                let (z0, z1) = (floor.max(top - h), ceil.min(top));
+                if z1 - z0 <= 1e-6 {
+                    continue;
+                }
+                let (a, b) = (map.vertices[v_start as usize], map.vertices[v_end as usize]);
+                let (a, b) = (DVec2::new(a.0, a.1), DVec2::new(b.0, b.1));
+                let dir = (b - a).normalize_or_zero();
+                let id = match self.sprite_ids.get(&format!("masked:{name}")) {
+                    Some(&i) => i,
+                    None => {
+                        let i = self.sprites.len() as u32;
+                        self.sprites.push(pic.clone());
+                        self.sprite_ids.insert(format!("masked:{name}"), i);
+                        i
+                    }
+                };
+                let width = f64::from(pic.width.max(1));
+                let mut light = i32::from(s.light >> 4);
+                if a.y == b.y {
+                    light -= 1;
+                } else if a.x == b.x {
+                    light += 1;
+                }
+                self.masked.push(MaskedWall {
+                    a: [a.x as f32, a.y as f32],
+                    b: [b.x as f32, b.y as f32],
+                    z0: z0 as f32,
+                    z1: z1 as f32,
+                    texinfo: TexInfo {
+                        s: [dir.x as f32, dir.y as f32, 0.0, (sd.x_offset - dir.dot(a)).rem_euclid(width) as f32],
+                        t: [0.0, 0.0, -1.0, top as f32],
+                        texture: id,
+                    },
+                    light: light.clamp(0, 15) as u8,
+                });
+            }
+        }
+    }
+
     /// The level's surfaces.
     pub fn finish(self) -> Surfaces {
         let sky = self.walls.get(self.art.sky.as_deref().unwrap_or("")).copied().unwrap_or(TexInfo::NONE);
@@ -209,6 +263,7 @@ impl Skins {
             thing_sprites: self.thing_sprites,
             mips: Vec::new(),
             anims: if self.anims.iter().any(|a| a.1 > 1) { self.anims } else { Vec::new() },
+            masked: self.masked,
         }
     }
 }

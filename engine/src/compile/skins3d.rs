@@ -116,6 +116,7 @@ pub(crate) fn build(map: &Map3D, lb: &mut LevelBuilder) -> SkinStats {
         thing_sprites: Vec::new(),
         mips,
         anims: Vec::new(),
+        masked: Vec::new(),
     });
     stats
 }

@@ -114,6 +114,20 @@ impl ThingSprite {
     };
 }
 
+/// A two-sided line's middle texture: a vertical quad from `a` to `b` (seen from the side whose
+/// normal `Line2::through(a, b)` gives) between heights `z0` and `z1`, its picture a masked
+/// [`Sprite`] (`texinfo.texture` indexes [`Surfaces::sprites`]), not tiled vertically.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MaskedWall {
+    pub a: [f32; 2],
+    pub b: [f32; 2],
+    pub z0: f32,
+    pub z1: f32,
+    pub texinfo: TexInfo,
+    /// Doom light level after the fake contrast, 0–15.
+    pub light: u8,
+}
+
 /// The textures of a level and every face's texinfo.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Surfaces {
@@ -133,6 +147,8 @@ pub struct Surfaces {
     /// Per texture, `(frame, frames)` of its animation (frame `j` of the animation of texture `i`
     /// is texture `i − frame + j`; vanilla's 8 tics a frame); empty: nothing animates.
     pub anims: Vec<(u8, u8)>,
+    /// Two-sided lines' middle textures, drawn masked after the world.
+    pub masked: Vec<MaskedWall>,
 }
 
 /// Largest texture side the format accepts (vanilla's limit is 1024 wide; tall patches go

@@ -279,6 +279,13 @@ fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usi
             return bad("texture", i, format!("animation frame {k} of {frames}"));
         }
     }
+    for (i, m) in surf.masked.iter().enumerate() {
+        check("masked wall", i, "sprite", u64::from(m.texinfo.texture), surf.sprites.len() as u64)?;
+        let coords = m.a.iter().chain(&m.b).chain([&m.z0, &m.z1]).chain(&m.texinfo.s).chain(&m.texinfo.t);
+        if m.light > 15 || coords.into_iter().any(|v| !(v.is_finite() && v.abs() < 1e9)) {
+            return bad("masked wall", i, "light or coordinates out of range".into());
+        }
+    }
     for (i, sp) in surf.sprites.iter().enumerate() {
         let size = usize::from(sp.width) * usize::from(sp.height);
         if sp.width == 0

@@ -124,14 +124,15 @@ impl Renderer {
         stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
         // 4. Dynamic objects and props through the depth buffer.
         let props = options.lod_tau >= 0.0 && !scene.level.props.is_empty();
-        let sprites =
-            options.sprites && !options.objects && options.shading == Shading::Textured && scene.skin().is_some();
+        let sprites = options.sprites && options.shading == Shading::Textured && scene.skin().is_some();
         if options.objects || props || sprites {
             let t = Instant::now();
             if options.objects {
                 objects::draw(&frame, &mut self.props.raster, fb, &mut stats);
-            } else if sprites {
-                sprites::draw(&frame, &mut self.sprite_order, fb, &mut stats);
+            }
+            if sprites {
+                // Masked middle textures, and the things' sprites unless they are drawn as boxes.
+                sprites::draw(&frame, &mut self.sprite_order, &mut self.props.raster, fb, &mut stats);
             }
             if props {
                 props::draw(&frame, &mut self.props, fb, &mut stats);

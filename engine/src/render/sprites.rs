@@ -9,21 +9,38 @@ use glam::DVec3;
 use super::faces::Frame;
 use super::framebuffer::Framebuffer;
 use super::options::FrameStats;
+use super::raster::{FaceShade, RasterScratch, SpanSink};
 use crate::level::surfaces::{Surfaces, TexInfo};
 use crate::level::ThingKind;
 
-/// Draw every thing that has a sprite, far to near.
-pub(crate) fn draw(frame: &Frame, order: &mut Vec<(f64, usize)>, fb: &mut Framebuffer, stats: &mut FrameStats) {
+/// Masked walls in the drawing order are marked with this bit.
+const MASKED: usize = 1 << 63;
+
+/// Draw every thing that has a sprite and every masked middle texture, far to near.
+pub(crate) fn draw(
+    frame: &Frame,
+    order: &mut Vec<(f64, usize)>,
+    raster: &mut RasterScratch,
+    fb: &mut Framebuffer,
+    stats: &mut FrameStats,
+) {
     let (scene, view, options) = (frame.scene, frame.view, frame.options);
     let (Some(skin), Some(surf)) = (scene.skin(), scene.level.surfaces.as_ref()) else { return };
-    if surf.thing_sprites.is_empty() {
-        return;
-    }
     order.clear();
-    for (ti, (t, ts)) in scene.level.things.iter().zip(&surf.thing_sprites).enumerate() {
+    for (mi, m) in surf.masked.iter().enumerate() {
+        let mid = DVec3::new(
+            f64::from(m.a[0] + m.b[0]) * 0.5,
+            f64::from(m.a[1] + m.b[1]) * 0.5,
+            f64::from(m.z0 + m.z1) * 0.5,
+        );
+        order.push((view.to_view(mid).z, mi | MASKED));
+    }
+    let things = if options.objects { &[][..] } else { &surf.thing_sprites[..] };
+    for (ti, (t, ts)) in scene.level.things.iter().zip(things).enumerate() {
         if t.kind == ThingKind::PlayerStart
             || ts.rotations[0].0 == TexInfo::NONE
             || (t.kind == ThingKind::Monster && options.no_monsters)
+            || picked_up_at_start(&scene.level, t)
         {
             continue;
         }
@@ -35,8 +52,123 @@ pub(crate) fn draw(frame: &Frame, order: &mut Vec<(f64, usize)>, fb: &mut Frameb
     // Far to near; ties by thing index, so the order is a function of the view alone.
     order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     for &(_, ti) in order.iter() {
-        stats.pixels_written += one(frame, surf, skin, ti, fb);
+        stats.pixels_written += if ti & MASKED != 0 {
+            masked(frame, surf, skin, ti & !MASKED, raster, fb)
+        } else {
+            one(frame, surf, skin, ti, fb)
+        };
     }
+}
+
+/// Draw masked wall `mi` (seen from its front only) through the depth buffer.
+fn masked(
+    frame: &Frame,
+    surf: &Surfaces,
+    skin: &super::texture::Skin,
+    mi: usize,
+    raster: &mut RasterScratch,
+    fb: &mut Framebuffer,
+) -> u64 {
+    let view = frame.view;
+    let m = &surf.masked[mi];
+    let (a, b) = (
+        glam::DVec2::new(f64::from(m.a[0]), f64::from(m.a[1])),
+        glam::DVec2::new(f64::from(m.b[0]), f64::from(m.b[1])),
+    );
+    let plane = crate::geom::Line2::through(a, b).plane();
+    if plane.distance(view.origin) <= 0.0 {
+        return 0;
+    }
+    let Some(g) = view.inverse_depth_gradient(&plane) else { return 0 };
+    let sp = &surf.sprites[m.texinfo.texture as usize];
+    let wrap = u32::from(sp.width.max(1));
+    let mask_w = (1u32 << (31 - wrap.leading_zeros())) - 1;
+    let u = super::texture::screen_axis(view, &m.texinfo.s, 1.0, f64::from(mask_w + 1), g);
+    let v = super::texture::screen_axis(view, &m.texinfo.t, 1.0, f64::INFINITY, g);
+    let (light, lut) = skin.wall_light(m.light);
+    let mut sink = MaskedSink {
+        color: &mut fb.color,
+        depth: &mut fb.depth,
+        width: fb.width,
+        u,
+        v,
+        pic: sp,
+        mask_w,
+        light,
+        lut,
+        kw: (16.0 * view.focal * 320.0 / view.width as f64) as f32,
+        written: 0,
+    };
+    let (z0, z1) = (f64::from(m.z0), f64::from(m.z1));
+    let pts = [DVec3::new(a.x, a.y, z0), DVec3::new(b.x, b.y, z0), DVec3::new(b.x, b.y, z1), DVec3::new(a.x, a.y, z1)];
+    let shade = FaceShade {
+        a: g.0 as f32,
+        b: g.1 as f32,
+        c: g.2 as f32,
+        ramp: frame.scene.ramp(0),
+        id: 0,
+        paint: super::texture::Paint::Ramp,
+    };
+    raster.draw(view, pts.iter().copied(), &shade, &mut sink);
+    sink.written
+}
+
+/// The masked walls' span writer: depth-tested, transparent where the picture has no post,
+/// rows outside the picture left alone (not tiled), light by scale as Doom's walls.
+struct MaskedSink<'a> {
+    color: &'a mut [u32],
+    depth: &'a mut [f32],
+    width: usize,
+    u: [f32; 3],
+    v: [f32; 3],
+    pic: &'a crate::level::surfaces::Sprite,
+    mask_w: u32,
+    light: &'a [u8; 128],
+    lut: &'a [u32],
+    kw: f32,
+    written: u64,
+}
+
+impl SpanSink for MaskedSink<'_> {
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let yc = y as f32 + 0.5;
+        let row = face.row(y);
+        let (urow, vrow) = (self.u[2] + self.u[1] * yc, self.v[2] + self.v[1] * yc);
+        let (pw, ph) = (usize::from(self.pic.width), i32::from(self.pic.height));
+        let mut xc = x0 as f32 + 0.5;
+        for x in x0..x1 {
+            let i = y * self.width + x;
+            let w = row + face.a * xc;
+            let (uw, vw) = (urow + self.u[0] * xc, vrow + self.v[0] * xc);
+            xc += 1.0;
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            if !(w > self.depth[i]) {
+                continue;
+            }
+            let inv = 1.0 / w;
+            let r = (vw * inv).floor() as i32;
+            if r < 0 || r >= ph {
+                continue;
+            }
+            let col = ((uw * inv).floor() as i32 as u32 & self.mask_w) as usize;
+            let k = r as usize * pw + col.min(pw - 1);
+            if self.pic.mask[k] == 0 {
+                continue;
+            }
+            let li = ((w * self.kw) as i32).clamp(0, 127) as usize;
+            self.color[i] = self.lut[(usize::from(self.light[li]) << 8) | usize::from(self.pic.pixels[k])];
+            self.depth[i] = w;
+            self.written += 1;
+        }
+    }
+}
+
+/// An item the player touches where it starts is picked up on the first tic (Doom's
+/// `P_TouchSpecialThing`: the boxes, the player's radius 16, overlap), so it is not drawn.
+fn picked_up_at_start(level: &crate::level::Level, t: &crate::level::Thing) -> bool {
+    let p = level.player_start.eye;
+    let reach = t.radius + 16.0;
+    t.kind == ThingKind::Item && (t.position.x - p.x).abs() < reach && (t.position.y - p.y).abs() < reach
 }
 
 /// Draw thing `ti`'s sprite; returns the pixels written.

@@ -191,6 +191,12 @@ impl Skin {
         &self.lut[row * 256..row * 256 + 256]
     }
 
+    /// The light table of Doom wall light level `level` (0–15), indexed by scale (see
+    /// [`TexShade`]), and the colour rows it indexes (`lut[row·256 + index]`).
+    pub fn wall_light(&self, level: u8) -> (&[u8; LIGHT_TABLE], &[u32]) {
+        (&self.tables[usize::from(level.min(15))], &self.lut)
+    }
+
     /// The sky's texture columns of each screen column for this view (empty without sky).
     pub fn sky_columns(&self, view: &View, out: &mut Vec<i32>) {
         out.clear();
@@ -322,7 +328,7 @@ impl Skin {
 
 /// The screen gradient `[a, b, c]` of `t·w` for texture axis `axis` (`t = k·(axis·p + axis₃)`),
 /// its constant reduced by whole periods so it stays small in f32.
-fn screen_axis(view: &View, axis: &[f32; 4], k: f64, period: f64, (a, b, c): (f64, f64, f64)) -> [f32; 3] {
+pub(crate) fn screen_axis(view: &View, axis: &[f32; 4], k: f64, period: f64, (a, b, c): (f64, f64, f64)) -> [f32; 3] {
     let sv = glam::DVec3::new(f64::from(axis[0]), f64::from(axis[1]), f64::from(axis[2])) * k;
     let k0 = (sv.dot(view.origin) + f64::from(axis[3]) * k).rem_euclid(period);
     let (r, u, fw) = (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));

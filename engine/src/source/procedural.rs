@@ -163,5 +163,6 @@ pub fn art(walls: &BTreeSet<String>, flats: &BTreeSet<String>, colour: &dyn Fn(&
         sprites: BTreeMap::new(),
         wall_anims: Vec::new(),
         flat_anims: Vec::new(),
+        masked: BTreeMap::new(),
     }
 }

@@ -16,7 +16,7 @@ use bytes::{Reader, Writer};
 use records::{read_list, write_list, LeafBrushes};
 
 use super::pvs::{Pvs, VisMode};
-use super::surfaces::{LightModel, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
+use super::surfaces::{LightModel, MaskedWall, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
 use super::{BuildStats, ChildRef, Family, Level, PlayerStart, Prop};
 use crate::lod::{LodChain, LodLevel};
 
@@ -252,6 +252,14 @@ fn write_surfaces(o: &mut Writer, surf: &Surfaces) {
         o.u8(k);
         o.u8(n);
     }
+    o.u32(surf.masked.len() as u32);
+    for m in &surf.masked {
+        for v in m.a.iter().chain(&m.b).chain([&m.z0, &m.z1]).chain(&m.texinfo.s).chain(&m.texinfo.t) {
+            o.bytes(&v.to_le_bytes());
+        }
+        o.u32(m.texinfo.texture);
+        o.u8(m.light);
+    }
 }
 
 /// Save a level atomically.
@@ -432,6 +440,16 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
     let mips = r.take(n)?.to_vec();
     let n = r.count(2)?;
     let anims = r.take(2 * n)?.chunks(2).map(|c| (c[0], c[1])).collect();
+    let n = r.count(61)?;
+    let mut masked = Vec::with_capacity(n);
+    for _ in 0..n {
+        let mut v = [0f32; 14];
+        for x in &mut v {
+            *x = r.f32()?;
+        }
+        let texinfo = TexInfo { s: [v[6], v[7], v[8], v[9]], t: [v[10], v[11], v[12], v[13]], texture: r.u32()? };
+        masked.push(MaskedWall { a: [v[0], v[1]], b: [v[2], v[3]], z0: v[4], z1: v[5], texinfo, light: r.u8()? });
+    }
     Ok(Surfaces {
         light,
         palette: Palette { rgb, colormap },
@@ -442,6 +460,7 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
         thing_sprites,
         mips,
         anims,
+        masked,
     })
 }
 

@@ -96,7 +96,15 @@ pub fn import_with(wad: &Wad, map: &DoomMap, doors: Doors) -> Result<(Map2D, Vec
     m.materials =
         average_colours(wad, &names).into_iter().map(|(k, [r, g, b])| (k, MaterialColour { r, g, b })).collect();
     let types: BTreeSet<u16> = m.things.iter().filter_map(|t| t.doom_type).collect();
-    m.art = load_art(wad, &names, &sky_texture_name(&map.name), &types).map(std::sync::Arc::new);
+    let masked: BTreeSet<String> = m
+        .lines
+        .iter()
+        .filter(|l| l.back.is_some())
+        .flat_map(|l| std::iter::once(&l.front).chain(&l.back))
+        .map(|s| s.middle.to_ascii_uppercase())
+        .filter(|n| !n.is_empty() && n != "-")
+        .collect();
+    m.art = load_art(wad, &names, &sky_texture_name(&map.name), &types, &masked).map(std::sync::Arc::new);
     Ok((m, warnings))
 }
 

@@ -161,6 +161,8 @@ pub struct WadArt {
     /// name in order; every frame is in `walls` or `flats`.
     pub wall_anims: Vec<Vec<String>>,
     pub flat_anims: Vec<Vec<String>>,
+    /// Two-sided lines' middle textures, with their transparency.
+    pub masked: BTreeMap<String, Sprite>,
 }
 
 /// Vanilla's animated flats (`animdefs`, first and last frame; the frames are the lumps between).
@@ -206,7 +208,7 @@ fn sequences(defs: &[(&str, &str)], order: &[String], used: &BTreeSet<String>) -
     out
 }
 
-pub use crate::level::surfaces::Texture;
+pub use crate::level::surfaces::{Sprite, Texture};
 
 /// Light rows of `COLORMAP` used for sector light (the rest are the invulnerability map and black).
 pub const COLORMAP_ROWS: usize = 32;
@@ -230,7 +232,13 @@ pub fn sky_texture_name(map: &str) -> String {
 /// The pictures of `names` (wall textures and flats) and of the sky, or `None` when the WAD has
 /// no usable `PLAYPAL` or `COLORMAP`. Names the WAD lacks are left out (drawn in flat colour).
 #[must_use]
-pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BTreeSet<u16>) -> Option<WadArt> {
+pub fn load_art(
+    wad: &Wad,
+    names: &BTreeSet<String>,
+    sky: &str,
+    thing_types: &BTreeSet<u16>,
+    masked_names: &BTreeSet<String>,
+) -> Option<WadArt> {
     let pal = wad.find("PLAYPAL").map(|i| wad.lump_data(i)).filter(|p| p.len() >= 768)?;
     let palette: Vec<[u8; 3]> = pal[..768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
     let cmap = wad.find("COLORMAP").map(|i| wad.lump_data(i)).filter(|c| c.len() >= COLORMAP_ROWS * 256)?;
@@ -289,8 +297,10 @@ pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BT
     let wall_anims = sequences(&WALL_ANIMS, &wall_order, names);
     let mut names = names.clone();
     names.extend(wall_anims.iter().flatten().cloned());
+    names.extend(masked_names.iter().cloned());
     let names = &names;
     let mut walls = BTreeMap::new();
+    let mut masked = BTreeMap::new();
     for lump in ["TEXTURE1", "TEXTURE2"] {
         let Some(d) = wad.find(lump).map(|i| wad.lump_data(i)) else { continue };
         let Some(count) = rd_i32(d, 0) else { continue };
@@ -301,6 +311,11 @@ pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BT
             let wanted = names.contains(&tex) || (has_sky && tex == sky);
             if !wanted || walls.contains_key(&tex) {
                 continue;
+            }
+            if masked_names.contains(&tex) && !masked.contains_key(&tex) {
+                if let Some(t) = compose_masked(wad, d, o, &tex, &pnames) {
+                    masked.insert(tex.clone(), t);
+                }
             }
             if let Some(t) = compose(wad, d, o, &tex, &pnames) {
                 walls.insert(tex, t);
@@ -332,7 +347,7 @@ pub fn load_art(wad: &Wad, names: &BTreeSet<String>, sky: &str, thing_types: &BT
     }
     let wall_anims: Vec<Vec<String>> =
         wall_anims.into_iter().filter(|seq| seq.iter().all(|n| walls.contains_key(n))).collect();
-    Some(WadArt { palette, colormap, walls, flats, sky, things, sprites, wall_anims, flat_anims })
+    Some(WadArt { palette, colormap, walls, flats, sky, things, sprites, wall_anims, flat_anims, masked })
 }
 
 /// Compose the texture defined at `o` in a `TEXTURE1/2` lump from its patches. Pixels no patch
@@ -377,9 +392,33 @@ fn compose(wad: &Wad, d: &[u8], o: usize, name: &str, pnames: &[String]) -> Opti
     Some(Texture { name: name.to_string(), width: width as u16, height: height as u16, pixels })
 }
 
+/// A texture for a two-sided line's middle: its patches' posts with a coverage mask (vanilla
+/// draws masked columns from the posts, transparent between them).
+fn compose_masked(wad: &Wad, d: &[u8], o: usize, name: &str, pnames: &[String]) -> Option<Sprite> {
+    let (width, height) = (rd_i16(d, o + 12)?, rd_i16(d, o + 14)?);
+    let side = i16::try_from(crate::level::surfaces::MAX_TEXTURE_SIDE).unwrap_or(i16::MAX);
+    if width <= 0 || height <= 0 || width > side || height > side {
+        return None;
+    }
+    let (w, h) = (width as usize, height as usize);
+    let (mut pixels, mut mask) = (vec![0u8; w * h], vec![0u8; w * h]);
+    for p in 0..rd_i16(d, o + 20)?.max(0) as usize {
+        let b = o + 22 + 10 * p;
+        let (ox, oy, pi) = (rd_i16(d, b)?, rd_i16(d, b + 2)?, rd_i16(d, b + 4)?);
+        let Some(lump) = pnames.get(pi.max(0) as usize).and_then(|n| wad.find(n)) else { continue };
+        draw_patch_masked(wad.lump_data(lump), i32::from(ox), i32::from(oy), &mut pixels, Some(&mut mask), w, h);
+    }
+    Some(Sprite { name: name.to_string(), width: width as u16, height: height as u16, left: 0, top: 0, pixels, mask })
+}
+
 /// Draw a picture-format patch at `(ox, oy)` into a `w`×`h` canvas, clipped. Tall patches (a
 /// post's top not below the previous one's: the offset is relative) are read as the ports do.
 fn draw_patch(d: &[u8], ox: i32, oy: i32, canvas: &mut [u8], w: usize, h: usize) {
+    draw_patch_masked(d, ox, oy, canvas, None, w, h);
+}
+
+/// [`draw_patch`], marking the pixels drawn in `mask` when given.
+fn draw_patch_masked(d: &[u8], ox: i32, oy: i32, canvas: &mut [u8], mut mask: Option<&mut [u8]>, w: usize, h: usize) {
     let Some(pw) = rd_i16(d, 0) else { return };
     for x in 0..pw.max(0) as usize {
         let cx = ox + x as i32;
@@ -402,6 +441,9 @@ fn draw_patch(d: &[u8], ox: i32, oy: i32, canvas: &mut [u8], w: usize, h: usize)
                 let y = oy + top + i as i32;
                 if y >= 0 && (y as usize) < h {
                     canvas[y as usize * w + cx as usize] = c;
+                    if let Some(m) = mask.as_deref_mut() {
+                        m[y as usize * w + cx as usize] = 1;
+                    }
                 }
             }
             p += len as usize + 4;
