@@ -6,6 +6,10 @@
 //! distance, the fake contrast on axis-aligned walls), then `palette[colormap[row][texel]]`.
 //! The sky is the map's sky texture mapped to the screen as vanilla maps it (a column per
 //! angle, 1024 per turn; rows from the screen row), at full brightness.
+//!
+//! Why this file is long: it is the one pixel function of every textured face kind (Doom walls
+//! and flats, both skies, liquids) with the per-frame set-up that feeds it; the span writers and
+//! the ray cast call these row functions, and keeping them together keeps them identical.
 
 use super::camera::View;
 use super::faces::Frame;
