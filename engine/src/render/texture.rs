@@ -1,3 +1,7 @@
+//! Why this file is long: it is the one pixel function of every textured face kind (Doom walls
+//! and flats, both skies, liquids) with the per-frame set-up that feeds it; the span writers and
+//! the ray cast call these row functions, and keeping them together keeps them identical.
+//!
 //! Textured, lit pixels. The colour of a textured pixel is a pure function of (face, pixel
 //! centre): `u·w`, `v·w` and `w` are affine in the screen and evaluated in f32 in one fixed
 //! order (`(c + b·yc) + a·xc`) by every method, then `u = (u·w)/w` exactly per pixel — perspective
@@ -6,10 +10,6 @@
 //! distance, the fake contrast on axis-aligned walls), then `palette[colormap[row][texel]]`.
 //! The sky is the map's sky texture mapped to the screen as vanilla maps it (a column per
 //! angle, 1024 per turn; rows from the screen row), at full brightness.
-//!
-//! Why this file is long: it is the one pixel function of every textured face kind (Doom walls
-//! and flats, both skies, liquids) with the per-frame set-up that feeds it; the span writers and
-//! the ray cast call these row functions, and keeping them together keeps them identical.
 
 use super::camera::View;
 use super::faces::Frame;
@@ -201,6 +201,35 @@ impl Skin {
         (&self.tables[usize::from(level.min(15))], &self.lut)
     }
 
+    /// The shade of `texture` with screen gradients `u`, `v`, light table `light`, light scales
+    /// `(kw, kz)` and row shift `v_shift` (see [`TexShade`]).
+    fn tex_shade(
+        &self,
+        texture: u32,
+        u: [f32; 3],
+        v: [f32; 3],
+        light: u16,
+        (kw, kz): (f32, f32),
+        v_shift: f32,
+    ) -> TexShade<'_> {
+        let (off, w, h, mask) = self.textures[texture as usize];
+        TexShade {
+            u,
+            v,
+            pixels: &self.pixels[off..off + (w * h) as usize],
+            width: w,
+            height: h as f32,
+            inv_height: 1.0 / h as f32,
+            hmax: h as i32 - 1,
+            mask,
+            light: &self.tables[usize::from(light)],
+            kw,
+            kz,
+            lut: &self.lut,
+            v_shift,
+        }
+    }
+
     /// The sky's texture columns of each screen column for this view (empty without sky).
     pub fn sky_columns(&self, view: &View, out: &mut Vec<i32>) {
         out.clear();
@@ -242,24 +271,17 @@ impl Skin {
             }
             FacePaint::Warp { texture } => {
                 let ti = &surf.texinfo[fi];
-                let (off, w, h, mask) = self.textures[texture as usize];
+                let (_, _, h, mask) = self.textures[texture as usize];
                 let u = screen_axis(view, &ti.s, 1.0, f64::from(mask + 1), (a, b, c));
                 let v = screen_axis(view, &ti.t, 1.0, f64::from(h), (a, b, c));
-                Paint::Warp(TexShade {
+                Paint::Warp(self.tex_shade(
+                    texture,
                     u,
                     v,
-                    pixels: &self.pixels[off..off + (w * h) as usize],
-                    width: w,
-                    height: h as f32,
-                    inv_height: 1.0 / h as f32,
-                    hmax: h as i32 - 1,
-                    mask,
-                    light: &self.tables[0],
-                    kw: 0.0,
-                    kz: 0.0,
-                    lut: &self.lut,
-                    v_shift: (time as f32).rem_euclid(std::f32::consts::TAU * 8.0),
-                })
+                    0,
+                    (0.0, 0.0),
+                    (time as f32).rem_euclid(std::f32::consts::TAU * 8.0),
+                ))
             }
             FacePaint::Sky => {
                 let Some(sky) = self.sky else { return Paint::Ramp };
@@ -301,7 +323,7 @@ impl Skin {
                 };
                 let texture = texture + u32::from(mip);
                 let k = 1.0 / f64::from(1u32 << mip);
-                let (off, w, h, mask) = self.textures[texture as usize];
+                let (_, _, h, mask) = self.textures[texture as usize];
                 let u = screen_axis(view, &ti.s, k, f64::from(mask + 1), (a, b, c));
                 let v = screen_axis(view, &ti.t, k, f64::from(h), (a, b, c));
                 // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
@@ -310,21 +332,7 @@ impl Skin {
                 } else {
                     (0.0, 1.0 / 16.0)
                 };
-                Paint::Texture(TexShade {
-                    u,
-                    v,
-                    pixels: &self.pixels[off..off + (w * h) as usize],
-                    width: w,
-                    height: h as f32,
-                    inv_height: 1.0 / h as f32,
-                    hmax: h as i32 - 1,
-                    mask,
-                    light: &self.tables[light as usize],
-                    kw,
-                    kz,
-                    lut: &self.lut,
-                    v_shift: if wall { WALL_V_SHIFT } else { 0.0 },
-                })
+                Paint::Texture(self.tex_shade(texture, u, v, light, (kw, kz), if wall { WALL_V_SHIFT } else { 0.0 }))
             }
         }
     }

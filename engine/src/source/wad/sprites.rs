@@ -186,30 +186,6 @@ pub fn read_sprite(name: &str, d: &[u8]) -> Option<Sprite> {
     let (wu, hu) = (w as usize, h as usize);
     let mut pixels = vec![0u8; wu * hu];
     let mut mask = vec![0u8; wu * hu];
-    for x in 0..wu {
-        let o = 8 + 4 * x;
-        let col = u32::from_le_bytes(d.get(o..o + 4)?.try_into().ok()?) as usize;
-        let mut p = col;
-        let mut top_y = -1i32;
-        let mut posts = 0;
-        while let Some(&delta) = d.get(p) {
-            if delta == 0xFF || posts > 1024 {
-                break;
-            }
-            let delta = i32::from(delta);
-            top_y = if delta <= top_y { top_y + delta } else { delta };
-            let len = *d.get(p + 1)? as usize;
-            let px = d.get(p + 3..p + 3 + len)?;
-            for (i, &c) in px.iter().enumerate() {
-                let y = top_y as usize + i;
-                if y < hu {
-                    pixels[y * wu + x] = c;
-                    mask[y * wu + x] = 1;
-                }
-            }
-            p += len + 4;
-            posts += 1;
-        }
-    }
+    super::textures::draw_patch_masked(d, 0, 0, &mut pixels, Some(&mut mask), wu, hu);
     Some(Sprite { name: name.to_string(), width: w as u16, height: h as u16, left, top, pixels, mask })
 }

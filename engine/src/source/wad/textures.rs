@@ -418,7 +418,15 @@ fn draw_patch(d: &[u8], ox: i32, oy: i32, canvas: &mut [u8], w: usize, h: usize)
 }
 
 /// [`draw_patch`], marking the pixels drawn in `mask` when given.
-fn draw_patch_masked(d: &[u8], ox: i32, oy: i32, canvas: &mut [u8], mut mask: Option<&mut [u8]>, w: usize, h: usize) {
+pub(super) fn draw_patch_masked(
+    d: &[u8],
+    ox: i32,
+    oy: i32,
+    canvas: &mut [u8],
+    mut mask: Option<&mut [u8]>,
+    w: usize,
+    h: usize,
+) {
     let Some(pw) = rd_i16(d, 0) else { return };
     for x in 0..pw.max(0) as usize {
         let cx = ox + x as i32;
