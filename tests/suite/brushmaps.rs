@@ -399,9 +399,40 @@ fn the_shared_quake_maps_compile_and_answer_queries() {
         let (level, report) = compile_file(path, &opts(VisMode::Fast)).unwrap_or_else(|e| panic!("{name}: {e}"));
         check_level(&level, &name);
         assert!(report.first_build_leaves >= report.leaves, "{name}: the rebuild made more leaves");
+        let cracks = start_view_cracks(level);
+        assert!(cracks.is_empty(), "{name}: the ray cast sees through {} crack pixel(s) at {cracks:?}", cracks.len());
         checked += 1;
     }
     println!("checked {checked} shared maps");
+}
+
+/// Pixels of the player-start view (640x480) where the ray cast sees through a crack: a face
+/// more than 1 % farther than the z-buffer's, with nearer surface on both sides of the pixel
+/// (left and right, or above and below). A pixel centre exactly on a silhouette edge is a tie
+/// the two methods may break differently (docs/visibility.md), and has the far surface on one
+/// side; a ray slipping between two faces that share an edge has the near ones on both.
+fn start_view_cracks(level: Level) -> Vec<(usize, usize)> {
+    let ps = level.player_start;
+    let cam = sightline::render::Camera::new(ps.eye, ps.yaw, 0.0);
+    let scene = Scene::new(level);
+    let mut r = Renderer::new();
+    let (mut rc, mut zb) = (Framebuffer::new(640, 480), Framebuffer::new(640, 480));
+    let no_sprites = |method| RenderOptions { method, sprites: false, ..RenderOptions::default() };
+    r.render(&scene, &cam, &no_sprites(Method::Raycast), &mut rc);
+    r.render(&scene, &cam, &no_sprites(Method::ZBuffer), &mut zb);
+    let nearer = |i: usize, j: usize| rc.depth[j] > rc.depth[i] * 1.01;
+    let (w, h) = (640, 480);
+    let mut cracks = Vec::new();
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let i = y * w + x;
+            let farther = zb.depth[i] > 0.0 && rc.depth[i] < zb.depth[i] * 0.99;
+            if farther && ((nearer(i, i - 1) && nearer(i, i + 1)) || (nearer(i, i - w) && nearer(i, i + w))) {
+                cracks.push((x, y));
+            }
+        }
+    }
+    cracks
 }
 
 #[test]

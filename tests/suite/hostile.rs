@@ -276,3 +276,37 @@ fn a_doom_map_with_two_player_starts_begins_at_the_last_as_doom_does() {
     assert_eq!((start.x, start.y), (f64::from(last.0), f64::from(last.1)));
     assert!(warnings.iter().any(|w| w.message.contains("voodoo")), "no warning about the extra starts");
 }
+
+#[test]
+fn a_pvs_check_that_tests_nothing_fails() {
+    // A level whose leaf bounds are all infinite: no ray origin can be sampled in any open leaf,
+    // so no ray enters a leaf. `vischeck pvs` once reported "0 misses" and exit 0 for it.
+    let dir = scratch("pvs-nothing");
+    let (mut level, _) = sightline::compile::compile_file(
+        &root().join("maps/sectors.ron"),
+        &sightline::compile::CompileOptions::default(),
+    )
+    .unwrap();
+    let good = dir.join("good.lvl");
+    sightline::level::io::save(&level, &good).unwrap();
+    let out = run("vischeck", &["pvs", good.to_str().unwrap(), "--rays", "2000"]);
+    assert!(out.status.success(), "the check fails on a good level: {}", stderr(&out));
+    for leaf in &mut level.leaves {
+        leaf.bounds = sightline::geom::Aabb {
+            min: sightline::glam::DVec3::splat(f64::NEG_INFINITY),
+            max: sightline::glam::DVec3::splat(f64::INFINITY),
+        };
+    }
+    let check = sightline::vis::check::check_rays(&level, 2000, 1);
+    assert_eq!(check.leaves_entered, 0, "rays were sampled in infinite leaves");
+    let bad = dir.join("unbounded.lvl");
+    sightline::level::io::save(&level, &bad).unwrap();
+    let out = run("vischeck", &["pvs", bad.to_str().unwrap(), "--rays", "2000"]);
+    assert_refused("vischeck pvs on unbounded leaves", &out, "the check tested nothing");
+    // Zero rays test nothing too.
+    assert_refused(
+        "vischeck pvs --rays 0",
+        &run("vischeck", &["pvs", good.to_str().unwrap(), "--rays", "0"]),
+        "tested nothing",
+    );
+}
