@@ -1,5 +1,6 @@
 //! Geometric invariants, as property tests: a 2D map translated (integer offsets up to ±2^20),
-//! turned by a multiple of 90° and scaled by a power of two within the documented range compiles
+//! turned by a multiple of 90° and scaled by a power of two within the documented range (1–8×,
+//! docs/map2d-format.md "Scale and the map unit": smaller scales compile, to trees of their own) compiles
 //! to a level with the same leaf, face and cluster counts, and renders the same frame from the
 //! camera moved with it: the same surface at every pixel (colours are not compared, since light
 //! falls off with distance in map units, which scaling changes). These transforms are exact in
