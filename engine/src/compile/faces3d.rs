@@ -40,11 +40,17 @@ fn open_rank(c: Contents) -> Option<u8> {
 }
 
 /// The material and visibility of the brush side on plane `want` (pointing out of the brush)
-/// among the brushes `list`.
-fn side_material(brushes: &[Brush], list: &[u32], want: u32) -> Option<(u32, bool)> {
-    list.iter().find_map(|&b| {
+/// among the brushes `list`, preferring a brush whose bounds hold `at` (the portal's centre): a
+/// solid leaf of the rebuilt tree may hold several brushes with sides on one plane (two rooms'
+/// ceilings), and the face takes the side it lies on.
+fn side_material(brushes: &[Brush], list: &[u32], want: u32, at: glam::DVec3) -> Option<(u32, bool)> {
+    let side = |b: u32| {
         brushes[b as usize].sides.iter().find(|s| s.original && s.plane == want).map(|s| (s.material, s.visible))
-    })
+    };
+    list.iter()
+        .filter(|&&b| brushes[b as usize].bounds.expanded(0.01).contains(at))
+        .find_map(|&b| side(b))
+        .or_else(|| list.iter().find_map(|&b| side(b)))
 }
 
 /// The brush sides that border open space: `(brush, plane)` for every brush side lying on a
@@ -106,12 +112,13 @@ pub(crate) fn make_faces(
             let Some(rx) = open_rank(cx) else { continue };
             // The plane facing into x; the side of a brush in y seen from x points the same way.
             let into_x = if k == 0 { p.plane_id } else { p.plane_id ^ 1 };
+            let at = p.winding.center();
             let found = match open_rank(cy) {
-                None => side_material(brushes, &tree.leaves[y as usize].brushes, into_x),
-                Some(ry) if ry > rx => side_material(brushes, &tree.leaves[y as usize].brushes, into_x),
+                None => side_material(brushes, &tree.leaves[y as usize].brushes, into_x, at),
+                Some(ry) if ry > rx => side_material(brushes, &tree.leaves[y as usize].brushes, into_x, at),
                 // From inside a liquid, its surface: the liquid brush's own side, which points out
                 // of x into y.
-                Some(ry) if ry < rx => side_material(brushes, &tree.leaves[x as usize].brushes, into_x ^ 1),
+                Some(ry) if ry < rx => side_material(brushes, &tree.leaves[x as usize].brushes, into_x ^ 1, at),
                 Some(_) => continue,
             };
             let (material, visible) = match found {
