@@ -218,6 +218,7 @@ impl LevelBuilder {
             leaf_brushes: self.leaf_brushes,
             pvs: None,
             surfaces: self.surfaces,
+            lightmaps: None,
         }
     }
 

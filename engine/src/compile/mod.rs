@@ -23,6 +23,7 @@ mod entities;
 pub mod export_wad;
 mod extrude;
 mod faces3d;
+pub mod light;
 mod materials;
 pub mod nodes2d;
 pub mod outside;
@@ -63,6 +64,8 @@ pub struct CompileOptions {
     /// Worker threads for the parallel stages (the PVS); `None`: the current rayon pool. The
     /// output does not depend on it.
     pub threads: Option<usize>,
+    /// The light stage (brush maps only; 2D levels keep their sector light).
+    pub light: light::LightOptions,
 }
 
 /// The default full-vis budget, in flow steps: a few seconds of flow on a core; a level that
@@ -77,6 +80,7 @@ impl Default for CompileOptions {
             vis_budget: crate::vis::Budget::steps(DEFAULT_VIS_BUDGET),
             allow_leak: false,
             threads: None,
+            light: light::LightOptions::default(),
         }
     }
 }
@@ -132,6 +136,8 @@ pub struct CompileReport {
     pub warnings: usize,
     /// The PVS stage, when one ran.
     pub vis: Option<crate::vis::VisStats>,
+    /// The light stage's statistics (brush maps compiled with `--light fast|full`).
+    pub light: Option<light::LightStats>,
     /// Detail geometry with LOD chains (mesh props, patches, terrain tiles), when there is any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lod: Option<detail::LodStats>,
@@ -231,6 +237,25 @@ pub fn compile_with(
             observer.warning(&w);
             report.warnings += 1;
             report.warning_list.push(w);
+        }
+    }
+    if let Source::Map3D(map) = source {
+        let mut light_warnings = Vec::new();
+        let baked = in_pool(options.threads, || light::bake(&level, map, &options.light, &mut light_warnings, file));
+        for w in light_warnings {
+            observer.warning(&w);
+            report.warnings += 1;
+            report.warning_list.push(w);
+        }
+        if let Some((lightmaps, stats)) = baked {
+            level.lightmaps = Some(lightmaps);
+            level.validate().map_err(|e| CompileError::Internal {
+                file: file.to_path_buf(),
+                message: format!("the light stage wrote lightmaps the loader refuses: {e}"),
+            })?;
+            report.stages_ms.insert("light".into(), stats.time_ms);
+            report.time_ms += stats.time_ms;
+            report.light = Some(stats);
         }
     }
     Ok((level, report))

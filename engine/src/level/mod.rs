@@ -15,6 +15,7 @@
 //!   into `leaves[0]`.
 
 pub mod io;
+pub mod lightmap;
 pub mod pvs;
 pub mod query;
 pub mod sample;
@@ -378,6 +379,8 @@ pub struct Level {
     pub pvs: Option<pvs::Pvs>,
     /// Textures, palette and per-face texinfo (`None`: drawn in flat material colours).
     pub surfaces: Option<surfaces::Surfaces>,
+    /// Baked light per face (`None`: not lit by the light stage).
+    pub lightmaps: Option<lightmap::Lightmaps>,
 }
 
 impl Level {
@@ -411,6 +414,7 @@ impl Level {
             leaf_brushes: Vec::new(),
             pvs: None,
             surfaces: None,
+            lightmaps: None,
         }
     }
 

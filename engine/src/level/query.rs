@@ -210,6 +210,24 @@ impl Level {
         }
     }
 
+    /// Does the segment from `a` to `b` stay in open leaves (no solid, sky or clip leaf on the
+    /// way)? The light stage's shadow test.
+    pub fn segment_open(&self, a: DVec3, b: DVec3, stack: &mut Vec<(ChildRef, f64, f64)>) -> bool {
+        stack.clear();
+        stack.push((self.root, 0.0, 1.0));
+        let dir = b - a;
+        while let Some((c, t0, t1)) = stack.pop() {
+            if c.is_leaf() {
+                if c.index() == 0 || !self.leaves[c.index() as usize].contents.is_open() {
+                    return false;
+                }
+                continue;
+            }
+            self.push_ray_children(c.index(), a, dir, t0, t1, stack);
+        }
+        true
+    }
+
     /// The open leaves a ray from `origin` along `dir` passes through, in order, up to `t_max` or
     /// the first solid leaf. Leaves are pushed to `out` (cleared first).
     pub fn leaves_along(&self, origin: DVec3, dir: DVec3, t_max: f64, out: &mut Vec<u32>) {

@@ -30,6 +30,9 @@ fn check_range(
 
 /// Check every invariant documented on [`Level`].
 pub(crate) fn validate(level: &Level) -> Result<(), LoadError> {
+    if let Some(lm) = &level.lightmaps {
+        validate_lightmaps(lm, level.faces.len())?;
+    }
     if let Some(surf) = &level.surfaces {
         validate_surfaces(surf, level.faces.len(), level.things.len())?;
     }
@@ -215,6 +218,30 @@ pub(crate) fn validate(level: &Level) -> Result<(), LoadError> {
 }
 
 /// Textures whole, every texinfo finite and pointing at a texture, the palette complete.
+fn validate_lightmaps(lm: &super::lightmap::Lightmaps, faces: usize) -> Result<(), LoadError> {
+    use super::lightmap::{FaceLightmap, MAX_LIGHTMAP_SIDE};
+    let bad = |index: usize, reason: String| Err(LoadError::BadValue { what: "lightmap", index, reason });
+    if lm.faces.len() != faces {
+        return bad(0, format!("{} lightmaps for {faces} faces", lm.faces.len()));
+    }
+    for (i, f) in lm.faces.iter().enumerate() {
+        if f.offset == FaceLightmap::NONE {
+            continue;
+        }
+        if f.width < 2 || f.height < 2 || f.width > MAX_LIGHTMAP_SIDE || f.height > MAX_LIGHTMAP_SIDE {
+            return bad(i, format!("{}x{} luxels (2 to {MAX_LIGHTMAP_SIDE} a side)", f.width, f.height));
+        }
+        if f.s.iter().chain(&f.t).any(|v| !v.is_finite()) {
+            return bad(i, "texture axes are not finite".into());
+        }
+        let end = f.offset as usize + f.bytes();
+        if end > lm.data.len() {
+            return bad(i, format!("luxels end at byte {end} of {}", lm.data.len()));
+        }
+    }
+    Ok(())
+}
+
 fn validate_surfaces(surf: &super::surfaces::Surfaces, faces: usize, things: usize) -> Result<(), LoadError> {
     use super::surfaces::{TexInfo, MAX_TEXTURES, MAX_TEXTURE_SIDE};
     let bad = |what: &'static str, index: usize, reason: String| Err(LoadError::BadValue { what, index, reason });

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 use bytes::{Reader, Writer};
 use records::{read_list, write_list, LeafBrushes};
 
+use super::lightmap::{FaceLightmap, Lightmaps};
 use super::pvs::{Pvs, VisMode};
 use super::surfaces::{LightModel, MaskedWall, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
 use super::{BuildStats, ChildRef, Family, Level, PlayerStart, Prop};
@@ -118,6 +119,10 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
     if let Some(surf) = &level.surfaces {
         write_surfaces(&mut o, surf);
         sections.push((*b"TEXS", o.take()));
+    }
+    if let Some(lm) = &level.lightmaps {
+        write_lightmaps(&mut o, lm);
+        sections.push((*b"LMAP", o.take()));
     }
 
     // Directory, then payloads; the checksum covers everything after the header.
@@ -262,6 +267,63 @@ fn write_surfaces(o: &mut Writer, surf: &Surfaces) {
     }
 }
 
+/// The `LMAP` section's own format version (the section is optional: a reader that predates it
+/// loads the level unlit).
+const LMAP_VERSION: u8 = 1;
+
+fn write_lightmaps(o: &mut Writer, lm: &Lightmaps) {
+    o.u8(LMAP_VERSION);
+    o.u32(lm.faces.len() as u32);
+    for f in &lm.faces {
+        o.u32(f.offset);
+        o.u16(f.width);
+        o.u16(f.height);
+        for v in f.s.iter().chain(&f.t) {
+            o.bytes(&v.to_le_bytes());
+        }
+        o.u32(f.s0 as u32);
+        o.u32(f.t0 as u32);
+        o.u8(u8::from(f.rgb));
+    }
+    o.u32(lm.data.len() as u32);
+    o.bytes(&lm.data);
+}
+
+fn read_lightmaps(r: &mut Reader<'_>) -> Result<Lightmaps, LoadError> {
+    let version = r.u8()?;
+    if version != LMAP_VERSION {
+        return Err(LoadError::BadValue {
+            what: "lightmaps",
+            index: 0,
+            reason: format!("section version {version}, this build reads {LMAP_VERSION}"),
+        });
+    }
+    let n = r.count(49)?;
+    let mut faces = Vec::with_capacity(n);
+    for _ in 0..n {
+        let (offset, width, height) = (r.u32()?, r.u16()?, r.u16()?);
+        let mut v = [0f32; 8];
+        for x in &mut v {
+            *x = r.f32()?;
+        }
+        let (s0, t0) = (r.u32()? as i32, r.u32()? as i32);
+        let rgb = r.u8()? != 0;
+        faces.push(FaceLightmap {
+            offset,
+            width,
+            height,
+            s: [v[0], v[1], v[2], v[3]],
+            t: [v[4], v[5], v[6], v[7]],
+            s0,
+            t0,
+            rgb,
+        });
+    }
+    let n = r.count(1)?;
+    let data = r.take(n)?.to_vec();
+    Ok(Lightmaps { faces, data })
+}
+
 /// Save a level atomically.
 pub fn save(level: &Level, path: &Path) -> Result<(), crate::atomic::WriteError> {
     crate::atomic::write(path, &to_bytes(level))
@@ -342,6 +404,9 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     }
     if has(b"TEXS") {
         level.surfaces = Some(read_surfaces(&mut section("TEXS")?)?);
+    }
+    if has(b"LMAP") {
+        level.lightmaps = Some(read_lightmaps(&mut section("LMAP")?)?);
     }
     level.validate()?;
     Ok(level)
