@@ -8,6 +8,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use serde_json::json;
 use sightline::compile::export_wad::Reject;
+use sightline::compile::light::{LightMode, LightOptions};
 use sightline::compile::{CompileOptions, CompileReport, NodeOptions};
 use sightline::source::{self, ImportOptions, Source};
 use sightline::vis::VisMode;
@@ -66,6 +67,17 @@ enum Command {
         allow_leak: bool,
         #[command(flatten)]
         nodes: NodeArgs,
+        /// Brush maps' light stage: `full` (point lights, sun and sky dome with shadows, and
+        /// --extra/--extra4; about a second on id e1m1 on 2 cores), `fast` (no sky dome, one
+        /// sample a luxel) or `none` (faces lit by orientation). Doom maps keep sector light.
+        #[arg(long, default_value = "full", value_parser = cli::named(&LightMode::ALL, LightMode::name))]
+        light: LightMode,
+        /// Light: 2x2 samples a luxel, averaged (smoother shadows, 4x the work).
+        #[arg(long, conflicts_with = "extra4")]
+        extra: bool,
+        /// Light: 4x4 samples a luxel (16x the work).
+        #[arg(long)]
+        extra4: bool,
     },
     /// Rebuild a WAD's nodes with our node builder and write them in vanilla format (NODES, SEGS,
     /// SSECTORS, VERTEXES) with a REJECT built from our full PVS (the map's BLOCKMAP is kept),
@@ -103,10 +115,36 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     sightline::atomic::set_force(cli.force);
     cli::run("mapc", || match cli.command {
-        Command::Build { input, output, map, all, json, import, vis, vis_budget, threads, prt, allow_leak, nodes } => {
+        Command::Build {
+            input,
+            output,
+            map,
+            all,
+            json,
+            import,
+            vis,
+            vis_budget,
+            threads,
+            prt,
+            allow_leak,
+            nodes,
+            light,
+            extra,
+            extra4,
+        } => {
             let threads = threads.count("mapc");
             let vis_budget = sightline::vis::Budget::steps(vis_budget);
-            let options = CompileOptions { nodes: nodes.options(), vis, vis_budget, allow_leak, threads };
+            let light = LightOptions {
+                mode: light,
+                extra: if extra4 {
+                    4
+                } else if extra {
+                    2
+                } else {
+                    1
+                },
+            };
+            let options = CompileOptions { nodes: nodes.options(), vis, vis_budget, allow_leak, threads, light };
             let import = import.options();
             if all {
                 build_all(&input, output, json, prt, &import, &options)
@@ -265,6 +303,20 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
             v.threads
         );
     }
+    if let Some(l) = &r.light {
+        println!(
+            "  light {:<7} {:>8} lights   {:>7} faces    {} luxels ({} samples, {}), {} shadow rays, {} sky rays, {:.0} ms",
+            l.mode,
+            l.lights,
+            l.faces_lit,
+            l.luxels,
+            l.samples,
+            if l.rgb { "RGB" } else { "grey" },
+            l.shadow_rays,
+            l.sky_rays,
+            l.time_ms
+        );
+    }
     let stages: Vec<String> = r.stages_ms.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
     println!("  time          {:.1} ms ({})", r.time_ms, stages.join(", "));
     if r.warnings > 0 {
@@ -412,6 +464,9 @@ fn info(path: &Path, json: bool) -> Result<()> {
         "sprites": tex.sprites,
         "textured_faces": tex.textured_faces,
         "textures_missing": tex.missing,
+        "lightmap_texels": level.lightmaps.as_ref().map_or(0, sightline::level::lightmap::Lightmaps::luxels),
+        "lightmap_bytes": level.lightmaps.as_ref().map_or(0, |l| l.data.len()),
+        "lightmap_rgb": level.lightmaps.as_ref().is_some_and(|l| l.faces.iter().any(|f| f.rgb)),
         "bounds": [[level.bounds.min.x, level.bounds.min.y, level.bounds.min.z], [level.bounds.max.x, level.bounds.max.y, level.bounds.max.z]],
         "player_start": [ps.eye.x, ps.eye.y, ps.eye.z, ps.yaw],
         // How long loading and validating the file took (a level does not record its build

@@ -173,6 +173,7 @@ impl App {
             KeyCode::KeyL => g.toggle("LOD tint", |o| &mut o.lod_tint),
             KeyCode::KeyO => g.toggle("objects", |o| &mut o.objects),
             KeyCode::KeyT => g.toggle_shading(),
+            KeyCode::KeyB => g.toggle("overbright", |o| &mut o.overbright),
             KeyCode::F11 => g.cycle_gamma(),
             KeyCode::F9 => g.toggle("portal culling", |o| &mut o.cull.portals),
             KeyCode::F8 => g.toggle("PVS culling", |o| &mut o.cull.pvs),

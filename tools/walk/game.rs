@@ -232,10 +232,12 @@ impl Game {
         self.draw_hud(fb, &cam);
     }
 
-    /// T: textured and lit, or flat colours.
+    /// T: the next look — textured and lit, lightmap only, texture only (full bright), flat.
     pub fn toggle_shading(&mut self) {
         self.options.shading = match self.options.shading {
-            Shading::Textured => Shading::Flat,
+            Shading::Textured => Shading::Lightmap,
+            Shading::Lightmap => Shading::Fullbright,
+            Shading::Fullbright => Shading::Flat,
             Shading::Flat => Shading::Textured,
         };
         self.say(format!("light: {}", self.options.shading.name()));
@@ -418,7 +420,7 @@ pub fn apply_gamma(fb: &mut Framebuffer, level: u8) {
     }
 }
 
-pub const HELP: [&str; 29] = [
+pub const HELP: [&str; 30] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
@@ -430,7 +432,8 @@ pub const HELP: [&str; 29] = [
     "Page Up / Down     look up / down",
     "N                  noclip on / off",
     "O                  objects: things as boxes instead of sprites",
-    "T                  textured and lit / flat colours",
+    "T                  look: textured+lit, lightmap, fullbright, flat",
+    "B                  overbright light on / off (lightmaps)",
     "F11                gamma correction level (0-4)",
     "[ ]                LOD tau (props' allowed error, px) halve / double",
     "L                  tint props by LOD level",

@@ -4,7 +4,7 @@
 
 use super::camera::View;
 use super::framebuffer::Framebuffer;
-use super::options::{FrameStats, RenderOptions, Shading};
+use super::options::{FrameStats, RenderOptions};
 use super::raster::{Coverage, FaceShade, RasterScratch, SpanSink};
 use super::scene::Scene;
 use super::texture::Paint;
@@ -33,7 +33,7 @@ pub(crate) fn face_shade<'s>(frame: &Frame<'s>, fi: usize) -> Option<FaceShade<'
     let face = &scene.level.faces[fi];
     let g = view.inverse_depth_gradient(&scene.level.planes[face.plane as usize])?;
     let paint = match (scene.skin(), &scene.level.surfaces) {
-        (Some(skin), Some(surf)) if frame.options.shading == Shading::Textured => skin.paint(frame, surf, fi, g),
+        (Some(skin), Some(surf)) if frame.options.shading.textured() => skin.paint(frame, surf, fi, g),
         _ => Paint::Ramp,
     };
     Some(FaceShade { a: g.0 as f32, b: g.1 as f32, c: g.2 as f32, ramp: scene.ramp(fi), id: fi as u32 + 1, paint })

@@ -108,7 +108,7 @@ impl Renderer {
         // 2. The leaves this frame may draw.
         self.filter.decide(&scene.level, &view, options, &mut stats);
         match scene.skin() {
-            Some(skin) if options.shading == Shading::Textured => skin.sky_columns(&view, &mut self.sky_cols),
+            Some(skin) if options.shading.textured() => skin.sky_columns(&view, &mut self.sky_cols),
             _ => self.sky_cols.clear(),
         }
         let frame = Frame { scene, view: &view, options, filter: &self.filter, sky_cols: &self.sky_cols };
@@ -124,7 +124,7 @@ impl Renderer {
         stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
         // 4. Dynamic objects and props through the depth buffer.
         let props = options.lod_tau >= 0.0 && !scene.level.props.is_empty();
-        let sprites = options.sprites && options.shading == Shading::Textured && scene.skin().is_some();
+        let sprites = options.sprites && options.shading.textured() && scene.skin().is_some();
         if options.objects || props || sprites {
             let t = Instant::now();
             if options.objects {

@@ -48,16 +48,29 @@ pub enum Shading {
     Textured,
     /// Every face one colour (its texture's average), dimmed with distance: the debug look.
     Flat,
+    /// Baked light alone (each lightmapped face's luxels on mid grey); faces without a lightmap
+    /// as `textured`.
+    Lightmap,
+    /// Textures at full brightness, no light at all.
+    Fullbright,
 }
 
 impl Shading {
-    pub const ALL: [Shading; 2] = [Shading::Textured, Shading::Flat];
+    pub const ALL: [Shading; 4] = [Shading::Textured, Shading::Flat, Shading::Lightmap, Shading::Fullbright];
+
+    /// Is anything drawn from the level's textures and light (everything but `flat`)?
+    #[must_use]
+    pub fn textured(self) -> bool {
+        self != Shading::Flat
+    }
 
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Shading::Textured => "textured",
             Shading::Flat => "flat",
+            Shading::Lightmap => "lightmap",
+            Shading::Fullbright => "fullbright",
         }
     }
 
@@ -258,6 +271,9 @@ pub struct RenderOptions {
     /// Draw things as sprites after the world (textured shading, levels that have sprites, and
     /// `objects` off).
     pub sprites: bool,
+    /// Lightmaps may brighten a texture up to twice (Quake's overbright: luxel 255 is 2×); off,
+    /// light above 128 shows the texture as drawn.
+    pub overbright: bool,
     /// Seconds of game time, for what moves with it (Quake's sky layers and liquids); 0 in
     /// still renders, so a still frame is a function of the view alone.
     pub time: f64,
@@ -282,6 +298,7 @@ impl Default for RenderOptions {
             shading: Shading::Textured,
             no_monsters: false,
             sprites: true,
+            overbright: true,
             time: 0.0,
         }
     }

@@ -70,6 +70,15 @@ macro_rules! with_row_colour {
                 let $row = t.warp_row($y);
                 $body
             }
+            $crate::render::texture::Paint::Lit(t) => {
+                if t.pow2() {
+                    let $row = t.row::<true>($y);
+                    $body
+                } else {
+                    let $row = t.row::<false>($y);
+                    $body
+                }
+            }
         }
     };
 }

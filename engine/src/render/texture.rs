@@ -13,6 +13,7 @@
 
 use super::camera::View;
 use super::faces::Frame;
+use super::options::Shading;
 use super::shade::{pack, ramp_index, RAMP_LEN};
 use crate::level::surfaces::{LightModel, Surfaces, TexInfo};
 use crate::level::{FaceKind, Level, MaterialFlags};
@@ -39,6 +40,8 @@ enum FacePaint {
         wall: bool,
         mips: u8,
         texel_scale: f32,
+        /// The face has a baked lightmap (Skin::lightmaps).
+        lightmap: bool,
     },
     /// Doom's sky (vanilla's screen mapping).
     Sky,
@@ -61,7 +64,26 @@ pub(crate) struct Skin {
     textures: Vec<(usize, u32, u32, u32)>,
     pixels: Vec<u8>,
     sky: Option<u32>,
+    /// Per face, its lightmap (when it has one and a texture to light).
+    lightmaps: Vec<Option<LmFace>>,
+    /// Every face's luxels, `0x00RRGGBB`.
+    luxels: Vec<u32>,
 }
+
+/// A face's lightmap prepared for drawing: where its luxels are and its axes in luxels
+/// (`ls = s[0..3]·P + s[3]`, luxel `(0, 0)` at `ls = lt = 0`).
+#[derive(Clone, Copy, Debug)]
+struct LmFace {
+    offset: usize,
+    width: u32,
+    height: u32,
+    s: [f32; 4],
+    t: [f32; 4],
+}
+
+/// The light table of no light at all (row 0 everywhere): `fullbright` shading and lightmapped
+/// faces, whose light comes from the lightmap.
+const FULLBRIGHT: u16 = 2 * LIGHT_LEVELS as u16;
 
 /// vanilla's `zlight`/`scalelight` start: `((LIGHTLEVELS − 1 − i)·2)·NUMCOLORMAPS/LIGHTLEVELS`.
 fn start_map(level: usize) -> i32 {
@@ -106,6 +128,7 @@ impl Skin {
             }
             tables.push(t);
         }
+        tables.push([0u8; LIGHT_TABLE]);
         let lit = matches!(surf.light, LightModel::Doom | LightModel::Orientation) && rows >= 32;
         let orientation = surf.light == LightModel::Orientation;
         let faces = level
@@ -150,6 +173,7 @@ impl Skin {
                         wall: false,
                         mips,
                         texel_scale,
+                        lightmap: false,
                     };
                 }
                 let wall = !matches!(f.kind, FaceKind::Floor | FaceKind::Ceiling);
@@ -169,9 +193,33 @@ impl Skin {
                     wall,
                     mips,
                     texel_scale,
+                    lightmap: false,
                 }
             })
-            .collect();
+            .collect::<Vec<FacePaint>>();
+        let mut faces = faces;
+        let (mut lightmaps, mut luxels) = (vec![None; faces.len()], Vec::new());
+        if let Some(lm) = &level.lightmaps {
+            for (fi, (paint, fl)) in faces.iter_mut().zip(&lm.faces).enumerate() {
+                let FacePaint::Texture { lightmap, .. } = paint else { continue };
+                if fl.offset == crate::level::lightmap::FaceLightmap::NONE {
+                    continue;
+                }
+                let (w, h) = (u32::from(fl.width), u32::from(fl.height));
+                let offset = luxels.len();
+                for j in 0..h as usize {
+                    for i in 0..w as usize {
+                        let [r, g, b] = lm.luxel(fi, i, j).unwrap_or([0; 3]);
+                        luxels.push(pack([r, g, b]));
+                    }
+                }
+                let k = 1.0 / crate::compile::light::LUXEL as f32;
+                let axis = |a: &[f32; 4], o: i32| [a[0] * k, a[1] * k, a[2] * k, a[3] * k - o as f32];
+                lightmaps[fi] =
+                    Some(LmFace { offset, width: w, height: h, s: axis(&fl.s, fl.s0), t: axis(&fl.t, fl.t0) });
+                *lightmap = true;
+            }
+        }
         let mut pixels = Vec::new();
         let mut textures = Vec::with_capacity(surf.textures.len());
         for t in &surf.textures {
@@ -179,7 +227,7 @@ impl Skin {
             pixels.extend_from_slice(&t.pixels);
         }
         let sky = (surf.sky != TexInfo::NONE).then_some(surf.sky);
-        Self { lut, tables, faces, textures, pixels, sky }
+        Self { lut, tables, faces, textures, pixels, sky, lightmaps, luxels }
     }
 
     /// The colours (by palette index) of a sprite at `scale` (screen pixels per texel, for a
@@ -302,7 +350,7 @@ impl Skin {
                     lut: &self.lut[..256],
                 })
             }
-            FacePaint::Texture { texture, light, wall, mips, texel_scale } => {
+            FacePaint::Texture { texture, light, wall, mips, texel_scale, lightmap } => {
                 let ti = &surf.texinfo[fi];
                 // The mip level: texels per pixel at the face's nearest point, as a power of two.
                 let mip = if mips > 1 {
@@ -327,15 +375,42 @@ impl Skin {
                 let u = screen_axis(view, &ti.s, k, f64::from(mask + 1), (a, b, c));
                 let v = screen_axis(view, &ti.t, k, f64::from(h), (a, b, c));
                 // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
+                let shading = frame.options.shading;
+                let v_shift = if wall { WALL_V_SHIFT } else { 0.0 };
+                if let (true, Some(lm)) = (lightmap && shading != Shading::Fullbright, &self.lightmaps[fi]) {
+                    let tex = self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift);
+                    return Paint::Lit(LitShade {
+                        tex,
+                        lu: screen_axis_unreduced(view, &lm.s, (a, b, c)),
+                        lv: screen_axis_unreduced(view, &lm.t, (a, b, c)),
+                        luxels: &self.luxels[lm.offset..lm.offset + (lm.width * lm.height) as usize],
+                        lw: lm.width,
+                        lh: lm.height,
+                        cap: if frame.options.overbright { 255 } else { 128 },
+                        grey: shading == Shading::Lightmap,
+                    });
+                }
+                if shading == Shading::Fullbright {
+                    return Paint::Texture(self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift));
+                }
                 let (kw, kz) = if wall {
                     ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0)
                 } else {
                     (0.0, 1.0 / 16.0)
                 };
-                Paint::Texture(self.tex_shade(texture, u, v, light, (kw, kz), if wall { WALL_V_SHIFT } else { 0.0 }))
+                Paint::Texture(self.tex_shade(texture, u, v, light, (kw, kz), v_shift))
             }
         }
     }
+}
+
+/// The screen gradient `[a, b, c]` of `t·w` for an axis whose values stay small (a lightmap's:
+/// luxels across one face), without the period reduction of [`screen_axis`].
+fn screen_axis_unreduced(view: &View, axis: &[f32; 4], (a, b, c): (f64, f64, f64)) -> [f32; 3] {
+    let sv = glam::DVec3::new(f64::from(axis[0]), f64::from(axis[1]), f64::from(axis[2]));
+    let k0 = sv.dot(view.origin) + f64::from(axis[3]);
+    let (r, u, fw) = (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
+    [(k0 * a + r) as f32, (k0 * b - u) as f32, (k0 * c + fw - r * view.cx + u * view.cy) as f32]
 }
 
 /// The screen gradient `[a, b, c]` of `t·w` for texture axis `axis` (`t = k·(axis·p + axis₃)`),
@@ -357,6 +432,101 @@ pub enum Paint<'a> {
     QuakeSky(QuakeSkyShade<'a>),
     /// A liquid: the texture warped (`v_shift` holds the time).
     Warp(TexShade<'a>),
+    /// A texture lit by its face's lightmap.
+    Lit(LitShade<'a>),
+}
+
+/// A lightmapped face: its texture at full brightness times the lightmap sampled bilinearly at
+/// the pixel (`ls·w`, `lt·w` affine in the screen like `u·w`, so exact per pixel as well).
+#[derive(Clone, Copy, Debug)]
+pub struct LitShade<'a> {
+    tex: TexShade<'a>,
+    lu: [f32; 3],
+    lv: [f32; 3],
+    luxels: &'a [u32],
+    lw: u32,
+    lh: u32,
+    /// Light per channel is capped here (255: overbright to 2×; 128: never above the texture).
+    cap: u32,
+    /// Lightmap only: the texture replaced by mid grey.
+    grey: bool,
+}
+
+#[derive(Clone, Copy)]
+pub struct LitRow<'a, const POW2: bool> {
+    tex: TexRow<'a, POW2, false>,
+    lurow: f32,
+    lvrow: f32,
+    lua: f32,
+    lva: f32,
+    luxels: &'a [u32],
+    lw: u32,
+    lh: u32,
+    cap: u32,
+    grey: bool,
+}
+
+impl<'a> LitShade<'a> {
+    #[inline(always)]
+    #[must_use]
+    pub fn pow2(&self) -> bool {
+        self.tex.pow2()
+    }
+
+    #[inline(always)]
+    pub fn row<const POW2: bool>(&'a self, y: usize) -> LitRow<'a, POW2> {
+        let yc = y as f32 + 0.5;
+        LitRow {
+            tex: self.tex.row::<POW2, false>(y, 0.0),
+            lurow: self.lu[2] + self.lu[1] * yc,
+            lvrow: self.lv[2] + self.lv[1] * yc,
+            lua: self.lu[0],
+            lva: self.lv[0],
+            luxels: self.luxels,
+            lw: self.lw,
+            lh: self.lh,
+            cap: self.cap,
+            grey: self.grey,
+        }
+    }
+}
+
+/// `a + (b − a)·f/256` on the three channels of `0x00RRGGBB` at once (f in 0..=256).
+#[inline(always)]
+fn lerp_rgb(a: u32, b: u32, f: u32) -> u32 {
+    let g = 256 - f;
+    let rb = (((a & 0x00FF_00FF) * g + (b & 0x00FF_00FF) * f) >> 8) & 0x00FF_00FF;
+    let gg = (((a & 0x0000_FF00) * g + (b & 0x0000_FF00) * f) >> 8) & 0x0000_FF00;
+    rb | gg
+}
+
+/// A luxel coordinate's cell (clamped so the cell and the next exist) and its fraction in 256ths.
+#[inline(always)]
+fn luxel_cell(x: f32, n: u32) -> (u32, u32) {
+    let i = fast_floor(x).clamp(0, n as i32 - 2);
+    let f = ((x - i as f32).clamp(0.0, 1.0) * 256.0) as u32;
+    (i as u32, f)
+}
+
+impl<const POW2: bool> RowColour for LitRow<'_, POW2> {
+    #[inline(always)]
+    fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
+        let inv = 1.0 / w;
+        let texel = if self.grey { 0x0080_8080 } else { self.tex.lut[usize::from(self.tex.texel(xc, inv))] };
+        let (i, fx) = luxel_cell((self.lurow + self.lua * xc) * inv, self.lw);
+        let (j, fy) = luxel_cell((self.lvrow + self.lva * xc) * inv, self.lh);
+        let at = (j * self.lw + i) as usize;
+        let l = &self.luxels[at..at + self.lw as usize + 2];
+        let top = lerp_rgb(l[0], l[1], fx);
+        let bottom = lerp_rgb(l[self.lw as usize], l[self.lw as usize + 1], fx);
+        let light = lerp_rgb(top, bottom, fy);
+        let channel = |shift: u32| {
+            let t = (texel >> shift) & 0xFF;
+            let l = ((light >> shift) & 0xFF).min(self.cap);
+            ((t * l) >> 7).min(255) << shift
+        };
+        channel(16) | channel(8) | channel(0)
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -583,12 +753,12 @@ fn light_index(x: f32) -> usize {
     fast_floor(x).clamp(0, LIGHT_TABLE as i32 - 1) as usize
 }
 
-impl<const POW2: bool, const CONST_W: bool> RowColour for TexRow<'_, POW2, CONST_W> {
+impl<const POW2: bool, const CONST_W: bool> TexRow<'_, POW2, CONST_W> {
+    /// The texel (palette index) at pixel centre `xc` of the row, given `1/w` there.
     #[inline(always)]
-    fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
+    fn texel(&self, xc: f32, inv: f32) -> u8 {
         let uw = self.urow + self.au * xc;
         let vw = self.vrow + self.av * xc;
-        let inv = if CONST_W { self.inv } else { 1.0 / w };
         let u = uw * inv;
         let v = vw * inv;
         let col = (fast_floor(u) as u32) & self.mask;
@@ -598,7 +768,15 @@ impl<const POW2: bool, const CONST_W: bool> RowColour for TexRow<'_, POW2, CONST
             let vr = v - self.height * fast_floor(v * self.inv_height) as f32;
             fast_floor(vr).clamp(0, self.hmax) as u32
         };
-        let texel = self.pixels[(row * self.width + col) as usize];
+        self.pixels[(row * self.width + col) as usize]
+    }
+}
+
+impl<const POW2: bool, const CONST_W: bool> RowColour for TexRow<'_, POW2, CONST_W> {
+    #[inline(always)]
+    fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
+        let inv = if CONST_W { self.inv } else { 1.0 / w };
+        let texel = self.texel(xc, inv);
         let lrow =
             if CONST_W { self.lrow } else { usize::from(self.light[light_index(w * self.kw + inv * self.kz)]) << 8 };
         self.lut[lrow | usize::from(texel)]
