@@ -59,8 +59,14 @@ pub(super) fn shared_maps() -> Option<Vec<PathBuf>> {
     );
 }
 
+/// Compile options for tests of the tree and the PVS: no light stage (the light tests and the
+/// textured-map test bake light; the rest would only pay for it).
 fn opts(vis: VisMode) -> CompileOptions {
-    CompileOptions { vis, ..CompileOptions::default() }
+    CompileOptions { vis, light: unlit(), ..CompileOptions::default() }
+}
+
+fn unlit() -> sightline::compile::light::LightOptions {
+    sightline::compile::light::LightOptions { mode: sightline::compile::light::LightMode::None, extra: 1 }
 }
 
 /// Compile `.map` text held in memory.
@@ -92,7 +98,7 @@ fn room(extra: &str) -> String {
 
 /// An axis-aligned brush in Quake's standard format: three points per side, ordered so that
 /// `(a − b) × (c − b)` points out of the brush (clockwise seen from outside).
-fn cuboid(min: [i32; 3], max: [i32; 3], tex: &str) -> String {
+pub(super) fn cuboid(min: [i32; 3], max: [i32; 3], tex: &str) -> String {
     let [x0, y0, z0] = min;
     let [x1, y1, z1] = max;
     let side = |a: [i32; 3], b: [i32; 3], c: [i32; 3]| {
@@ -539,8 +545,16 @@ fn libre_quake_maps_take_their_wad2_textures_and_exact_methods_still_agree() {
         let (source, warnings) = sightline::source::load_file_with(path, &import).unwrap();
         let missing: Vec<&Warning> = warnings.iter().filter(|w| w.message.contains("checkerboards")).collect();
         assert!(missing.len() <= 1, "{name}: the missing textures are one warning, not {}", missing.len());
-        let (level, _) = compile(&source, path, &opts(VisMode::Fast), warnings).unwrap();
+        let lit = CompileOptions { vis: VisMode::Fast, ..CompileOptions::default() };
+        let (level, _) = compile(&source, path, &lit, warnings).unwrap();
         let surf = level.surfaces.as_ref().unwrap_or_else(|| panic!("{name}: no textures"));
+        let lm = level.lightmaps.as_ref().unwrap_or_else(|| panic!("{name}: no lightmaps"));
+        let lit_faces = lm.faces.iter().filter(|f| f.offset != u32::MAX).count();
+        assert!(
+            lit_faces * 10 > level.faces.len() * 7,
+            "{name}: only {lit_faces} of {} faces lightmapped",
+            level.faces.len()
+        );
         let textured = surf.texinfo.iter().filter(|t| t.texture != TexInfo::NONE).count();
         assert!(
             textured * 10 > level.faces.len() * 8,

@@ -8,6 +8,7 @@ mod fuzz_corpus;
 mod helpers;
 mod hostile;
 mod invariance;
+mod light;
 mod lod;
 mod malformed;
 mod maps;

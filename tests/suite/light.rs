@@ -1,0 +1,194 @@
+//! The light stage held to its formulas and to the rules of shadows: a one-light room against
+//! ericw-tools' falloff formulas (every luxel of the floor within 1 %), a pillar's shadow at the
+//! minimum light, a sealed room without lights at the minimum light everywhere, no light through
+//! a 1-unit wall, and sunlight only on faces that see a sky face. Then the bytes: the same for 1
+//! and 2 threads.
+
+use sightline::compile::{compile, CompileOptions};
+use sightline::glam::DVec3;
+use sightline::level::lightmap::FaceLightmap;
+use sightline::level::Level;
+use sightline::source::Source;
+use sightline::vis::VisMode;
+
+use super::brushmaps::cuboid;
+
+/// A closed box room, inside `min..max`, walls 16 thick; `top` textures the ceiling brush.
+fn room_at(min: [i32; 3], max: [i32; 3], top: &str) -> String {
+    let [x0, y0, z0] = min;
+    let [x1, y1, z1] = max;
+    let mut s = String::new();
+    s += &cuboid([x0 - 16, y0 - 16, z0 - 16], [x1 + 16, y1 + 16, z0], "FLOOR");
+    s += &cuboid([x0 - 16, y0 - 16, z1], [x1 + 16, y1 + 16, z1 + 16], top);
+    s += &cuboid([x0 - 16, y0 - 16, z0], [x0, y1 + 16, z1], "WALL");
+    s += &cuboid([x1, y0 - 16, z0], [x1 + 16, y1 + 16, z1], "WALL");
+    s += &cuboid([x0, y0 - 16, z0], [x1, y0, z1], "WALL");
+    s += &cuboid([x0, y1, z0], [x1, y1 + 16, z1], "WALL");
+    s
+}
+
+/// A map: worldspawn with `world_keys` and `brushes`, a player start and `entities`.
+fn map(world_keys: &str, brushes: &str, entities: &str) -> String {
+    format!(
+        "{{\n\"classname\" \"worldspawn\"\n{world_keys}{brushes}}}\n{{\n\"classname\" \"info_player_start\"\n\"origin\" \"0 0 24\"\n}}\n{entities}"
+    )
+}
+
+fn light(origin: [f64; 3], keys: &str) -> String {
+    format!("{{\n\"classname\" \"light\"\n\"origin\" \"{} {} {}\"\n{keys}}}\n", origin[0], origin[1], origin[2])
+}
+
+fn bake_with(text: &str, threads: Option<usize>) -> Level {
+    let path = std::path::Path::new("light-test.map");
+    let (m, w) = sightline::source::quake::parse(text, path).unwrap_or_else(|e| panic!("{e}"));
+    let options = CompileOptions { vis: VisMode::Fast, threads, ..CompileOptions::default() };
+    let (level, _) = compile(&Source::Map3D(m), path, &options, w).unwrap_or_else(|e| panic!("{e}"));
+    assert!(level.lightmaps.is_some(), "no lightmaps");
+    level
+}
+
+fn bake(text: &str) -> Level {
+    bake_with(text, None)
+}
+
+/// The luxel nearest `p` on the face through `p` facing `normal` (grey: its first channel).
+fn luxel_at(level: &Level, p: DVec3, normal: DVec3) -> u8 {
+    let lm = level.lightmaps.as_ref().unwrap();
+    for (fi, f) in level.faces.iter().enumerate() {
+        let pl = level.planes[f.plane as usize];
+        if pl.normal.dot(normal) < 0.999 || pl.distance(p).abs() > 0.01 {
+            continue;
+        }
+        let pts: Vec<DVec3> = level.face_points(f).collect();
+        let inside = (0..pts.len()).all(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+            (b - a).cross(p - a).dot(pl.normal) >= -1e-9
+        });
+        let fl = lm.faces[fi];
+        if !inside || fl.offset == FaceLightmap::NONE {
+            continue;
+        }
+        let axis =
+            |a: &[f32; 4]| f64::from(a[0]) * p.x + f64::from(a[1]) * p.y + f64::from(a[2]) * p.z + f64::from(a[3]);
+        let i = (axis(&fl.s) / 16.0 - f64::from(fl.s0)).round() as usize;
+        let j = (axis(&fl.t) / 16.0 - f64::from(fl.t0)).round() as usize;
+        return lm.luxel(fi, i, j).unwrap_or_else(|| panic!("no luxel ({i}, {j}) on face {fi}"))[0];
+    }
+    panic!("no lightmapped face through {p} facing {normal}");
+}
+
+#[test]
+fn a_lights_falloff_matches_its_formula_on_every_floor_luxel() {
+    // One light 64 above the floor of a 256-wide room, each of ericw-tools' falloffs in turn.
+    for (delay, value, formula) in [
+        (0, 250.0, (|l: f64, d: f64| (l - d).max(0.0)) as fn(f64, f64) -> f64),
+        (1, 100.0, |l, d| l / (d / 128.0)),
+        (2, 40.0, |l, d| l / (d / 128.0).powi(2)),
+        (3, 120.0, |l, _| l),
+        (5, 200.0, |l, d| l / ((d + 128.0) / 128.0).powi(2)),
+    ] {
+        let text = map(
+            "",
+            &room_at([-128, -128, 0], [128, 128, 128], "CEIL"),
+            &light([0.0, 0.0, 64.0], &format!("\"light\" \"{value}\"\n\"delay\" \"{delay}\"\n")),
+        );
+        let level = bake(&text);
+        let mut checked = 0;
+        for x in (-112..=112).step_by(16) {
+            for y in (-112..=112).step_by(16) {
+                // Luxels are sampled 1 unit in front of their face; Quake's angle scale 0.5.
+                let p = DVec3::new(f64::from(x), f64::from(y), 1.0);
+                let to = DVec3::new(0.0, 0.0, 64.0) - p;
+                let d = to.length();
+                let cos = to.z / d;
+                let want = (formula(value, d) * (0.5 + 0.5 * cos)).min(255.0);
+                let got = f64::from(luxel_at(&level, DVec3::new(p.x, p.y, 0.0), DVec3::Z));
+                assert!(
+                    (got - want).abs() <= (want * 0.01).max(0.5),
+                    "delay {delay}: the luxel at ({x}, {y}) is {got}, the formula says {want:.2}"
+                );
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 225);
+    }
+}
+
+#[test]
+fn a_pillar_leaves_a_shadow_at_minlight_and_light_does_not_pass_a_1_unit_wall() {
+    let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "CEIL");
+    brushes += &cuboid([-8, -8, 0], [8, 8, 128], "PILLAR");
+    let text = map("\"light\" \"10\"\n", &brushes, &light([-80.0, 0.0, 64.0], "\"light\" \"400\"\n"));
+    let level = bake(&text);
+    // The east wall behind the pillar, seen from the light: in shadow, at minlight.
+    for y in [-16, 0, 16] {
+        for z in [48, 64, 80] {
+            let v = luxel_at(&level, DVec3::new(128.0, f64::from(y), f64::from(z)), DVec3::NEG_X);
+            assert_eq!(v, 10, "the shadowed luxel at (128, {y}, {z}) is {v}, not the minlight");
+        }
+    }
+    // Beside the shadow the same wall is lit.
+    let v = luxel_at(&level, DVec3::new(128.0, 96.0, 64.0), DVec3::NEG_X);
+    assert!(v > 100, "the lit luxel at (128, 96, 64) is only {v}");
+
+    // A 1-unit wall splits a room; a bright light 8 units from its west side.
+    let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "CEIL");
+    brushes += &cuboid([0, -128, 0], [1, 128, 128], "THIN");
+    let text = map("", &brushes, &light([-8.0, 0.0, 64.0], "\"light\" \"300\"\n\"delay\" \"3\"\n"));
+    let level = bake(&text);
+    let lm = level.lightmaps.as_ref().unwrap();
+    let mut east = 0;
+    for (fi, f) in level.faces.iter().enumerate() {
+        if level.face_points(f).any(|p| p.x < 1.0) || lm.faces[fi].offset == FaceLightmap::NONE {
+            continue;
+        }
+        let fl = lm.faces[fi];
+        for j in 0..usize::from(fl.height) {
+            for i in 0..usize::from(fl.width) {
+                assert_eq!(lm.luxel(fi, i, j), Some([0; 3]), "light leaks through the wall to face {fi}");
+                east += 1;
+            }
+        }
+    }
+    assert!(east > 100, "only {east} luxels east of the wall");
+    assert!(luxel_at(&level, DVec3::new(0.0, 0.0, 64.0), DVec3::NEG_X) > 200, "the lit side of the wall is dark");
+}
+
+#[test]
+fn a_sealed_room_without_lights_is_at_minlight_everywhere() {
+    let text = map("\"light\" \"23\"\n", &room_at([-128, -128, 0], [128, 128, 128], "CEIL"), "");
+    let level = bake(&text);
+    let lm = level.lightmaps.as_ref().unwrap();
+    assert!(lm.luxels() > 100);
+    assert!(lm.data.iter().all(|&b| b == 23), "a luxel is not at minlight 23");
+}
+
+#[test]
+fn sunlight_reaches_only_faces_that_see_the_sky() {
+    // Two rooms, the sun straight down: one open to the sky, one sealed beside it.
+    let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "SKY1");
+    brushes += &room_at([512, -128, 0], [768, 128, 128], "CEIL");
+    let text = map("\"_sunlight\" \"150\"\n", &brushes, "");
+    let level = bake(&text);
+    let under_sky = luxel_at(&level, DVec3::new(0.0, 0.0, 0.0), DVec3::Z);
+    assert_eq!(under_sky, 150, "the floor under the sky gets {under_sky}, not the sunlight");
+    let sealed = luxel_at(&level, DVec3::new(640.0, 0.0, 0.0), DVec3::Z);
+    assert_eq!(sealed, 0, "the sealed room's floor gets {sealed} of sunlight");
+    // Walls face sideways: the sun (straight down) does not light them.
+    let wall = luxel_at(&level, DVec3::new(-128.0, 0.0, 64.0), DVec3::X);
+    assert_eq!(wall, 0, "a wall gets {wall} of a sun straight down");
+}
+
+#[test]
+fn lightmaps_are_the_same_bytes_for_any_thread_count() {
+    let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "SKY1");
+    brushes += &cuboid([-8, -8, 0], [8, 8, 96], "PILLAR");
+    let lights =
+        light([-80.0, 0.0, 64.0], "\"_color\" \"255 128 0\"\n") + &light([80.0, 40.0, 64.0], "\"delay\" \"2\"\n");
+    let text = map("\"_sunlight\" \"100\"\n\"_sunlight2\" \"50\"\n\"light\" \"5\"\n", &brushes, &lights);
+    let one = bake_with(&text, Some(1));
+    let two = bake_with(&text, Some(2));
+    let (a, b) = (one.lightmaps.unwrap(), two.lightmaps.unwrap());
+    assert!(a.faces.iter().any(|f| f.rgb), "a coloured light makes an RGB lightmap");
+    assert_eq!(a, b, "the lightmaps differ between 1 and 2 threads");
+}
