@@ -66,7 +66,7 @@ fn opts(vis: VisMode) -> CompileOptions {
 }
 
 fn unlit() -> sightline::compile::light::LightOptions {
-    sightline::compile::light::LightOptions { mode: sightline::compile::light::LightMode::None, extra: 1 }
+    sightline::compile::light::LightOptions::NONE
 }
 
 /// Compile `.map` text held in memory.

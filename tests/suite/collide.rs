@@ -264,7 +264,11 @@ fn bsp_traces_agree_and_players_stay_inside_on_the_shared_quake_maps() {
         println!("shared Quake maps: SKIPPED (0 maps checked)");
         return;
     };
-    let opts = sightline::compile::CompileOptions { vis: sightline::vis::VisMode::None, ..Default::default() };
+    let opts = sightline::compile::CompileOptions {
+        vis: sightline::vis::VisMode::None,
+        light: sightline::compile::light::LightOptions::NONE,
+        ..Default::default()
+    };
     for (k, path) in maps.iter().enumerate() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let (level, _) = sightline::compile::compile_file(path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));

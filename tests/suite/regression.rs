@@ -109,13 +109,8 @@ fn shared_quake_maps_match_the_ray_cast_and_their_goldens() {
     for path in &maps {
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         // The goldens hold visible faces, which baked light does not change: no light stage.
-        let unlit = CompileOptions {
-            light: sightline::compile::light::LightOptions {
-                mode: sightline::compile::light::LightMode::None,
-                extra: 1,
-            },
-            ..CompileOptions::default()
-        };
+        let unlit =
+            CompileOptions { light: sightline::compile::light::LightOptions::NONE, ..CompileOptions::default() };
         let (level, _) = sightline::compile::compile_file(Path::new(path), &unlit).unwrap();
         run(&format!("quake-{stem}"), level, |l| random_cameras(l, 3, 51), false, &mut totals);
     }

@@ -1,7 +1,7 @@
 //! `walk` as a person uses it, under a virtual X display: it starts, shows the map, and the
 //! camera moves when `w` is held (driven with xdotool, screenshots taken with ImageMagick).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -128,40 +128,86 @@ fn differing_below_hud(a: &Path, b: &Path) -> usize {
     a.enumerate_pixels().filter(|(_, y, _)| *y >= 20).filter(|(x, y, p)| b.get_pixel(*x, *y) != *p).count()
 }
 
-#[test]
-fn every_movement_key_and_the_mouse_change_the_view() {
-    let xdotool = require_program("xdotool", "xdotool");
-    let import = require_program("import", "imagemagick");
-    let display = Display::start();
-    let dir = scratch("walk-keys");
-    let mut walk = Command::new(bin("walk"))
-        .args(["--frames", "100000", "--fps-cap", "60"])
-        .env("DISPLAY", &display.name)
-        .env_remove("WAYLAND_DISPLAY")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("start walk");
-    let xdo =
-        |args: &[&str]| Command::new(&xdotool).args(args).env("DISPLAY", &display.name).output().expect("run xdotool");
-    let search = xdo(&["search", "--sync", "--onlyvisible", "--name", "sightline walk"]);
-    let id = String::from_utf8_lossy(&search.stdout).lines().next().unwrap_or_default().trim().to_string();
-    assert!(!id.is_empty(), "walk's window did not appear");
-    // Without a window manager, focus the window explicitly before sending keys.
-    xdo(&["windowfocus", "--sync", &id]);
-    std::thread::sleep(Duration::from_millis(500));
-    let shots = std::cell::Cell::new(0);
-    let snap = || {
-        shots.set(shots.get() + 1);
-        let p = dir.join(format!("shot-{}.png", shots.get()));
-        let out = Command::new(&import)
-            .args(["-window", &id, p.to_str().unwrap()])
+/// A walk window under its own Xvfb, driven by xdotool and photographed by ImageMagick.
+struct Window {
+    walk: std::process::Child,
+    id: String,
+    xdotool: PathBuf,
+    import: PathBuf,
+    display: Display,
+    dir: PathBuf,
+    shots: std::cell::Cell<usize>,
+}
+
+impl Window {
+    fn open(name: &str, args: &[&str]) -> Window {
+        let xdotool = require_program("xdotool", "xdotool");
+        let import = require_program("import", "imagemagick");
+        let display = Display::start();
+        let dir = scratch(name);
+        let walk = Command::new(bin("walk"))
+            .args(["--frames", "100000", "--fps-cap", "60"])
+            .args(args)
             .env("DISPLAY", &display.name)
+            .env_remove("WAYLAND_DISPLAY")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("start walk");
+        let mut w = Window { walk, id: String::new(), xdotool, import, display, dir, shots: std::cell::Cell::new(0) };
+        let search = w.xdo(&["search", "--sync", "--onlyvisible", "--name", "sightline walk"]);
+        w.id = String::from_utf8_lossy(&search.stdout).lines().next().unwrap_or_default().trim().to_string();
+        assert!(!w.id.is_empty(), "walk's window did not appear");
+        // Without a window manager, focus the window explicitly before sending keys.
+        w.xdo(&["windowfocus", "--sync", &w.id.clone()]);
+        std::thread::sleep(Duration::from_millis(500));
+        w
+    }
+
+    fn xdo(&self, args: &[&str]) -> std::process::Output {
+        Command::new(&self.xdotool).args(args).env("DISPLAY", &self.display.name).output().expect("run xdotool")
+    }
+
+    fn snap(&self) -> PathBuf {
+        self.shots.set(self.shots.get() + 1);
+        let p = self.dir.join(format!("shot-{}.png", self.shots.get()));
+        let out = Command::new(&self.import)
+            .args(["-window", &self.id, p.to_str().unwrap()])
+            .env("DISPLAY", &self.display.name)
             .output()
             .expect("run import");
         assert!(out.status.success(), "import failed: {}", String::from_utf8_lossy(&out.stderr));
         p
-    };
+    }
+
+    /// Press each key in turn; the keys after which the frame (below the HUD) did not change.
+    fn dead_keys(&self, keys: &[&str], before: &mut PathBuf) -> Vec<String> {
+        let mut dead = Vec::new();
+        for key in keys {
+            self.xdo(&["key", "--window", &self.id, key]);
+            std::thread::sleep(Duration::from_millis(400));
+            let after = self.snap();
+            let n = differing_below_hud(before, &after);
+            if n < 1000 {
+                dead.push(format!("{key} ({n} pixels)"));
+            }
+            *before = after;
+        }
+        dead
+    }
+}
+
+impl Drop for Window {
+    fn drop(&mut self) {
+        let _ = self.walk.kill();
+        let _ = self.walk.wait();
+    }
+}
+
+#[test]
+fn every_movement_key_and_the_mouse_change_the_view() {
+    let w = Window::open("walk-keys", &[]);
+    let (id, xdo, snap) = (w.id.clone(), |a: &[&str]| w.xdo(a), || w.snap());
     let first = snap();
     assert!(distinct_colours(&first) > 20, "the first screenshot looks blank");
     let mut dead = Vec::new();
@@ -200,20 +246,40 @@ fn every_movement_key_and_the_mouse_change_the_view() {
         }
         before = after;
     }
-    // The look keys: T to flat colours and back, F11 a gamma step; each must change the frame.
-    for key in ["t", "t", "F11"] {
-        xdo(&["key", "--window", &id, key]);
-        std::thread::sleep(Duration::from_millis(400));
-        let after = snap();
-        let n = differing_below_hud(&before, &after);
-        if n < 1000 {
-            dead.push(format!("{key} ({n} pixels)"));
-        }
-        before = after;
-    }
-    let _ = walk.kill();
-    let _ = walk.wait();
+    // The look keys: T through full bright and flat colours (a level without lightmaps skips
+    // the lightmap look), F11 a gamma step; each must change the frame.
+    dead.extend(w.dead_keys(&["t", "t", "F11"], &mut before));
     assert!(dead.is_empty(), "these inputs did not change the view: {}", dead.join(", "));
+}
+
+#[test]
+fn the_look_keys_cycle_a_lit_brush_maps_four_looks_and_overbright() {
+    // A LibreQuake map with its textures, baked light and the fast PVS.
+    let Some(maps) = super::brushmaps::shared_maps() else { return };
+    let map = maps.iter().find(|p| p.ends_with("lq_start.map")).expect("lq_start.map among the shared maps");
+    let textures = map.parent().unwrap().parent().unwrap().join("textures");
+    let dir = scratch("walk-lit");
+    let lvl = dir.join("start.lvl");
+    let out = super::helpers::run(
+        "mapc",
+        &[
+            "build",
+            map.to_str().unwrap(),
+            "--wad-path",
+            textures.to_str().unwrap(),
+            "--vis",
+            "fast",
+            "-o",
+            lvl.to_str().unwrap(),
+        ],
+    );
+    assert!(out.status.success(), "mapc: {}", String::from_utf8_lossy(&out.stderr));
+    let w = Window::open("walk-lit-keys", &[lvl.to_str().unwrap()]);
+    let mut before = w.snap();
+    assert!(distinct_colours(&before) > 20, "the first screenshot looks blank");
+    // T: lightmap, full bright, flat, textured again; B: overbright off.
+    let dead = w.dead_keys(&["t", "t", "t", "t", "b"], &mut before);
+    assert!(dead.is_empty(), "these keys did not change the view: {}", dead.join(", "));
 }
 
 fn run_walk(display: &Display, args: &[&str], cwd: &Path) -> std::process::Output {

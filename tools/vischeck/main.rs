@@ -131,10 +131,14 @@ struct RenderArgs {
     /// Shade props by their LOD level instead of by light.
     #[arg(long)]
     lod_tint: bool,
-    /// How faces are coloured: `textured` (textures and the level's light) or `flat` (one colour
-    /// per face, dimmed with distance: the debug look).
+    /// How faces are coloured: `textured` (textures and the level's light), `lightmap` (baked
+    /// light alone, on mid grey), `fullbright` (textures, no light) or `flat` (one colour per
+    /// face, dimmed with distance: the debug look).
     #[arg(long, default_value = "textured", value_parser = cli::named(&Shading::ALL, Shading::name))]
     light: Shading,
+    /// Lightmaps never brighten a texture beyond its own colours (Quake's overbright off).
+    #[arg(long)]
+    no_overbright: bool,
     /// Leave monsters out (as Doom's `-nomonsters`), for comparisons with a real engine.
     #[arg(long)]
     no_monsters: bool,
@@ -153,6 +157,7 @@ impl RenderArgs {
             lod_tau: self.lod_tau,
             lod_tint: self.lod_tint,
             shading: self.light,
+            overbright: !self.no_overbright,
             no_monsters: self.no_monsters,
             count_writes: view == DebugView::Overdraw,
             ..RenderOptions::default()

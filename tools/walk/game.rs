@@ -232,11 +232,13 @@ impl Game {
         self.draw_hud(fb, &cam);
     }
 
-    /// T: the next look — textured and lit, lightmap only, texture only (full bright), flat.
+    /// T: the next look — textured and lit, lightmap only (levels with lightmaps), texture only
+    /// (full bright), flat.
     pub fn toggle_shading(&mut self) {
+        let lit = self.scene.level.lightmaps.is_some();
         self.options.shading = match self.options.shading {
-            Shading::Textured => Shading::Lightmap,
-            Shading::Lightmap => Shading::Fullbright,
+            Shading::Textured if lit => Shading::Lightmap,
+            Shading::Textured | Shading::Lightmap => Shading::Fullbright,
             Shading::Fullbright => Shading::Flat,
             Shading::Flat => Shading::Textured,
         };

@@ -56,6 +56,9 @@ struct Cli {
     /// Gamma correction level, 0 (none) to 4 (brightest), as Doom's F11 (which cycles it here too).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=4))]
     gamma: u8,
+    /// Start with overbright light off (lightmaps never brighten a texture; `B` toggles it).
+    #[arg(long)]
+    no_overbright: bool,
     /// Frame rate cap (frames per second); 0 = the display's refresh rate, or 120 if unknown.
     #[arg(long, default_value_t = 0.0)]
     fps_cap: f64,
@@ -92,7 +95,13 @@ fn main() -> ExitCode {
         let (level, name, leak) = load(&cli)?;
         // Things are drawn as sprites where the level has them, else as boxes (O toggles boxes).
         let sprites = level.surfaces.as_ref().is_some_and(|s| !s.sprites.is_empty());
-        let options = RenderOptions { method, objects: !sprites, shading: cli.light, ..RenderOptions::default() };
+        let options = RenderOptions {
+            method,
+            objects: !sprites,
+            shading: cli.light,
+            overbright: !cli.no_overbright,
+            ..RenderOptions::default()
+        };
         let scene = Scene::new(level);
         let tick_rate = script.as_ref().map_or(cli.tick_rate, |s| s.tick_rate);
         let mut game = game::Game::new(scene, options, cli.fov, tick_rate, cli.noclip);

@@ -63,6 +63,11 @@ pub struct LightOptions {
     pub extra: u8,
 }
 
+impl LightOptions {
+    /// No light stage.
+    pub const NONE: LightOptions = LightOptions { mode: LightMode::None, extra: 1 };
+}
+
 impl Default for LightOptions {
     fn default() -> Self {
         Self { mode: LightMode::Full, extra: 1 }
