@@ -305,7 +305,7 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
     }
     if let Some(l) = &r.light {
         println!(
-            "  light {:<7} {:>8} lights   {:>7} faces    {} luxels ({} samples, {}), {} shadow rays, {} sky rays, {:.0} ms",
+            "  light {:<7} {:>8} lights   {:>7} faces    {} luxels ({} samples, {}), {} shadow rays, {} sky rays ({} dome directions), {:.0} ms",
             l.mode,
             l.lights,
             l.faces_lit,
@@ -314,6 +314,7 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
             if l.rgb { "RGB" } else { "grey" },
             l.shadow_rays,
             l.sky_rays,
+            l.dome_rays,
             l.time_ms
         );
     }

@@ -406,20 +406,22 @@ impl Skin {
 
 /// The screen gradient `[a, b, c]` of `t·w` for an axis whose values stay small (a lightmap's:
 /// luxels across one face), without the period reduction of [`screen_axis`].
-fn screen_axis_unreduced(view: &View, axis: &[f32; 4], (a, b, c): (f64, f64, f64)) -> [f32; 3] {
+fn screen_axis_unreduced(view: &View, axis: &[f32; 4], abc: (f64, f64, f64)) -> [f32; 3] {
     let sv = glam::DVec3::new(f64::from(axis[0]), f64::from(axis[1]), f64::from(axis[2]));
-    let k0 = sv.dot(view.origin) + f64::from(axis[3]);
+    axis_gradient(view, sv, sv.dot(view.origin) + f64::from(axis[3]), abc)
+}
+
+/// The screen gradient of `t·w` for `t = sv·p + k`, given `k0 = t` at the eye.
+fn axis_gradient(view: &View, sv: glam::DVec3, k0: f64, (a, b, c): (f64, f64, f64)) -> [f32; 3] {
     let (r, u, fw) = (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
     [(k0 * a + r) as f32, (k0 * b - u) as f32, (k0 * c + fw - r * view.cx + u * view.cy) as f32]
 }
 
 /// The screen gradient `[a, b, c]` of `t·w` for texture axis `axis` (`t = k·(axis·p + axis₃)`),
 /// its constant reduced by whole periods so it stays small in f32.
-pub(crate) fn screen_axis(view: &View, axis: &[f32; 4], k: f64, period: f64, (a, b, c): (f64, f64, f64)) -> [f32; 3] {
+pub(crate) fn screen_axis(view: &View, axis: &[f32; 4], k: f64, period: f64, abc: (f64, f64, f64)) -> [f32; 3] {
     let sv = glam::DVec3::new(f64::from(axis[0]), f64::from(axis[1]), f64::from(axis[2])) * k;
-    let k0 = (sv.dot(view.origin) + f64::from(axis[3]) * k).rem_euclid(period);
-    let (r, u, fw) = (sv.dot(view.right) / view.focal, sv.dot(view.up) / view.focal, sv.dot(view.forward));
-    [(k0 * a + r) as f32, (k0 * b - u) as f32, (k0 * c + fw - r * view.cx + u * view.cy) as f32]
+    axis_gradient(view, sv, (sv.dot(view.origin) + f64::from(axis[3]) * k).rem_euclid(period), abc)
 }
 
 /// How a face's pixels get their colour (chosen per face, per frame).

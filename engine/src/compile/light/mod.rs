@@ -26,8 +26,12 @@ use lights::{Falloff, Lights, PointLight, GATE};
 pub const LUXEL: f64 = 16.0;
 /// How far in front of its face a luxel is sampled.
 const SAMPLE_OFFSET: f64 = 1.0;
-/// Directions of the `_sunlight2` dome.
+/// Directions of the `_sunlight2` dome, at most.
 pub const DOME_RAYS: usize = 64;
+/// Dome rays (samples × directions) a compile may cast; a larger map gets fewer directions (at
+/// least [`MIN_DOME_RAYS`]), so an open outdoor map's dome costs seconds, not minutes.
+pub const MAX_DOME_WORK: u64 = 12_000_000;
+pub const MIN_DOME_RAYS: usize = 8;
 /// Most samples (luxels × supersamples) a compile may light; beyond it the level is left unlit
 /// with the numbers, so no map holds a default compile hostage.
 pub const MAX_SAMPLES: u64 = 24_000_000;
@@ -84,6 +88,8 @@ pub struct LightStats {
     pub samples: u64,
     pub shadow_rays: u64,
     pub sky_rays: u64,
+    /// Directions of the sky dome (0: no `_sunlight2`).
+    pub dome_rays: usize,
     pub rgb: bool,
     pub bytes: usize,
     pub time_ms: f64,
@@ -245,7 +251,11 @@ pub fn bake(
         level,
         lights: &lights,
         extra,
-        dome: if options.mode == LightMode::Full { dome_dirs() } else { Vec::new() },
+        dome: if options.mode == LightMode::Full && lights.dome.is_some() {
+            dome_dirs((MAX_DOME_WORK / samples.max(1)).clamp(MIN_DOME_RAYS as u64, DOME_RAYS as u64) as usize)
+        } else {
+            Vec::new()
+        },
         span: level.bounds.size().length() * 2.0 + 1.0,
     };
     let baked: Vec<(Vec<u8>, u64, u64)> = layouts.par_iter().map(|l| ctx.face(l, rgb)).collect();
@@ -268,6 +278,7 @@ pub fn bake(
         samples,
         shadow_rays,
         sky_rays,
+        dome_rays: ctx.dome.len(),
         rgb,
         bytes: data.len(),
         time_ms: t0.elapsed().as_secs_f64() * 1e3,
@@ -276,11 +287,11 @@ pub fn bake(
 }
 
 /// Directions toward the sky for the dome: a Fibonacci spiral over the upper hemisphere.
-fn dome_dirs() -> Vec<DVec3> {
+fn dome_dirs(n: usize) -> Vec<DVec3> {
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    (0..DOME_RAYS)
+    (0..n)
         .map(|i| {
-            let z = 1.0 - (i as f64 + 0.5) / DOME_RAYS as f64;
+            let z = 1.0 - (i as f64 + 0.5) / n as f64;
             let r = (1.0 - z * z).sqrt();
             let a = golden * i as f64;
             DVec3::new(r * a.cos(), r * a.sin(), z)
@@ -433,7 +444,7 @@ impl Ctx<'_> {
             }
         }
         if let Some((dome, colour)) = self.lights.dome {
-            let each = dome / DOME_RAYS as f64;
+            let each = dome / self.dome.len().max(1) as f64;
             for &d in &self.dome {
                 let cos = n.dot(d);
                 if cos <= 0.0 {

@@ -1,0 +1,168 @@
+//! Light benchmark: the light stage on the shared Quake maps, against the machine's own ray-cast
+//! rate through the same BSP (ericw-tools' `light` needs Embree, which is not packaged here in a
+//! usable version, so the anchor is measured in the same run).
+//!
+//!     cargo bench --bench light -- [--maps DIR] [--only a,b] [--threads N] [--out FILE.md]
+//!
+//! Per map: the level is compiled once without light (fast PVS: the light stage culls lights by
+//! the PVS, and a looser PVS only makes it do more); then `--light full` and `--light full
+//! --extra4` are timed on `--threads` workers (default 2), and the renderer's reference ray
+//! (`Level::first_hit`, faces tested) is timed on one thread from random open points in random
+//! directions. Reported: luxels and samples a second, rays (shadow and sky) a second per thread,
+//! and that rate over the single-thread ray-cast rate.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use sightline::compile::light::{bake, LightMode, LightOptions, LightStats};
+use sightline::compile::{compile, CompileOptions};
+use sightline::level::query::Ray;
+use sightline::level::Level;
+use sightline::source::{load_file, Source};
+use sightline::vis::VisMode;
+
+struct Args {
+    maps: PathBuf,
+    only: Vec<String>,
+    threads: usize,
+    out: Option<PathBuf>,
+}
+
+fn args() -> Args {
+    let default =
+        std::env::var_os("SIGHTLINE_QUAKE_MAPS").map_or_else(|| PathBuf::from("../shared/quake3d/maps"), PathBuf::from);
+    let mut a = Args { maps: default, only: Vec::new(), threads: 2, out: None };
+    let mut it = std::env::args().skip(1);
+    while let Some(s) = it.next() {
+        match s.as_str() {
+            "--maps" => a.maps = it.next().map(PathBuf::from).expect("--maps DIR"),
+            "--only" => a.only = it.next().unwrap_or_default().split(',').map(str::to_string).collect(),
+            "--threads" => a.threads = it.next().and_then(|t| t.parse().ok()).expect("--threads N"),
+            "--out" => a.out = it.next().map(PathBuf::from),
+            "--bench" => {}
+            other => panic!("unknown argument {other}"),
+        }
+    }
+    a
+}
+
+/// Rays a second on one thread through `level` (first hit, faces tested), over `n` rays.
+fn raycast_rate(level: &Level, n: usize) -> f64 {
+    let origins = sightline::level::sample::random_points(level, 256, 7);
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let dirs: Vec<_> = (0..n)
+        .map(|_| loop {
+            let d = sightline::glam::DVec3::new(next(), next(), next());
+            if d.length_squared() > 1e-3 && d.length_squared() <= 1.0 {
+                break d.normalize();
+            }
+        })
+        .collect();
+    let span = level.bounds.size().length() * 2.0 + 1.0;
+    let mut stack = Vec::new();
+    let t0 = Instant::now();
+    let mut hits = 0usize;
+    for (i, d) in dirs.iter().enumerate() {
+        hits += usize::from(level.first_hit(&Ray::segment(origins[i % origins.len()], *d, span), &mut stack).is_some());
+    }
+    let s = t0.elapsed().as_secs_f64();
+    assert!(hits > 0);
+    n as f64 / s
+}
+
+/// The light stage's statistics and wall time, or `None` when the map is over the sample budget.
+fn run(
+    level: &Level,
+    map: &sightline::source::map3d::Map3D,
+    path: &std::path::Path,
+    extra: u8,
+    threads: usize,
+) -> Option<(LightStats, f64)> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let options = LightOptions { mode: LightMode::Full, extra };
+    let t0 = Instant::now();
+    let (_, stats) = pool.install(|| bake(level, map, &options, &mut Vec::new(), path))?;
+    Some((stats, t0.elapsed().as_secs_f64()))
+}
+
+fn main() {
+    let a = args();
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&a.maps)
+        .unwrap_or_else(|e| panic!("{}: {e} (set SIGHTLINE_QUAKE_MAPS or --maps)", a.maps.display()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "map"))
+        .filter(|p| a.only.is_empty() || a.only.iter().any(|o| p.file_stem().unwrap().to_string_lossy() == *o))
+        .collect();
+    paths.sort();
+    let mut table = String::new();
+    writeln!(
+        table,
+        "| map | faces lit | luxels | full s | luxels/s | rays | rays/s/thread | extra4 s | samples/s | extra4 rays/s/thread | ray cast/s (1 thread) | full rays ÷ ray cast | extra4 rays ÷ ray cast |"
+    )
+    .unwrap();
+    writeln!(table, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
+    let (mut total_full, mut total_x4) = (0.0, 0.0);
+    for path in &paths {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let (source, warnings) = load_file(path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let Source::Map3D(map) = &source else { continue };
+        let unlit = CompileOptions {
+            vis: VisMode::Fast,
+            light: LightOptions { mode: LightMode::None, extra: 1 },
+            ..CompileOptions::default()
+        };
+        let (level, _) = compile(&source, path, &unlit, warnings).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let rate = raycast_rate(&level, 200_000);
+        let (full, tf) = run(&level, map, path, 1, a.threads).expect("one sample a luxel is within the budget");
+        let x4 = run(&level, map, path, 4, a.threads);
+        total_full += tf;
+        let per_thread = |s: &LightStats, t: f64| (s.shadow_rays + s.sky_rays) as f64 / t / a.threads as f64;
+        let (x4_s, x4_samples, x4_rays, x4_ratio) = match &x4 {
+            Some((x, t4)) => {
+                total_x4 += t4;
+                (
+                    format!("{t4:.2}"),
+                    format!("{:.0}", x.samples as f64 / t4),
+                    format!("{:.0}", per_thread(x, *t4)),
+                    format!("{:.2}", per_thread(x, *t4) / rate),
+                )
+            }
+            None => ("over budget".into(), "—".into(), "—".into(), "—".into()),
+        };
+        let row = format!(
+            "| {name} | {} | {} | {tf:.2} | {:.0} | {} | {:.0} | {x4_s} | {x4_samples} | {x4_rays} | {rate:.0} | {:.2} | {x4_ratio} |",
+            full.faces_lit,
+            full.luxels,
+            full.luxels as f64 / tf,
+            full.shadow_rays + full.sky_rays,
+            per_thread(&full, tf),
+            per_thread(&full, tf) / rate,
+        );
+        println!("{row}");
+        table.push_str(&row);
+        table.push('\n');
+    }
+    let summary = format!(
+        "\n{} maps, {} threads: `--light full` {total_full:.1} s in all, `--extra4` {total_x4:.1} s.\n",
+        paths.len(),
+        a.threads
+    );
+    println!("{summary}");
+    if let Some(out) = a.out {
+        let doc = format!(
+            "# Light benchmark\n\nGenerated by `cargo bench --bench light -- --out {}` ({} threads; the level compiled with the fast PVS first, untimed). \
+             Rays are shadow rays (segment tests through the tree) plus sky rays (first-hit tests toward the sun and the dome); \
+             the ray-cast rate is the renderer's reference ray (`Level::first_hit`) from random open points, one thread, the same BSP, the same run.\n\n{table}{summary}",
+            out.display(),
+            a.threads
+        );
+        std::fs::write(&out, doc).unwrap();
+    }
+}
