@@ -1,3 +1,7 @@
+//! Why this file is long: every brush-map rule has its inline reproducer here, beside the shared
+//! helpers that build and query them (rooms, cuboids, leaf contents, rays, start-view cracks);
+//! splitting it would spread those helpers across modules that all need them.
+//!
 //! 3D brush maps end to end: one inline `.map` per repair or refusal rule, our RON brush maps and
 //! the shared Quake maps compiled and checked by queries on the output (leaf contents at points,
 //! the face a ray meets), leaks with their pointfile, and the PVS held to random rays.

@@ -1,3 +1,7 @@
+//! Why this file is long: it holds the writer and the reader of every section that is not a
+//! plain record list (META, PVS, props, textures, lightmaps) side by side, so a format change is
+//! made and reviewed in one place; the list sections live in `records.rs`.
+//!
 //! The compiled level file (`.lvl`): little-endian binary, versioned, checksummed, written
 //! atomically. Loading checks the magic, version, checksum, every length and every index, and
 //! returns a typed error; it never panics on a truncated or corrupted file.
