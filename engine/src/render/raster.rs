@@ -70,15 +70,24 @@ macro_rules! with_row_colour {
                 let $row = t.warp_row($y);
                 $body
             }
-            $crate::render::texture::Paint::Lit(t) => {
-                if t.pow2() {
-                    let $row = t.row::<true>($y);
-                    $body
-                } else {
-                    let $row = t.row::<false>($y);
+            $crate::render::texture::Paint::Lit(t) => match (t.pow2(), t.grey()) {
+                (true, false) => {
+                    let $row = t.row::<true, false>($y);
                     $body
                 }
-            }
+                (false, false) => {
+                    let $row = t.row::<false, false>($y);
+                    $body
+                }
+                (true, true) => {
+                    let $row = t.row::<true, true>($y);
+                    $body
+                }
+                (false, true) => {
+                    let $row = t.row::<false, true>($y);
+                    $body
+                }
+            },
         }
     };
 }

@@ -455,7 +455,7 @@ pub struct LitShade<'a> {
 }
 
 #[derive(Clone, Copy)]
-pub struct LitRow<'a, const POW2: bool> {
+pub struct LitRow<'a, const POW2: bool, const GREY: bool> {
     tex: TexRow<'a, POW2, false>,
     lurow: f32,
     lvrow: f32,
@@ -465,7 +465,6 @@ pub struct LitRow<'a, const POW2: bool> {
     lw: u32,
     lh: u32,
     cap: u32,
-    grey: bool,
 }
 
 impl<'a> LitShade<'a> {
@@ -475,8 +474,15 @@ impl<'a> LitShade<'a> {
         self.tex.pow2()
     }
 
+    /// Lightmap only (the texture replaced by mid grey)? Chosen once per face, as a row type.
     #[inline(always)]
-    pub fn row<const POW2: bool>(&'a self, y: usize) -> LitRow<'a, POW2> {
+    #[must_use]
+    pub fn grey(&self) -> bool {
+        self.grey
+    }
+
+    #[inline(always)]
+    pub fn row<const POW2: bool, const GREY: bool>(&'a self, y: usize) -> LitRow<'a, POW2, GREY> {
         let yc = y as f32 + 0.5;
         LitRow {
             tex: self.tex.row::<POW2, false>(y, 0.0),
@@ -488,7 +494,6 @@ impl<'a> LitShade<'a> {
             lw: self.lw,
             lh: self.lh,
             cap: self.cap,
-            grey: self.grey,
         }
     }
 }
@@ -510,11 +515,11 @@ fn luxel_cell(x: f32, n: u32) -> (u32, u32) {
     (i as u32, f)
 }
 
-impl<const POW2: bool> RowColour for LitRow<'_, POW2> {
+impl<const POW2: bool, const GREY: bool> RowColour for LitRow<'_, POW2, GREY> {
     #[inline(always)]
     fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
         let inv = 1.0 / w;
-        let texel = if self.grey { 0x0080_8080 } else { self.tex.lut[usize::from(self.tex.texel(xc, inv))] };
+        let texel = if GREY { 0x0080_8080 } else { self.tex.lut[usize::from(self.tex.texel(xc, inv))] };
         let (i, fx) = luxel_cell((self.lurow + self.lua * xc) * inv, self.lw);
         let (j, fy) = luxel_cell((self.lvrow + self.lva * xc) * inv, self.lh);
         let at = (j * self.lw + i) as usize;
