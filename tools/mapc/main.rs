@@ -318,6 +318,23 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
             l.time_ms
         );
     }
+    if let Some(g) = &r.light_grid {
+        println!(
+            "  light grid    {:>8} corners  {:>7} open     {}x{}x{} of {}x{}x{} units, {} shadow rays, {} sky rays, {} bytes, {:.0} ms",
+            g.corners,
+            g.open_corners,
+            g.dims[0],
+            g.dims[1],
+            g.dims[2],
+            g.cell[0],
+            g.cell[1],
+            g.cell[2],
+            g.shadow_rays,
+            g.sky_rays,
+            g.bytes,
+            g.time_ms
+        );
+    }
     let stages: Vec<String> = r.stages_ms.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
     println!("  time          {:.1} ms ({})", r.time_ms, stages.join(", "));
     if r.warnings > 0 {
@@ -468,6 +485,8 @@ fn info(path: &Path, json: bool) -> Result<()> {
         "lightmap_texels": level.lightmaps.as_ref().map_or(0, sightline::level::lightmap::Lightmaps::luxels),
         "lightmap_bytes": level.lightmaps.as_ref().map_or(0, |l| l.data.len()),
         "lightmap_rgb": level.lightmaps.as_ref().is_some_and(|l| l.faces.iter().any(|f| f.rgb)),
+        "light_grid_corners": level.light_grid.as_ref().map_or(0, sightline::level::lightgrid::LightGrid::corners),
+        "light_grid_bytes": level.light_grid.as_ref().map_or(0, sightline::level::lightgrid::LightGrid::bytes),
         "bounds": [[level.bounds.min.x, level.bounds.min.y, level.bounds.min.z], [level.bounds.max.x, level.bounds.max.y, level.bounds.max.z]],
         "player_start": [ps.eye.x, ps.eye.y, ps.eye.z, ps.yaw],
         // How long loading and validating the file took (a level does not record its build

@@ -219,6 +219,7 @@ impl LevelBuilder {
             pvs: None,
             surfaces: self.surfaces,
             lightmaps: None,
+            light_grid: None,
         }
     }
 

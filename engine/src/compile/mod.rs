@@ -138,6 +138,9 @@ pub struct CompileReport {
     pub vis: Option<crate::vis::VisStats>,
     /// The light stage's statistics (brush maps compiled with `--light fast|full`).
     pub light: Option<light::LightStats>,
+    /// The light grid's statistics (brush maps with props, patches or terrain, and lights).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub light_grid: Option<light::grid::GridStats>,
     /// Detail geometry with LOD chains (mesh props, patches, terrain tiles), when there is any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lod: Option<detail::LodStats>,
@@ -256,6 +259,16 @@ pub fn compile_with(
             report.stages_ms.insert("light".into(), stats.time_ms);
             report.time_ms += stats.time_ms;
             report.light = Some(stats);
+        }
+        if let Some((grid, stats)) = in_pool(options.threads, || light::grid::bake(&level, map, &options.light)) {
+            level.light_grid = Some(grid);
+            level.validate().map_err(|e| CompileError::Internal {
+                file: file.to_path_buf(),
+                message: format!("the light stage wrote a light grid the loader refuses: {e}"),
+            })?;
+            report.stages_ms.insert("light grid".into(), stats.time_ms);
+            report.time_ms += stats.time_ms;
+            report.light_grid = Some(stats);
         }
     }
     Ok((level, report))

@@ -15,6 +15,7 @@
 //!   into `leaves[0]`.
 
 pub mod io;
+pub mod lightgrid;
 pub mod lightmap;
 pub mod pvs;
 pub mod query;
@@ -381,6 +382,9 @@ pub struct Level {
     pub surfaces: Option<surfaces::Surfaces>,
     /// Baked light per face (`None`: not lit by the light stage).
     pub lightmaps: Option<lightmap::Lightmaps>,
+    /// Light in the open, for props, patches and terrain (`None`: they are lit by a fixed
+    /// directional light).
+    pub light_grid: Option<lightgrid::LightGrid>,
 }
 
 impl Level {
@@ -415,6 +419,7 @@ impl Level {
             pvs: None,
             surfaces: None,
             lightmaps: None,
+            light_grid: None,
         }
     }
 

@@ -30,6 +30,9 @@ fn check_range(
 
 /// Check every invariant documented on [`Level`].
 pub(crate) fn validate(level: &Level) -> Result<(), LoadError> {
+    if let Some(grid) = &level.light_grid {
+        grid.check().map_err(|reason| LoadError::BadValue { what: "light grid", index: 0, reason })?;
+    }
     if let Some(lm) = &level.lightmaps {
         validate_lightmaps(lm, level.faces.len())?;
     }

@@ -498,6 +498,13 @@ impl RonMap3D {
             if !(e.angle.is_finite() && e.angle.abs() <= MAX_COORDINATE) {
                 return err(locate("entities", i), Invalid::BadCoordinate { value: e.angle, limit: MAX_COORDINATE });
             }
+            if e.classname == "worldspawn" {
+                // The map's own keys (minimum light, sun): merged into the one worldspawn, which
+                // always comes first, as in a Quake `.map`.
+                entities[0].keys.extend(e.keys);
+                entities[0].location = locate("entities", i);
+                continue;
+            }
             entities.push(Entity {
                 classname: e.classname,
                 origin: e.origin.map(v3),

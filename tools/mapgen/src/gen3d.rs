@@ -105,6 +105,21 @@ pub fn lod_showcase() -> RonMap3D {
     {
         prop(&mut m, "gen:rock", (x, y, ground(x, y) + 30.0 * s), k as f64 * 40.0, s);
     }
+    // Light for the light stage and its light grid (props, patches and terrain are lit by it):
+    // a low sun through the sky ceiling and four lamps down the nave, 1/x falloff.
+    m.entities.push(RonEntity {
+        classname: "worldspawn".into(),
+        origin: None,
+        angle: 0.0,
+        keys: [("light", "32"), ("_sunlight", "90"), ("_sun_mangle", "35 -35 0")]
+            .iter()
+            .map(|(k, v)| ((*k).to_string(), (*v).to_string()))
+            .collect(),
+    });
+    for i in 0..4 {
+        let x = 384.0 + i as f64 * 512.0;
+        m.entity("light", (x - 256.0, (ya + yb) / 2.0, 260.0), 0.0, &[("light", "110"), ("delay", "1")]);
+    }
     m.entity("info_player_start", (96.0, 2048.0, 24.0), 0.0, &[]);
     m.finish("LOD showcase")
 }

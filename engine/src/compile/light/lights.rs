@@ -126,6 +126,12 @@ pub struct Lights {
 }
 
 impl Lights {
+    /// Is there any light at all (a light entity, minimum light, sun or dome)?
+    #[must_use]
+    pub fn any(&self) -> bool {
+        !self.points.is_empty() || self.minlight > 0.0 || self.sun.is_some() || self.dome.is_some()
+    }
+
     /// Do any of the lights have a colour (an RGB lightmap is needed)?
     #[must_use]
     pub fn coloured(&self) -> bool {

@@ -9,6 +9,7 @@
 //! the Quake tools nudge theirs). Faces are lit in parallel, each a pure function of the level and
 //! the lights, so the bytes do not depend on the thread count.
 
+pub mod grid;
 pub mod lights;
 
 use glam::{DMat3, DVec3};
@@ -122,6 +123,11 @@ pub fn bake(
     }
     let t0 = std::time::Instant::now();
     let lights = lights::read(map, warnings);
+    if !lights.any() {
+        // No light entity, minimum light, sun or dome: Quake's light would bake a black level;
+        // left unlit, it is drawn as it is without the stage.
+        return None;
+    }
     let extra = if options.mode == LightMode::Full { usize::from(options.extra.clamp(1, 4)) } else { 1 };
     // Lights inside solid light nothing: say so, and drop them.
     let mut light_clusters = Vec::with_capacity(lights.points.len());

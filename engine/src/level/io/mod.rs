@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 use bytes::{Reader, Writer};
 use records::{read_list, write_list, LeafBrushes};
 
+use super::lightgrid::{GridCell, LightGrid, MAX_GRID_CELLS};
 use super::lightmap::{FaceLightmap, Lightmaps};
 use super::pvs::{Pvs, VisMode};
 use super::surfaces::{LightModel, MaskedWall, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
@@ -127,6 +128,10 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
     if let Some(lm) = &level.lightmaps {
         write_lightmaps(&mut o, lm);
         sections.push((*b"LMAP", o.take()));
+    }
+    if let Some(grid) = &level.light_grid {
+        write_light_grid(&mut o, grid);
+        sections.push((*b"LGRD", o.take()));
     }
 
     // Directory, then payloads; the checksum covers everything after the header.
@@ -328,6 +333,60 @@ fn read_lightmaps(r: &mut Reader<'_>) -> Result<Lightmaps, LoadError> {
     Ok(Lightmaps { faces, data })
 }
 
+/// The `LGRD` section's own format version (optional, like `LMAP`).
+const LGRD_VERSION: u8 = 1;
+
+fn write_light_grid(o: &mut Writer, g: &LightGrid) {
+    o.u8(LGRD_VERSION);
+    for v in g.origin.to_array().iter().chain(&g.cell.to_array()) {
+        o.bytes(&v.to_le_bytes());
+    }
+    for d in g.dims {
+        o.u32(d);
+    }
+    for c in &g.cells {
+        o.bytes(&c.ambient);
+        o.bytes(&c.directed);
+        o.bytes(&[c.lat, c.lon, u8::from(c.solid)]);
+    }
+}
+
+fn read_light_grid(r: &mut Reader<'_>) -> Result<LightGrid, LoadError> {
+    let version = r.u8()?;
+    if version != LGRD_VERSION {
+        return Err(LoadError::BadValue {
+            what: "light grid",
+            index: 0,
+            reason: format!("section version {version}, this build reads {LGRD_VERSION}"),
+        });
+    }
+    let mut v = [0f32; 6];
+    for x in &mut v {
+        *x = r.f32()?;
+    }
+    let dims = [r.u32()?, r.u32()?, r.u32()?];
+    let n = dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d as usize)).filter(|&n| n <= MAX_GRID_CELLS);
+    let Some(n) = n else {
+        return Err(LoadError::BadValue {
+            what: "light grid",
+            index: 0,
+            reason: format!("{dims:?} corners (at most {MAX_GRID_CELLS})"),
+        });
+    };
+    let raw = r.take(n.saturating_mul(9))?;
+    let cells = raw
+        .chunks_exact(9)
+        .map(|c| GridCell {
+            ambient: [c[0], c[1], c[2]],
+            directed: [c[3], c[4], c[5]],
+            lat: c[6],
+            lon: c[7],
+            solid: c[8] != 0,
+        })
+        .collect();
+    Ok(LightGrid { origin: glam::Vec3::new(v[0], v[1], v[2]), cell: glam::Vec3::new(v[3], v[4], v[5]), dims, cells })
+}
+
 /// Save a level atomically.
 pub fn save(level: &Level, path: &Path) -> Result<(), crate::atomic::WriteError> {
     crate::atomic::write(path, &to_bytes(level))
@@ -411,6 +470,9 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     }
     if has(b"LMAP") {
         level.lightmaps = Some(read_lightmaps(&mut section("LMAP")?)?);
+    }
+    if has(b"LGRD") {
+        level.light_grid = Some(read_light_grid(&mut section("LGRD")?)?);
     }
     level.validate()?;
     Ok(level)
