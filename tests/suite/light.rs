@@ -192,3 +192,96 @@ fn lightmaps_are_the_same_bytes_for_any_thread_count() {
     assert!(a.faces.iter().any(|f| f.rgb), "a coloured light makes an RGB lightmap");
     assert_eq!(a, b, "the lightmaps differ between 1 and 2 threads");
 }
+
+/// Two sealed rooms side by side, each with a sphere prop; a light beside the first sphere (+x),
+/// no light in the second. Minimum light 10.
+fn two_spheres() -> Level {
+    let mut brushes = room_at([-256, -256, 0], [256, 256, 256], "CEIL");
+    brushes += &room_at([400, -256, 0], [912, 256, 256], "CEIL");
+    let sphere = |x: f64| {
+        format!("{{\n\"classname\" \"prop\"\n\"origin\" \"{x} 0 64\"\n\"model\" \"gen:sphere\"\n\"scale\" \"2\"\n}}\n")
+    };
+    let entities = light([200.0, 0.0, 64.0], "\"light\" \"300\"\n") + &sphere(0.0) + &sphere(656.0);
+    bake(&map("\"light\" \"10\"\n", &brushes, &entities))
+}
+
+#[test]
+fn the_light_grid_holds_the_light_arriving_at_props_split_into_ambient_and_directed() {
+    let level = two_spheres();
+    let grid = level.light_grid.as_ref().expect("a level with props and lights has a light grid");
+    assert!(grid.check().is_ok());
+    // Between the sphere and the light: light from +x, about the light's value there (linear
+    // falloff: 300 − d) on a surface facing it, the minimum light around.
+    for x in [80.0f32, 120.0] {
+        let p = sightline::glam::Vec3::new(x, 0.0, 64.0);
+        let g = grid.sample(p).expect("open corners");
+        let along = g.directed.normalize().dot(sightline::glam::Vec3::X);
+        assert!(along > 0.95, "at x {x} the light comes from {:?}", g.directed);
+        let want = 300.0 - (200.0 - x);
+        let got = g.ambient + g.directed.length();
+        assert!((got - want).abs() <= want * 0.25, "at x {x}: {got} light levels, the light gives {want}");
+    }
+    // The sealed room: minimum light, nothing directed.
+    let g = grid.sample(sightline::glam::Vec3::new(656.0, 100.0, 64.0)).unwrap();
+    assert!((g.ambient - 10.0).abs() <= 1.0 && g.directed.length() < 0.5, "the dark room gets {g:?}");
+    // The section reads back as written; a grid whose corners do not match its size is refused.
+    let back = sightline::level::io::from_bytes(&sightline::level::io::to_bytes(&level)).unwrap();
+    assert_eq!(back.light_grid.as_ref(), Some(grid));
+    let mut bad = back;
+    bad.light_grid.as_mut().unwrap().dims[0] += 1;
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("light grid"), "{e}");
+}
+
+#[test]
+fn props_are_lit_by_the_level_in_every_prop_shading() {
+    use sightline::render::{Camera, Framebuffer, PropShading, RenderOptions, Renderer, Scene, PROP_ID};
+    let scene = Scene::new(two_spheres());
+    let mut r = Renderer::new();
+    let mut fb = Framebuffer::new(320, 200);
+    // The mean brightness of prop `prop`'s pixels left and right of their middle, and how many
+    // colours they take.
+    let halves = |fb: &Framebuffer, prop: u32| {
+        let px: Vec<(usize, u32)> = (0..fb.width * fb.height)
+            .filter(|&i| fb.ids[i] == PROP_ID | prop)
+            .map(|i| (i % fb.width, fb.color[i]))
+            .collect();
+        assert!(px.len() > 2000, "prop {prop} covers only {} pixels", px.len());
+        let mid = px.iter().map(|p| p.0).sum::<usize>() / px.len();
+        let grey = |c: u32| f64::from((c >> 16) & 255) + f64::from((c >> 8) & 255) + f64::from(c & 255);
+        let mean = |left: bool| {
+            let v: Vec<f64> = px.iter().filter(|p| (p.0 < mid) == left).map(|p| grey(p.1)).collect();
+            v.iter().sum::<f64>() / v.len() as f64
+        };
+        let mut colours: Vec<u32> = px.iter().map(|p| p.1).collect();
+        colours.sort_unstable();
+        colours.dedup();
+        (mean(true), mean(false), colours.len())
+    };
+    let mut frames = Vec::new();
+    for shading in PropShading::ALL {
+        let o = RenderOptions { prop_shading: shading, prop_ids: true, lod_tau: 0.0, ..RenderOptions::default() };
+        // Looking +y at the lit sphere: the light is to the right.
+        r.render(&scene, &Camera::new(sightline::glam::DVec3::new(0.0, -180.0, 64.0), 90.0, 0.0), &o, &mut fb);
+        let (left, right, colours) = halves(&fb, 0);
+        assert!(
+            right > left * 1.5,
+            "{}: the side facing the light is not brighter ({left:.0} vs {right:.0})",
+            shading.name()
+        );
+        assert!(colours > 8, "{}: the lit sphere shows {colours} colours", shading.name());
+        frames.push(fb.color.clone());
+        // The dark room's sphere: minimum light only, one colour all over.
+        r.render(&scene, &Camera::new(sightline::glam::DVec3::new(656.0, -180.0, 64.0), 90.0, 0.0), &o, &mut fb);
+        let (left, right, colours) = halves(&fb, 1);
+        assert_eq!(colours, 1, "{}: the sphere in the dark room is not evenly lit", shading.name());
+        assert!(left == right && left < 3.0 * 30.0, "{}: the dark sphere is {left:.0} bright", shading.name());
+    }
+    // The three shadings differ, and Gouraud is nearer Phong than flat is.
+    let differ = |a: &[u32], b: &[u32]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+    let (flat_phong, gouraud_phong) = (differ(&frames[0], &frames[2]), differ(&frames[1], &frames[2]));
+    assert!(
+        gouraud_phong > 0 && gouraud_phong < flat_phong,
+        "flat/phong {flat_phong}, gouraud/phong {gouraud_phong} pixels"
+    );
+}

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use sightline::glam::Vec3;
 use sightline::lod::{assets, build_chain, deviation, obj, select, ChainOptions, Mesh, Surface};
+use sightline::render::PropShading;
 
 use super::helpers::scratch;
 
@@ -119,8 +120,7 @@ use sightline_mapgen::gen3d;
 #[test]
 fn the_showcase_meets_the_lod_targets_along_its_path() {
     use sightline::render::cameras::CameraPath;
-    use sightline::render::lod_path::{options, LodRun};
-    use sightline::render::{Framebuffer, Renderer, Scene};
+    use sightline::render::Scene;
     let root = super::helpers::root();
     let committed = std::fs::read_to_string(root.join("maps/paths/lod-showcase.ron")).unwrap();
     assert_eq!(committed, gen3d::path_to_ron(&gen3d::lod_showcase_path(), "the camera path of lod-showcase.ron"));
@@ -134,51 +134,105 @@ fn the_showcase_meets_the_lod_targets_along_its_path() {
     );
     assert!(report.stages_ms.contains_key("lod"));
     let cams = CameraPath::parse(&committed).unwrap().cameras();
-    let scene = Scene::new(level);
+    assert!(level.light_grid.is_some(), "the showcase is lit: its props by the light grid");
+    // The LOD targets were set with props lit by the fixed directional light (normals alone):
+    // held there, with the light grid left out.
+    let fixed = Scene::new(sightline::level::Level { light_grid: None, ..level.clone() });
+    let m = measure_path(&fixed, &cams, PropShading::Gouraud, true);
+    assert!(m.worst_cov <= 0.005, "a frame shows another surface on {:.3} % of its pixels", m.worst_cov * 100.0);
+    assert!(m.worst_col <= 0.005, "a frame differs in colour on {:.3} % of its pixels", m.worst_col * 100.0);
+    assert!(
+        m.drawn[1] * 5 <= m.drawn[0],
+        "τ 1 draws {} triangles, full detail {}: not 5× fewer",
+        m.drawn[1],
+        m.drawn[0]
+    );
+    assert!(m.switches > 20, "only {} level switches along a path from near to far", m.switches);
+    assert!(m.worst_pop <= 0.001, "a level switch changed {:.3} % of the pixels", m.worst_pop * 100.0);
+    assert!(m.drawn[2] < m.drawn[1] && m.submitted[2] < m.submitted[1], "τ 4 does not draw fewer triangles than τ 1");
+    // Lit by the level's light grid, in each shading. Selection does not know the light (it
+    // bounds shape and normals): light that varies across a coarse triangle (a shadow's edge on
+    // the terrain, a lamp near a column) is what the colour error measures; docs/lod.md gives
+    // these numbers (worst colour 9.4 % flat, 6.6 % Gouraud, 6.2 % Phong; worst switch 2.3 %,
+    // 0.92 %, 0.47 %), and these bounds hold them with a margin.
+    let lit = Scene::new(level);
+    for (shading, colour_bound, pop_bound) in
+        [(PropShading::Flat, 0.12, 0.03), (PropShading::Gouraud, 0.08, 0.012), (PropShading::Phong, 0.08, 0.008)]
+    {
+        let m = measure_path(&lit, &cams, shading, false);
+        assert!(m.worst_cov <= 0.005, "{}: coverage error {:.3} %", shading.name(), m.worst_cov * 100.0);
+        assert!(m.drawn[1] * 5 <= m.drawn[0], "{}: τ 1 not 5× fewer triangles", shading.name());
+        assert!(
+            m.worst_col <= colour_bound && m.worst_pop <= pop_bound,
+            "{}: worst colour error {:.3} % (bound {:.1} %), worst switch {:.3} % (bound {:.1} %)",
+            shading.name(),
+            m.worst_col * 100.0,
+            colour_bound * 100.0,
+            m.worst_pop * 100.0,
+            pop_bound * 100.0
+        );
+    }
+}
+
+struct PathMeasures {
+    drawn: [u64; 3],
+    submitted: [u64; 3],
+    worst_cov: f64,
+    worst_col: f64,
+    worst_pop: f64,
+    switches: usize,
+}
+
+/// The showcase's path at τ 0, 1 and 4 (τ 4 only with `all_taus`), props shaded by `shading`:
+/// τ 1's worst errors against full detail and its switches.
+fn measure_path(
+    scene: &sightline::render::Scene,
+    cams: &[sightline::render::Camera],
+    shading: PropShading,
+    all_taus: bool,
+) -> PathMeasures {
+    use sightline::render::lod_path::{shaded_options, LodRun};
+    use sightline::render::{Framebuffer, Renderer};
     let (w, h) = (640, 400);
     let mut full = Framebuffer::new(w, h);
     let mut r0 = Renderer::new();
-    let taus = [0.0f32, 1.0, 4.0];
-    let mut runs: Vec<LodRun> = taus.iter().map(|&t| LodRun::new(t, w, h)).collect();
-    let mut drawn = [0u64; 3];
-    let mut submitted = [0u64; 3];
-    let (mut worst_cov, mut worst_col, mut worst_pop, mut switches) = (0.0f64, 0.0f64, 0.0f64, 0usize);
-    for cam in &cams {
-        r0.render(&scene, cam, &options(0.0), &mut full);
+    let taus: &[f32] = if all_taus { &[0.0, 1.0, 4.0] } else { &[0.0, 1.0] };
+    let mut runs: Vec<LodRun> = taus.iter().map(|&t| LodRun::shaded(t, shading, w, h)).collect();
+    let mut m =
+        PathMeasures { drawn: [0; 3], submitted: [0; 3], worst_cov: 0.0, worst_col: 0.0, worst_pop: 0.0, switches: 0 };
+    for cam in cams {
+        r0.render(scene, cam, &shaded_options(0.0, shading), &mut full);
         for (k, run) in runs.iter_mut().enumerate() {
-            let f = run.frame(&scene, cam, &full, 1);
-            drawn[k] += f.stats.triangles_drawn;
-            submitted[k] += f.stats.triangles_submitted;
+            let f = run.frame(scene, cam, &full, 1);
+            m.drawn[k] += f.stats.triangles_drawn;
+            m.submitted[k] += f.stats.triangles_submitted;
             if k == 0 {
                 assert_eq!(f.error.exact, 0.0, "τ 0 must be full detail");
                 assert!(f.switches.is_empty());
             }
             if k == 1 {
-                worst_cov = worst_cov.max(f.error.coverage);
-                worst_col = worst_col.max(f.error.colour);
-                switches += f.switches.len();
+                m.worst_cov = m.worst_cov.max(f.error.coverage);
+                m.worst_col = m.worst_col.max(f.error.colour);
+                m.switches += f.switches.len();
                 for (_, d) in &f.switches {
-                    worst_pop = worst_pop.max(d.coverage).max(d.colour);
+                    m.worst_pop = m.worst_pop.max(d.coverage).max(d.colour);
                 }
             }
         }
     }
     println!(
-        "τ 1 along {} frames: worst coverage error {:.3} %, worst colour error {:.3} %, drawn {:.2}× fewer \
-         (submitted {:.2}×), {switches} switches, worst {:.3} %",
+        "{} τ 1 along {} frames: worst coverage error {:.3} %, worst colour error {:.3} %, drawn {:.2}× fewer \
+         (submitted {:.2}×), {} switches, worst {:.3} %",
+        shading.name(),
         cams.len(),
-        worst_cov * 100.0,
-        worst_col * 100.0,
-        drawn[0] as f64 / drawn[1] as f64,
-        submitted[0] as f64 / submitted[1] as f64,
-        worst_pop * 100.0
+        m.worst_cov * 100.0,
+        m.worst_col * 100.0,
+        m.drawn[0] as f64 / m.drawn[1] as f64,
+        m.submitted[0] as f64 / m.submitted[1] as f64,
+        m.switches,
+        m.worst_pop * 100.0
     );
-    assert!(worst_cov <= 0.005, "a frame shows another surface on {:.3} % of its pixels", worst_cov * 100.0);
-    assert!(worst_col <= 0.005, "a frame differs in colour on {:.3} % of its pixels", worst_col * 100.0);
-    assert!(drawn[1] * 5 <= drawn[0], "τ 1 draws {} triangles, full detail {}: not 5× fewer", drawn[1], drawn[0]);
-    assert!(switches > 20, "only {switches} level switches along a path from near to far");
-    assert!(worst_pop <= 0.001, "a level switch changed {:.3} % of the pixels", worst_pop * 100.0);
-    assert!(drawn[2] < drawn[1] && submitted[2] < submitted[1], "τ 4 does not draw fewer triangles than τ 1");
+    m
 }
 
 #[test]

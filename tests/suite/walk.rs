@@ -383,3 +383,41 @@ fn the_hud_fps_is_measured_in_headless_runs_too() {
     let fps = summary(&out)["fps"].as_f64().expect("fps");
     assert!(fps > 0.0, "fps {fps}");
 }
+
+#[test]
+fn the_prop_shading_key_cycles_flat_gouraud_and_phong_on_a_lit_prop() {
+    // A room with a big sphere prop in front of the player and a light beside it: props are
+    // lit by the light grid. `]` coarsens the LOD first, so the three shadings differ widely.
+    use super::brushmaps::cuboid;
+    let mut brushes = String::new();
+    brushes += &cuboid([-528, -528, -16], [528, 528, 0], "FLOOR");
+    brushes += &cuboid([-528, -528, 512], [528, 528, 528], "CEIL");
+    brushes += &cuboid([-528, -528, 0], [-512, 528, 512], "WALL");
+    brushes += &cuboid([512, -528, 0], [528, 528, 512], "WALL");
+    brushes += &cuboid([-512, -528, 0], [512, -512, 512], "WALL");
+    brushes += &cuboid([-512, 512, 0], [512, 528, 512], "WALL");
+    let map = format!(
+        "{{\n\"classname\" \"worldspawn\"\n\"light\" \"20\"\n{brushes}}}\n\
+         {{\n\"classname\" \"info_player_start\"\n\"origin\" \"-400 0 24\"\n\"angle\" \"0\"\n}}\n\
+         {{\n\"classname\" \"light\"\n\"origin\" \"0 300 200\"\n\"light\" \"400\"\n}}\n\
+         {{\n\"classname\" \"prop\"\n\"origin\" \"0 0 140\"\n\"model\" \"gen:sphere\"\n\"scale\" \"4\"\n}}\n"
+    );
+    let dir = scratch("walk-props");
+    let src = dir.join("sphere.map");
+    std::fs::write(&src, map).unwrap();
+    let lvl = dir.join("sphere.lvl");
+    let out =
+        super::helpers::run("mapc", &["build", src.to_str().unwrap(), "--vis", "fast", "-o", lvl.to_str().unwrap()]);
+    assert!(out.status.success(), "mapc: {}", String::from_utf8_lossy(&out.stderr));
+    let built: sightline::level::Level = sightline::level::io::load(&lvl).unwrap();
+    assert!(built.light_grid.is_some(), "the test level has no light grid");
+    let w = Window::open("walk-prop-shading", &[lvl.to_str().unwrap()]);
+    for _ in 0..4 {
+        w.xdo(&["key", "--window", &w.id, "bracketright"]);
+    }
+    std::thread::sleep(Duration::from_millis(400));
+    let mut before = w.snap();
+    // G: Phong, flat, Gouraud again.
+    let dead = w.dead_keys(&["g", "g", "g"], &mut before);
+    assert!(dead.is_empty(), "these keys did not change the view: {}", dead.join(", "));
+}

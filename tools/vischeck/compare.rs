@@ -3,7 +3,9 @@
 
 use serde::Serialize;
 use sightline::render::lod_path::{self, LodRun};
-use sightline::render::{Camera, Cull, DepthFormat, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene};
+use sightline::render::{
+    Camera, Cull, DepthFormat, Framebuffer, Method, PainterKey, PropShading, RenderOptions, Renderer, Scene,
+};
 
 use sightline_tools::chart;
 
@@ -16,13 +18,19 @@ pub struct Config {
     pub depth: DepthFormat,
     /// A LOD configuration: props at this τ, its error measured against full detail (τ = 0).
     pub lod: Option<f32>,
+    /// How props are shaded (LOD rows are measured against full detail shaded alike).
+    pub shading: PropShading,
 }
 
 impl Config {
     #[must_use]
     pub fn label(&self) -> String {
         if let Some(t) = self.lod {
-            return format!("lod tau {t} ({} [{}])", self.method.name(), self.cull.name());
+            let shading = match self.shading {
+                PropShading::Gouraud => String::new(),
+                s => format!(" {}", s.name()),
+            };
+            return format!("lod tau {t}{shading} ({} [{}])", self.method.name(), self.cull.name());
         }
         let m = match self.method {
             Method::Painter => format!("painter-{}", self.key.name()),
@@ -44,13 +52,27 @@ pub fn configs() -> Vec<Config> {
         let keys: &[PainterKey] = if method == Method::Painter { &PainterKey::ALL } else { &[PainterKey::Farthest] };
         for &key in keys {
             for cull in culls {
-                v.push(Config { method, cull, key, depth: DepthFormat::InverseW, lod: None });
+                v.push(Config {
+                    method,
+                    cull,
+                    key,
+                    depth: DepthFormat::InverseW,
+                    lod: None,
+                    shading: PropShading::Gouraud,
+                });
             }
         }
     }
     // The z-buffer's stored depth formats (near/far fitted to the level and view).
     for depth in [DepthFormat::F32, DepthFormat::D24, DepthFormat::D16, DepthFormat::ReversedF32] {
-        v.push(Config { method: Method::ZBuffer, cull: fb, key: PainterKey::Farthest, depth, lod: None });
+        v.push(Config {
+            method: Method::ZBuffer,
+            cull: fb,
+            key: PainterKey::Farthest,
+            depth,
+            lod: None,
+            shading: PropShading::Gouraud,
+        });
     }
     v
 }
@@ -65,6 +87,9 @@ pub struct Row {
     pub depth: Option<&'static str>,
     /// LOD rows: the τ, and their error is against full detail (τ = 0), not the ray cast.
     pub lod_tau: Option<f32>,
+    /// LOD rows: how props were shaded (`flat`, `gouraud`, `phong`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prop_shading: Option<&'static str>,
     /// Props' triangles submitted per frame.
     pub triangles: f64,
     pub frames: usize,
@@ -133,6 +158,7 @@ struct Acc {
 
 /// Render every camera with the reference and every configuration (`repeats` timed runs each,
 /// the fastest kept), interleaved per camera so all configurations share the machine's state.
+#[allow(clippy::too_many_arguments)] // the compare's settings, each a CLI flag
 pub fn run(
     scene: &Scene,
     cams: &[Camera],
@@ -140,23 +166,35 @@ pub fn run(
     h: usize,
     repeats: usize,
     lod_taus: &[f32],
+    shadings: &[PropShading],
     mut progress: impl FnMut(usize),
-) -> Vec<Row> {
+) -> (Vec<Row>, Vec<ShadingDiff>) {
     let mut cfgs = configs();
-    for &t in lod_taus {
-        cfgs.push(Config {
-            method: Method::FrontToBack,
-            cull: Cull::ALL,
-            key: PainterKey::Farthest,
-            depth: DepthFormat::InverseW,
-            lod: Some(t),
-        });
+    for &shading in shadings {
+        for &t in lod_taus {
+            cfgs.push(Config {
+                method: Method::FrontToBack,
+                cull: Cull::ALL,
+                key: PainterKey::Farthest,
+                depth: DepthFormat::InverseW,
+                lod: Some(t),
+                shading,
+            });
+        }
     }
-    let mut full = Framebuffer::new(w, h);
+    // Full detail in each shading: the LOD rows' references, and the shadings compared.
+    let mut full: Vec<Framebuffer> = shadings.iter().map(|_| Framebuffer::new(w, h)).collect();
+    let mut pairs: Vec<ShadingDiff> = Vec::new();
+    for (i, &a) in shadings.iter().enumerate() {
+        for &b in &shadings[i + 1..] {
+            pairs.push(ShadingDiff { a: a.name(), b: b.name(), ..ShadingDiff::default() });
+        }
+    }
     let mut r = Renderer::new();
     // Each LOD configuration follows the cameras with its own renderer: its levels (and their
     // hysteresis) carry from one camera to the next, as along a walk.
-    let mut runs: Vec<Option<LodRun>> = cfgs.iter().map(|c| c.lod.map(|t| LodRun::new(t, w, h))).collect();
+    let mut runs: Vec<Option<LodRun>> =
+        cfgs.iter().map(|c| c.lod.map(|t| LodRun::shaded(t, c.shading, w, h))).collect();
     let mut reference = Framebuffer::new(w, h);
     let mut fb = Framebuffer::new(w, h);
     let mut acc: Vec<Acc> = (0..=cfgs.len()).map(|_| Acc::default()).collect();
@@ -170,12 +208,26 @@ pub fn run(
         a.faces += s.faces_drawn as f64;
         a.pixels += s.pixels_written as f64;
         a.overdraw += s.overdraw;
-        if !lod_taus.is_empty() {
-            r.render(scene, cam, &lod_path::options(0.0), &mut full);
+        let needed = !lod_taus.is_empty() || shadings.len() > 1;
+        for (fb, &shading) in full.iter_mut().zip(shadings).filter(|_| needed) {
+            r.render(scene, cam, &lod_path::shaded_options(0.0, shading), fb);
+        }
+        let mut pair = 0;
+        for i in 0..shadings.len() {
+            for j in i + 1..shadings.len() {
+                let d = full[i].diff(&full[j]);
+                let p = &mut pairs[pair];
+                p.colour += d.colour / cams.len() as f64;
+                p.colour_max = p.colour_max.max(d.colour);
+                p.exact += d.exact / cams.len() as f64;
+                p.exact_max = p.exact_max.max(d.exact);
+                pair += 1;
+            }
         }
         for (k, c) in cfgs.iter().enumerate() {
             if let Some(run) = runs[k].as_mut() {
-                let f = run.frame(scene, cam, &full, repeats);
+                let si = shadings.iter().position(|&s| s == c.shading).unwrap_or(0);
+                let f = run.frame(scene, cam, &full[si], repeats);
                 let a = &mut acc[k + 1];
                 a.tris += f.stats.triangles_submitted as f64;
                 a.times.push(f.stats.time_ms);
@@ -230,20 +282,22 @@ pub fn run(
         progress(ci + 1);
     }
     let n = cams.len().max(1) as f64;
-    let labels = std::iter::once(("raycast [reference]".to_string(), Method::Raycast, Cull::NONE, None, None, None))
-        .chain(cfgs.iter().map(|c| {
-            (
-                c.label(),
-                c.method,
-                c.cull,
-                (c.method == Method::Painter).then(|| c.key.name()),
-                (c.method == Method::ZBuffer).then(|| c.depth.name()),
-                c.lod,
-            )
-        }));
-    labels
+    let labels =
+        std::iter::once(("raycast [reference]".to_string(), Method::Raycast, Cull::NONE, None, None, None, None))
+            .chain(cfgs.iter().map(|c| {
+                (
+                    c.label(),
+                    c.method,
+                    c.cull,
+                    (c.method == Method::Painter).then(|| c.key.name()),
+                    (c.method == Method::ZBuffer).then(|| c.depth.name()),
+                    c.lod,
+                    c.lod.map(|_| c.shading.name()),
+                )
+            }));
+    let rows = labels
         .zip(acc)
-        .map(|((label, method, cull, key, depth, lod_tau), mut a)| {
+        .map(|((label, method, cull, key, depth, lod_tau, prop_shading), mut a)| {
             a.times.sort_by(f64::total_cmp);
             Row {
                 label,
@@ -252,6 +306,7 @@ pub fn run(
                 painter_key: key,
                 depth,
                 lod_tau,
+                prop_shading,
                 triangles: a.tris / n,
                 frames: cams.len(),
                 median_ms: quantile(&a.times, 0.5),
@@ -275,7 +330,20 @@ pub fn run(
                 }),
             }
         })
-        .collect()
+        .collect();
+    (rows, pairs)
+}
+
+/// Two prop shadings at full detail, from the same cameras: the mean and worst fraction of
+/// pixels whose colour differs by more than the tolerance, and at all.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ShadingDiff {
+    pub a: &'static str,
+    pub b: &'static str,
+    pub colour: f64,
+    pub colour_max: f64,
+    pub exact: f64,
+    pub exact_max: f64,
 }
 
 /// The rows as CSV (a header line, then one line per configuration).

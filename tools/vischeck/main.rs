@@ -10,7 +10,8 @@ use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use sightline::compile::CompileOptions;
 use sightline::render::{
-    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, RenderOptions, Renderer, Scene, Shading,
+    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, PropShading, RenderOptions, Renderer, Scene,
+    Shading,
 };
 use sightline::vis::VisMode;
 use sightline_tools::cli::{self, ImportArgs, Size};
@@ -139,6 +140,10 @@ struct RenderArgs {
     /// Lightmaps never brighten a texture beyond its own colours (Quake's overbright off).
     #[arg(long)]
     no_overbright: bool,
+    /// How props, patches and terrain are shaded: `flat` (one light per triangle), `gouraud`
+    /// (light at the vertices, interpolated) or `phong` (normals interpolated, light per pixel).
+    #[arg(long, default_value = "gouraud", value_parser = cli::named(&PropShading::ALL, PropShading::name))]
+    prop_shading: PropShading,
     /// Leave monsters out (as Doom's `-nomonsters`), for comparisons with a real engine.
     #[arg(long)]
     no_monsters: bool,
@@ -158,6 +163,7 @@ impl RenderArgs {
             lod_tint: self.lod_tint,
             shading: self.light,
             overbright: !self.no_overbright,
+            prop_shading: self.prop_shading,
             no_monsters: self.no_monsters,
             count_writes: view == DebugView::Overdraw,
             ..RenderOptions::default()
@@ -199,9 +205,15 @@ struct CompareArgs {
     /// culling, each against full detail (τ = 0).
     #[arg(long, value_delimiter = ',', value_parser = cli::parse_lod_tau)]
     lod_tau: Vec<f32>,
+    /// Prop shadings to compare at full detail (pixel differences between each pair, key
+    /// `prop_shading`), and to run the `--lod-tau` rows in: a comma list of flat, gouraud, phong.
+    #[arg(long, value_delimiter = ',', default_value = "gouraud", value_parser = cli::named(&PropShading::ALL, PropShading::name))]
+    prop_shading: Vec<PropShading>,
 }
 
-fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::Row>)> {
+type Compared = (String, (usize, usize), Vec<compare::Row>, Vec<compare::ShadingDiff>);
+
+fn run_compare(a: &CompareArgs) -> Result<Compared> {
     let (w, h) = (a.size.width, a.size.height);
     let (lvl, _) = cli::load_level(&a.level, a.map.as_deref(), &a.import.options(), &CompileOptions::default())?;
     let cams = match a.cameras.parse::<usize>() {
@@ -229,9 +241,12 @@ fn run_compare(a: &CompareArgs) -> Result<(String, (usize, usize), Vec<compare::
     if a.lod_tau.iter().any(|t| !(t.is_finite() && *t >= 0.0)) {
         return Err(anyhow!("--lod-tau values must be non-negative pixels"));
     }
-    let rows = compare::run(&scene, &cams, w, h, a.repeats, &a.lod_tau, |done| progress.update(done, total));
+    let mut shadings = a.prop_shading.clone();
+    shadings.dedup();
+    let (rows, shading) =
+        compare::run(&scene, &cams, w, h, a.repeats, &a.lod_tau, &shadings, |done| progress.update(done, total));
     progress.finish();
-    Ok((name, (w, h), rows))
+    Ok((name, (w, h), rows, shading))
 }
 
 fn main() -> ExitCode {
@@ -239,23 +254,34 @@ fn main() -> ExitCode {
     sightline::atomic::set_force(cli.force);
     cli::run("vischeck", || match cli.command {
         Command::Compare { args, json, csv } => {
-            let (name, (w, h), rows) = run_compare(&args)?;
+            let (name, (w, h), rows, shading) = run_compare(&args)?;
             if let Some(p) = &csv {
                 sightline::atomic::write(p, compare::csv(&rows).as_bytes())?;
             }
             if json {
                 println!(
                     "{}",
-                    serde_json::json!({ "level": name, "size": [w, h], "cameras": rows[0].frames, "reference": "raycast", "configurations": rows })
+                    serde_json::json!({ "level": name, "size": [w, h], "cameras": rows[0].frames, "reference": "raycast", "configurations": rows, "prop_shading": shading })
                 );
             } else {
                 println!("{name}: {} cameras at {w}x{h}, errors against raycast", rows[0].frames);
                 print!("{}", compare::table(&rows));
+                for d in &shading {
+                    println!(
+                        "props {} vs {} at full detail: colour differs on {:.3} % of the pixels (worst frame {:.3} %), at all on {:.3} % (worst {:.3} %)",
+                        d.a,
+                        d.b,
+                        d.colour * 100.0,
+                        d.colour_max * 100.0,
+                        d.exact * 100.0,
+                        d.exact_max * 100.0
+                    );
+                }
             }
             Ok(())
         }
         Command::Chart { args, output } => {
-            let (name, (w, h), rows) = run_compare(&args)?;
+            let (name, (w, h), rows, _) = run_compare(&args)?;
             let short = args.level.file_name().map_or_else(|| name.clone(), |f| f.to_string_lossy().into_owned());
             let short = match &args.map {
                 Some(m) => format!("{short} {m}"),

@@ -174,6 +174,7 @@ impl App {
             KeyCode::KeyO => g.toggle("objects", |o| &mut o.objects),
             KeyCode::KeyT => g.toggle_shading(),
             KeyCode::KeyB => g.toggle("overbright", |o| &mut o.overbright),
+            KeyCode::KeyG => g.cycle_prop_shading(),
             KeyCode::F11 => g.cycle_gamma(),
             KeyCode::F9 => g.toggle("portal culling", |o| &mut o.cull.portals),
             KeyCode::F8 => g.toggle("PVS culling", |o| &mut o.cull.pvs),

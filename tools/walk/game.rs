@@ -4,7 +4,9 @@
 use sightline::collide::{BspTracer, MoveInput, Player, PlayerConfig};
 use sightline::glam::DVec3;
 use sightline::render::overlay::{draw_text, shade_rect, text_width};
-use sightline::render::{debug, Camera, FrameStats, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
+use sightline::render::{
+    debug, Camera, FrameStats, Framebuffer, Method, PropShading, RenderOptions, Renderer, Scene, Shading,
+};
 
 /// Controls held down (keyboard or script).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -245,6 +247,16 @@ impl Game {
         self.say(format!("light: {}", self.options.shading.name()));
     }
 
+    /// G: the next prop shading (flat, Gouraud, Phong).
+    pub fn cycle_prop_shading(&mut self) {
+        self.options.prop_shading = match self.options.prop_shading {
+            PropShading::Flat => PropShading::Gouraud,
+            PropShading::Gouraud => PropShading::Phong,
+            PropShading::Phong => PropShading::Flat,
+        };
+        self.say(format!("props shaded {}", self.options.prop_shading.name()));
+    }
+
     /// F11: the next gamma level.
     pub fn cycle_gamma(&mut self) {
         self.gamma = (self.gamma + 1) % 5;
@@ -422,7 +434,7 @@ pub fn apply_gamma(fb: &mut Framebuffer, level: u8) {
     }
 }
 
-pub const HELP: [&str; 30] = [
+pub const HELP: [&str; 31] = [
     "sightline walk",
     "",
     "mouse              look (click to capture)",
@@ -436,6 +448,7 @@ pub const HELP: [&str; 30] = [
     "O                  objects: things as boxes instead of sprites",
     "T                  look: textured+lit, lightmap, fullbright, flat",
     "B                  overbright light on / off (lightmaps)",
+    "G                  props, patches, terrain shaded flat, Gouraud, Phong",
     "F11                gamma correction level (0-4)",
     "[ ]                LOD tau (props' allowed error, px) halve / double",
     "L                  tint props by LOD level",

@@ -14,7 +14,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
 use sightline::compile::CompileOptions;
 use sightline::level::Level;
-use sightline::render::{Camera, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
+use sightline::render::{Camera, Framebuffer, Method, PropShading, RenderOptions, Renderer, Scene, Shading};
 use sightline_tools::cli::{self, ImportArgs, Size};
 
 /// The map `walk` opens when given none (built into the binary).
@@ -59,6 +59,10 @@ struct Cli {
     /// Start with overbright light off (lightmaps never brighten a texture; `B` toggles it).
     #[arg(long)]
     no_overbright: bool,
+    /// How props, patches and terrain are shaded at the start: flat, gouraud or phong (`G`
+    /// cycles them).
+    #[arg(long, default_value = "gouraud", value_parser = cli::named(&PropShading::ALL, PropShading::name))]
+    prop_shading: PropShading,
     /// Frame rate cap (frames per second); 0 = the display's refresh rate, or 120 if unknown.
     #[arg(long, default_value_t = 0.0)]
     fps_cap: f64,
@@ -100,6 +104,7 @@ fn main() -> ExitCode {
             objects: !sprites,
             shading: cli.light,
             overbright: !cli.no_overbright,
+            prop_shading: cli.prop_shading,
             ..RenderOptions::default()
         };
         let scene = Scene::new(level);

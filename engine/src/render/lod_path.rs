@@ -8,13 +8,20 @@
 //! tests, so they all measure the same thing.
 
 use super::framebuffer::FrameDiff;
-use super::{Camera, Cull, FrameStats, Framebuffer, Method, RenderOptions, Renderer, Scene};
+use super::{Camera, Cull, FrameStats, Framebuffer, Method, PropShading, RenderOptions, Renderer, Scene};
 
 /// The options every LOD measurement draws with: front-to-back with every culling stage, ids
 /// recorded with the props' own ids (so a different prop or face counts as a coverage change).
 #[must_use]
 pub fn options(tau: f32) -> RenderOptions {
+    shaded_options(tau, PropShading::Gouraud)
+}
+
+/// [`options`] with props shaded by `shading`.
+#[must_use]
+pub fn shaded_options(tau: f32, shading: PropShading) -> RenderOptions {
     RenderOptions {
+        prop_shading: shading,
         method: Method::FrontToBack,
         cull: Cull::ALL,
         lod_tau: tau,
@@ -40,6 +47,8 @@ pub struct LodFrame {
 /// One τ along a path.
 pub struct LodRun {
     pub tau: f32,
+    /// How props are shaded (the full-detail frame it is measured against must be shaded alike).
+    pub shading: PropShading,
     renderer: Renderer,
     fb: Framebuffer,
     held: Framebuffer,
@@ -50,8 +59,15 @@ pub struct LodRun {
 impl LodRun {
     #[must_use]
     pub fn new(tau: f32, width: usize, height: usize) -> Self {
+        Self::shaded(tau, PropShading::Gouraud, width, height)
+    }
+
+    /// A run with props shaded by `shading`.
+    #[must_use]
+    pub fn shaded(tau: f32, shading: PropShading, width: usize, height: usize) -> Self {
         Self {
             tau,
+            shading,
             renderer: Renderer::new(),
             fb: Framebuffer::new(width, height),
             held: Framebuffer::new(width, height),
@@ -69,7 +85,7 @@ impl LodRun {
     /// Draw the next frame of the path (`repeats` timed draws, the fastest kept) and measure it
     /// against `full`, the same camera at full detail drawn with [`options`]`(0.0)`.
     pub fn frame(&mut self, scene: &Scene, camera: &Camera, full: &Framebuffer, repeats: usize) -> LodFrame {
-        let o = options(self.tau);
+        let o = shaded_options(self.tau, self.shading);
         let hold = RenderOptions { lod_hold: true, ..o };
         // Popping needs the frame as the last frame's levels draw it.
         if self.previous.is_some() && self.tau > 0.0 {

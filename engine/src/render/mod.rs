@@ -44,8 +44,8 @@ pub use camera::{Camera, View};
 pub use framebuffer::Framebuffer;
 pub use methods::raycast;
 pub use options::{
-    Cull, DepthFormat, DepthRange, FrameStats, Method, PainterKey, RenderOptions, Shading, UnknownCullStage,
-    PROP_BANDS, PROP_ID,
+    Cull, DepthFormat, DepthRange, FrameStats, Method, PainterKey, PropShading, RenderOptions, Shading,
+    UnknownCullStage, PROP_BANDS, PROP_ID,
 };
 pub use scene::Scene;
 

@@ -80,6 +80,35 @@ impl Shading {
     }
 }
 
+/// How props, patches and terrain are shaded (the seeds' three): one light per triangle, light
+/// computed at the vertices and interpolated (Gouraud), or normals interpolated and light
+/// computed per pixel (Phong).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
+pub enum PropShading {
+    Flat,
+    #[default]
+    Gouraud,
+    Phong,
+}
+
+impl PropShading {
+    pub const ALL: [PropShading; 3] = [PropShading::Flat, PropShading::Gouraud, PropShading::Phong];
+
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            PropShading::Flat => "flat",
+            PropShading::Gouraud => "gouraud",
+            PropShading::Phong => "phong",
+        }
+    }
+
+    #[must_use]
+    pub fn parse(s: &str) -> Option<PropShading> {
+        PropShading::ALL.into_iter().find(|m| m.name() == s)
+    }
+}
+
 /// How the z-buffer stores depth. The default keeps the interpolated inverse depth `1/z` as
 /// f32 (exact enough that the z-buffer matches the ray cast); the others store what hardware
 /// depth buffers store, between a near and a far plane, to show where each runs out of
@@ -274,6 +303,8 @@ pub struct RenderOptions {
     /// Lightmaps may brighten a texture up to twice (Quake's overbright: luxel 255 is 2×); off,
     /// light above 128 shows the texture as drawn.
     pub overbright: bool,
+    /// How props, patches and terrain are shaded.
+    pub prop_shading: PropShading,
     /// Seconds of game time, for what moves with it (Quake's sky layers and liquids); 0 in
     /// still renders, so a still frame is a function of the view alone.
     pub time: f64,
@@ -299,6 +330,7 @@ impl Default for RenderOptions {
             no_monsters: false,
             sprites: true,
             overbright: true,
+            prop_shading: PropShading::Gouraud,
             time: 0.0,
         }
     }
@@ -363,3 +395,7 @@ pub const PROP_ID: u32 = 0x8000_0000;
 /// Light bands of the props' shading: few enough that a coarser level's slightly different
 /// interpolated light seldom crosses a band, enough to show a mesh's shape.
 pub const PROP_BANDS: usize = 32;
+
+/// Light bands of props lit by the level's light grid, over light levels 0 to 256 (twice the
+/// colour as drawn): each band as wide as one of [`PROP_BANDS`] over its range.
+pub const LIT_PROP_BANDS: usize = 96;

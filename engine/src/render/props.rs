@@ -7,10 +7,13 @@ use glam::DVec3;
 use super::camera::View;
 use super::faces::Frame;
 use super::framebuffer::Framebuffer;
+use super::options::PropShading;
 use super::options::{FrameStats, RenderOptions, PROP_ID};
-use super::raster::{FaceShade, RasterScratch};
+use super::raster::{FaceShade, RasterScratch, SpanSink};
+use super::scene::PropLight;
+use super::shade::RAMP_LEN;
 use super::walk::ALL_PLANES;
-use super::writers::{with_sink_flags, LitSink};
+use super::writers::{with_sink_flags, LitSink, PhongSink};
 
 /// What the props pass keeps between frames.
 #[derive(Default)]
@@ -41,12 +44,89 @@ fn lit<const IDS: bool, const COUNT: bool>(
 ) {
     let (scene, view, options) = (frame.scene, frame.view, frame.options);
     let level = &scene.level;
+    // The bands: tinted by LOD level, lit by the grid, or lit by the fixed light.
+    let bands = if options.lod_tint {
+        scene.tint_ramps()
+    } else if level.light_grid.is_some() {
+        scene.lit_prop_ramps(options.overbright)
+    } else {
+        scene.prop_ramps()
+    };
+    let floor = if level.light_grid.is_some() { 0.0 } else { f32::NEG_INFINITY };
+    // The writer is chosen once per frame: Phong has its own (the light per pixel); flat,
+    // Gouraud and the LOD tint interpolate one light value.
+    if options.prop_shading == PropShading::Phong && !options.lod_tint {
+        let mut sink = PhongSink::<IDS, COUNT>::new(fb, bands, floor);
+        each_triangle(frame, r, stats, bands, &mut sink, |sink, t| {
+            let v = t.vertices.map(|i| (t.light.at(i as usize), t.normals[i as usize]));
+            for j in 0..7 {
+                let q = v.map(|(l, n)| {
+                    f64::from(if j == 0 {
+                        l[0]
+                    } else if j < 4 {
+                        n[j - 1]
+                    } else {
+                        l[j - 3]
+                    })
+                });
+                sink.grads[j] = light_gradient(view, t.points, t.normal, q, t.wg);
+            }
+        });
+        stats.pixels_written += sink.pixels;
+    } else {
+        let mut sink = LitSink::<IDS, COUNT>::new(fb, bands);
+        let flat = options.prop_shading == PropShading::Flat && !options.lod_tint;
+        each_triangle(frame, r, stats, bands, &mut sink, |sink, t| {
+            let l = if flat {
+                // The light of the triangle's own normal, from its vertices' mean light.
+                let n = (t.normal / t.normal.length()).as_vec3();
+                let (sin, cos) = (t.sin as f32, t.cos as f32);
+                let n = glam::Vec3::new(n.x * cos + n.y * sin, -n.x * sin + n.y * cos, n.z);
+                let v = t.vertices.map(|i| t.light.at(i as usize));
+                let mean: [f32; 4] = std::array::from_fn(|j| (v[0][j] + v[1][j] + v[2][j]) / 3.0);
+                [f64::from(vertex_light(mean, n, floor)); 3]
+            } else {
+                t.vertices.map(|i| f64::from(t.lit[i as usize]))
+            };
+            sink.light = light_gradient(view, t.points, t.normal, l, t.wg);
+        });
+        stats.pixels_written += sink.pixels;
+    }
+}
+
+/// What a triangle's shading needs.
+struct Tri<'a> {
+    vertices: [u32; 3],
+    points: [DVec3; 3],
+    /// Unnormalised, in the world.
+    normal: DVec3,
+    /// The inverse-depth gradient.
+    wg: (f64, f64, f64),
+    light: &'a PropLight,
+    normals: &'a [glam::Vec3],
+    /// Per vertex light (Gouraud and the LOD tint; empty otherwise).
+    lit: &'a [f32],
+    /// The prop's yaw.
+    sin: f64,
+    cos: f64,
+}
+
+/// Every front-facing triangle of every prop in view, at the LOD level chosen for it, drawn
+/// through `sink` after `shade` has set the sink up for it.
+fn each_triangle<S: SpanSink>(
+    frame: &Frame,
+    r: &mut PropScratch,
+    stats: &mut FrameStats,
+    bands: &[[u32; RAMP_LEN]],
+    sink: &mut S,
+    mut shade: impl FnMut(&mut S, &Tri<'_>),
+) {
+    let (scene, view, options) = (frame.scene, frame.view, frame.options);
+    let level = &scene.level;
     if r.lod_previous.len() != level.props.len() {
         r.lod_previous = vec![u32::MAX; level.props.len()];
     }
-    let bands = if options.lod_tint { scene.tint_ramps() } else { scene.prop_ramps() };
-    let mut sink = LitSink::<IDS, COUNT>::new(fb, bands);
-    let light = DVec3::new(0.4, 0.3, 0.866).normalize();
+    let floor = if level.light_grid.is_some() { 0.0 } else { f32::NEG_INFINITY };
     let mut verts = std::mem::take(&mut r.vertices);
     let mut lit = std::mem::take(&mut r.light);
     for (pi, p) in level.props.iter().enumerate() {
@@ -93,13 +173,12 @@ fn lit<const IDS: bool, const COUNT: bool>(
         let lv = &chain.levels[k];
         verts.clear();
         verts.extend(chain.positions.iter().map(|&v| place(v)));
-        // The light in the prop's own frame (yaw undone), so normals need no transform.
-        let l = DVec3::new(light.x * cos + light.y * sin, -light.x * sin + light.y * cos, light.z).as_vec3();
+        let light = scene.prop_light(pi);
         lit.clear();
         if options.lod_tint {
             lit.resize(chain.positions.len(), (k.min(bands.len() - 1) as f32 + 0.5) / bands.len() as f32);
-        } else {
-            lit.extend(chain.normals.iter().map(|n| n.dot(l) * 0.5 + 0.5));
+        } else if options.prop_shading == PropShading::Gouraud {
+            lit.extend(chain.normals.iter().enumerate().map(|(i, n)| vertex_light(light.at(i), *n, floor)));
         }
         for t in lv.indices.chunks_exact(3) {
             stats.triangles_submitted += 1;
@@ -110,25 +189,39 @@ fn lit<const IDS: bool, const COUNT: bool>(
             }
             let Some(plane) = crate::geom::Plane::from_point_normal(a, n) else { continue };
             let Some((ga, gb, gc)) = view.inverse_depth_gradient(&plane) else { continue };
-            let [i0, i1, i2] = [t[0], t[1], t[2]].map(|i| f64::from(lit[i as usize]));
-            sink.light = light_gradient(view, [a, b, c], n, [i0, i1, i2], (ga, gb, gc));
-            let id = PROP_ID | pi as u32;
+            let tri = Tri {
+                vertices: [t[0], t[1], t[2]],
+                points: [a, b, c],
+                normal: n,
+                wg: (ga, gb, gc),
+                light,
+                normals: &chain.normals,
+                lit: &lit,
+                sin,
+                cos,
+            };
+            shade(sink, &tri);
             let fs = FaceShade {
                 a: ga as f32,
                 b: gb as f32,
                 c: gc as f32,
                 ramp: &bands[0],
-                id,
+                id: PROP_ID | pi as u32,
                 paint: super::texture::Paint::Ramp,
             };
-            let spans = r.raster.draw(view, [a, b, c].into_iter(), &fs, &mut sink);
+            let spans = r.raster.draw(view, [a, b, c].into_iter(), &fs, sink);
             stats.spans += spans as u64;
             stats.triangles_drawn += u64::from(spans > 0);
         }
     }
-    stats.pixels_written += sink.pixels;
     r.vertices = verts;
     r.light = lit;
+}
+
+/// The light at a vertex of unit normal `n` receiving `[ambient, D]`: `ambient + max(floor, n·D)`.
+#[inline]
+fn vertex_light(l: [f32; 4], n: glam::Vec3, floor: f32) -> f32 {
+    l[0] + n.dot(glam::Vec3::new(l[1], l[2], l[3])).max(floor)
 }
 
 /// The screen-space gradient of `light · w` over a triangle (`w` = inverse depth, whose gradient

@@ -1,8 +1,8 @@
 //! A level prepared for rendering: per-face colour ramps and bounds, the things' and props'
 //! ramps, computed once when the level is loaded.
 
-use super::options::PROP_BANDS;
-use super::shade::{build_ramp, RAMP_LEN};
+use super::options::{LIT_PROP_BANDS, PROP_BANDS};
+use super::shade::{build_ramp, pack, RAMP_LEN};
 use super::texture::Skin;
 use crate::geom::Aabb;
 use crate::level::{FaceKind, Level, MaterialFlags, ThingKind};
@@ -18,6 +18,11 @@ pub struct Scene {
     /// Props tinted by LOD level (`lod_tint`): level 0 red, then orange, yellow, green, cyan,
     /// blue, violet, and magenta for level 7 and coarser.
     tint_ramps: Vec<[u32; RAMP_LEN]>,
+    /// Props lit by the level's light grid: [`LIT_PROP_BANDS`] ramps over light levels 0–256,
+    /// with overbright (up to twice the colour) and without (capped at the colour as drawn).
+    lit_prop_ramps: [Vec<[u32; RAMP_LEN]>; 2],
+    /// The light each prop's vertices receive, in the prop's own frame.
+    prop_light: Vec<PropLight>,
     /// Each prop's box in the world.
     prop_boxes: Vec<Aabb>,
     face_ramp: Vec<u32>,
@@ -84,9 +89,31 @@ impl Scene {
         .iter()
         .map(|&c| build_ramp(c, 230, 1.0, false))
         .collect();
-        let prop_boxes = level.props.iter().map(|p| p.world_box(&level.meshes[p.mesh as usize])).collect();
+        let prop_boxes: Vec<Aabb> = level.props.iter().map(|p| p.world_box(&level.meshes[p.mesh as usize])).collect();
         let skin = level.surfaces.as_ref().map(|s| Skin::new(&level, s));
-        Self { level, thing_ramps, prop_ramps, tint_ramps, prop_boxes, face_ramp, ramps, face_bounds, skin }
+        let lit_prop_ramps = [true, false].map(|overbright| {
+            (0..LIT_PROP_BANDS)
+                .map(|k| {
+                    let b = 2.0 * (k as f64 + 0.5) / LIT_PROP_BANDS as f64;
+                    let b = if overbright { b } else { b.min(1.0) };
+                    [pack([170u8, 160, 140].map(|v| (f64::from(v) * b).round().clamp(0.0, 255.0) as u8)); RAMP_LEN]
+                })
+                .collect()
+        });
+        let prop_light = level.props.iter().zip(&prop_boxes).map(|(p, b)| PropLight::new(&level, p, b)).collect();
+        Self {
+            level,
+            thing_ramps,
+            prop_ramps,
+            tint_ramps,
+            lit_prop_ramps,
+            prop_light,
+            prop_boxes,
+            face_ramp,
+            ramps,
+            face_bounds,
+            skin,
+        }
     }
 
     #[must_use]
@@ -109,6 +136,17 @@ impl Scene {
         &self.prop_boxes[prop]
     }
 
+    /// The ramps of props lit by the light grid (overbright or not).
+    #[must_use]
+    pub(crate) fn lit_prop_ramps(&self, overbright: bool) -> &[[u32; RAMP_LEN]] {
+        &self.lit_prop_ramps[usize::from(!overbright)]
+    }
+
+    #[must_use]
+    pub(crate) fn prop_light(&self, prop: usize) -> &PropLight {
+        &self.prop_light[prop]
+    }
+
     #[must_use]
     pub(crate) fn tint_ramps(&self) -> &[[u32; RAMP_LEN]] {
         &self.tint_ramps
@@ -122,5 +160,54 @@ impl Scene {
     #[must_use]
     pub(crate) fn face_bounds(&self, face: usize) -> &Aabb {
         &self.face_bounds[face]
+    }
+}
+
+/// The light a prop's vertices receive, in the prop's own frame (yaw undone, so its normals need
+/// no transform): per vertex `[ambient, Dx, Dy, Dz]` with the light at a vertex of unit normal
+/// `n` being `ambient + max(floor, n · D)`, in units of 256 light levels (1: twice the colour).
+pub(crate) enum PropLight {
+    /// No light grid: the fixed directional light of levels without one, `0.5 + 0.5·n·l` (no
+    /// floor), the same at every vertex.
+    Fixed([f32; 4]),
+    /// Sampled from the level's light grid at each vertex (Lambert: floor 0).
+    Grid(Vec<[f32; 4]>),
+}
+
+/// The fixed light's direction, for levels without a light grid.
+pub(crate) const FIXED_LIGHT: glam::DVec3 = glam::DVec3::new(0.4, 0.3, 0.866);
+
+impl PropLight {
+    fn new(level: &Level, p: &crate::level::Prop, b: &Aabb) -> PropLight {
+        let (sin, cos) = p.yaw.to_radians().sin_cos();
+        let to_local = |d: glam::DVec3| glam::DVec3::new(d.x * cos + d.y * sin, -d.x * sin + d.y * cos, d.z);
+        let Some(grid) = &level.light_grid else {
+            let l = to_local(FIXED_LIGHT.normalize()).as_vec3() * 0.5;
+            return PropLight::Fixed([0.5, l.x, l.y, l.z]);
+        };
+        let chain = &level.meshes[p.mesh as usize];
+        let centre = grid.sample(((b.min + b.max) * 0.5).as_vec3()).unwrap_or_default();
+        PropLight::Grid(
+            chain
+                .positions
+                .iter()
+                .map(|&v| {
+                    let q = v.as_dvec3() * p.scale;
+                    let w = p.origin + glam::DVec3::new(q.x * cos - q.y * sin, q.x * sin + q.y * cos, q.z);
+                    let g = grid.sample(w.as_vec3()).unwrap_or(centre);
+                    let d = to_local(g.directed.as_dvec3()).as_vec3() / 256.0;
+                    [g.ambient / 256.0, d.x, d.y, d.z]
+                })
+                .collect(),
+        )
+    }
+
+    /// Vertex `i`'s `[ambient, D]`.
+    #[inline]
+    pub(crate) fn at(&self, i: usize) -> [f32; 4] {
+        match self {
+            PropLight::Fixed(l) => *l,
+            PropLight::Grid(v) => v[i],
+        }
     }
 }

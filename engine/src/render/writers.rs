@@ -352,3 +352,77 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for LitSink<'_, IDS, COUNT> {
         self.pixels += written;
     }
 }
+
+/// The span writer of Phong-shaded props: the normal `N`, the ambient light `a` and the directed
+/// light vector `D` are interpolated perspective-correctly (each as `q·w`, affine on the screen),
+/// and the light `a + max(floor, N̂ · D)` is computed per pixel. The `1/w` of `N` cancels in its
+/// normalisation, so a pixel costs one square root and one division more than [`LitSink`].
+pub(crate) struct PhongSink<'a, const IDS: bool, const COUNT: bool> {
+    color: &'a mut [u32],
+    ids: &'a mut [u32],
+    depth: &'a mut [f32],
+    writes: &'a mut [u16],
+    width: usize,
+    pub pixels: u64,
+    bands: &'a [[u32; RAMP_LEN]],
+    /// Screen gradients of `a·w`, `N·w` (x, y, z) and `D·w` (x, y, z) over the triangle.
+    pub grads: [[f32; 3]; 7],
+    /// The least the directed term may add (0: Lambert; −∞: none, the fixed light's wrap).
+    pub floor: f32,
+}
+
+impl<'a, const IDS: bool, const COUNT: bool> PhongSink<'a, IDS, COUNT> {
+    pub fn new(fb: &'a mut Framebuffer, bands: &'a [[u32; RAMP_LEN]], floor: f32) -> Self {
+        Self {
+            color: &mut fb.color,
+            ids: &mut fb.ids,
+            depth: &mut fb.depth,
+            writes: &mut fb.writes,
+            width: fb.width,
+            pixels: 0,
+            bands,
+            grads: [[0.0; 3]; 7],
+            floor,
+        }
+    }
+}
+
+impl<const IDS: bool, const COUNT: bool> SpanSink for PhongSink<'_, IDS, COUNT> {
+    #[inline]
+    fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        let row = face.row(y);
+        let yc = y as f32 + 0.5;
+        let r = self.grads.map(|g| g[2] + g[1] * yc);
+        let dx = self.grads.map(|g| g[0]);
+        let base = y * self.width;
+        let top = (self.bands.len() - 1) as f32;
+        let color = &mut self.color[base + x0..base + x1];
+        let depth = &mut self.depth[base + x0..base + x1];
+        let mut xc = x0 as f32 + 0.5;
+        let mut written = 0u64;
+        for (k, (c, d)) in color.iter_mut().zip(depth.iter_mut()).enumerate() {
+            let w = row + face.a * xc;
+            let q: [f32; 7] = std::array::from_fn(|i| r[i] + dx[i] * xc);
+            xc += 1.0;
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
+            if !(w > *d) {
+                continue;
+            }
+            *d = w;
+            let n2 = q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+            let dot = (q[1] * q[4] + q[2] * q[5] + q[3] * q[6]) / n2.sqrt();
+            let lw = q[0] + dot.max(self.floor * w);
+            // A NaN (a zero normal) casts to band 0.
+            let band = ((lw / w) * (top + 1.0)).clamp(0.0, top) as usize;
+            *c = self.bands[band][ramp_index(w)];
+            if IDS {
+                self.ids[base + x0 + k] = face.id;
+            }
+            if COUNT {
+                self.writes[base + x0 + k] += 1;
+            }
+            written += 1;
+        }
+        self.pixels += written;
+    }
+}
