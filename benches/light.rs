@@ -86,7 +86,7 @@ fn run(
     threads: usize,
 ) -> Option<(LightStats, f64)> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    let options = LightOptions { mode: LightMode::Full, extra };
+    let options = LightOptions { mode: LightMode::Full, extra, bounce: false };
     let t0 = Instant::now();
     let (_, stats) = pool.install(|| bake(level, map, &options, &mut Vec::new(), path))?;
     Some((stats, t0.elapsed().as_secs_f64()))
@@ -115,7 +115,7 @@ fn main() {
         let Source::Map3D(map) = &source else { continue };
         let unlit = CompileOptions {
             vis: VisMode::Fast,
-            light: LightOptions { mode: LightMode::None, extra: 1 },
+            light: LightOptions { mode: LightMode::None, extra: 1, bounce: false },
             ..CompileOptions::default()
         };
         let (level, _) = compile(&source, path, &unlit, warnings).unwrap_or_else(|e| panic!("{name}: {e}"));

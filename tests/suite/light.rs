@@ -39,9 +39,14 @@ fn light(origin: [f64; 3], keys: &str) -> String {
 }
 
 fn bake_with(text: &str, threads: Option<usize>) -> Level {
+    bake_options(text, threads, false)
+}
+
+fn bake_options(text: &str, threads: Option<usize>, bounce: bool) -> Level {
     let path = std::path::Path::new("light-test.map");
     let (m, w) = sightline::source::quake::parse(text, path).unwrap_or_else(|e| panic!("{e}"));
-    let options = CompileOptions { vis: VisMode::Fast, threads, ..CompileOptions::default() };
+    let light = sightline::compile::light::LightOptions { bounce, ..Default::default() };
+    let options = CompileOptions { vis: VisMode::Fast, threads, light, ..CompileOptions::default() };
     let (level, _) = compile(&Source::Map3D(m), path, &options, w).unwrap_or_else(|e| panic!("{e}"));
     assert!(level.lightmaps.is_some(), "no lightmaps");
     level
@@ -284,4 +289,37 @@ fn props_are_lit_by_the_level_in_every_prop_shading() {
         gouraud_phong > 0 && gouraud_phong < flat_phong,
         "flat/phong {flat_phong}, gouraud/phong {gouraud_phong} pixels"
     );
+}
+
+#[test]
+fn one_bounce_lights_the_shadow_from_the_lit_faces_and_nothing_beyond_walls() {
+    // The pillar room again, and a sealed dark room beside it.
+    let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "CEIL");
+    brushes += &cuboid([-8, -8, 0], [8, 8, 128], "PILLAR");
+    brushes += &room_at([400, -128, 0], [656, 128, 128], "CEIL");
+    let text = map("\"light\" \"10\"\n", &brushes, &light([-80.0, 0.0, 64.0], "\"light\" \"400\"\n"));
+    let direct = bake_options(&text, None, false);
+    let bounced = bake_options(&text, Some(2), true);
+    // The shadow behind the pillar is at minlight without the bounce; with it, light comes back
+    // from the lit floor, ceiling and walls.
+    let shadow = DVec3::new(128.0, 0.0, 64.0);
+    let (d, b) = (luxel_at(&direct, shadow, DVec3::NEG_X), luxel_at(&bounced, shadow, DVec3::NEG_X));
+    assert_eq!(d, 10);
+    assert!(b >= 14, "the bounce brings only {b} into the shadow (direct {d})");
+    // It adds, never takes, and gives back less than it received: no luxel gains more than the
+    // brightest direct luxel times the materials' colour (at most 1).
+    let (ld, lb) = (direct.lightmaps.as_ref().unwrap(), bounced.lightmaps.as_ref().unwrap());
+    assert_eq!(ld.faces.len(), lb.faces.len());
+    let peak = ld.data.iter().copied().max().unwrap();
+    for (x, y) in ld.data.iter().zip(&lb.data) {
+        assert!(y >= x && y - x <= peak, "a luxel went from {x} to {y}");
+    }
+    // The sealed room beside is still at minlight everywhere.
+    for p in [DVec3::new(528.0, 0.0, 0.0), DVec3::new(528.0, 0.0, 128.0)] {
+        let n = if p.z == 0.0 { DVec3::Z } else { DVec3::NEG_Z };
+        assert_eq!(luxel_at(&bounced, p, n), 10, "the bounce reached the sealed room at {p}");
+    }
+    // The same bytes on one thread.
+    let one = bake_options(&text, Some(1), true);
+    assert_eq!(one.lightmaps, bounced.lightmaps, "the bounce depends on the thread count");
 }

@@ -78,6 +78,10 @@ enum Command {
         /// Light: 4x4 samples a luxel (16x the work).
         #[arg(long)]
         extra4: bool,
+        /// One bounce of indirect light: every lit face gives back its light times its colour
+        /// (radiosity's first gather, as ericw-tools' -bounce; about 2-10x the direct light's time).
+        #[arg(long)]
+        bounce: bool,
     },
     /// Rebuild a WAD's nodes with our node builder and write them in vanilla format (NODES, SEGS,
     /// SSECTORS, VERTEXES) with a REJECT built from our full PVS (the map's BLOCKMAP is kept),
@@ -131,6 +135,7 @@ fn main() -> ExitCode {
             light,
             extra,
             extra4,
+            bounce,
         } => {
             let threads = threads.count("mapc");
             let vis_budget = sightline::vis::Budget::steps(vis_budget);
@@ -143,6 +148,7 @@ fn main() -> ExitCode {
                 } else {
                     1
                 },
+                bounce,
             };
             let options = CompileOptions { nodes: nodes.options(), vis, vis_budget, allow_leak, threads, light };
             let import = import.options();
@@ -305,7 +311,7 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
     }
     if let Some(l) = &r.light {
         println!(
-            "  light {:<7} {:>8} lights   {:>7} faces    {} luxels ({} samples, {}), {} shadow rays, {} sky rays ({} dome directions), {:.0} ms",
+            "  light {:<7} {:>8} lights   {:>7} faces    {} luxels ({} samples, {}), {} shadow rays, {} sky rays ({} dome directions){}, {:.0} ms",
             l.mode,
             l.lights,
             l.faces_lit,
@@ -315,6 +321,11 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
             l.shadow_rays,
             l.sky_rays,
             l.dome_rays,
+            if l.bounce_emitters > 0 {
+                format!(", bounce {} emitters ({}x{} luxels) {} rays", l.bounce_emitters, l.bounce_block, l.bounce_block, l.bounce_rays)
+            } else {
+                String::new()
+            },
             l.time_ms
         );
     }

@@ -9,6 +9,7 @@
 //! the Quake tools nudge theirs). Faces are lit in parallel, each a pure function of the level and
 //! the lights, so the bytes do not depend on the thread count.
 
+mod bounce;
 pub mod grid;
 pub mod lights;
 
@@ -66,16 +67,18 @@ pub struct LightOptions {
     pub mode: LightMode,
     /// Samples per luxel side: 1, 2 (`--extra`) or 4 (`--extra4`); `full` only.
     pub extra: u8,
+    /// One bounce of indirect light (`--bounce`).
+    pub bounce: bool,
 }
 
 impl LightOptions {
     /// No light stage.
-    pub const NONE: LightOptions = LightOptions { mode: LightMode::None, extra: 1 };
+    pub const NONE: LightOptions = LightOptions { mode: LightMode::None, extra: 1, bounce: false };
 }
 
 impl Default for LightOptions {
     fn default() -> Self {
-        Self { mode: LightMode::Full, extra: 1 }
+        Self { mode: LightMode::Full, extra: 1, bounce: false }
     }
 }
 
@@ -93,6 +96,10 @@ pub struct LightStats {
     pub dome_rays: usize,
     pub rgb: bool,
     pub bytes: usize,
+    /// `--bounce`: emitters, luxels per emitter block side, and the bounce's shadow rays.
+    pub bounce_emitters: usize,
+    pub bounce_block: usize,
+    pub bounce_rays: u64,
     pub time_ms: f64,
 }
 
@@ -265,9 +272,25 @@ pub fn bake(
         span: level.bounds.size().length() * 2.0 + 1.0,
     };
     let baked: Vec<(Vec<u8>, u64, u64)> = layouts.par_iter().map(|l| ctx.face(l, rgb)).collect();
+    let (mut bytes, rays): (Vec<Vec<u8>>, Vec<(u64, u64)>) = baked.into_iter().map(|(b, s, k)| (b, (s, k))).unzip();
+    let bounced = if options.bounce {
+        let b = bounce::bounce(&ctx, &layouts, &mut bytes, rgb);
+        if b.is_none() {
+            warnings.push(Warning {
+                location: Location::file(file),
+                message: format!(
+                    "light: --bounce would test more than {} emitter pairs even in 32x32-luxel blocks; left out",
+                    bounce::MAX_BOUNCE_WORK
+                ),
+            });
+        }
+        b.unwrap_or_default()
+    } else {
+        bounce::BounceStats::default()
+    };
     let mut data = Vec::new();
     let (mut shadow_rays, mut sky_rays) = (0, 0);
-    for (l, (bytes, sr, kr)) in layouts.iter().zip(baked) {
+    for (l, (bytes, (sr, kr))) in layouts.iter().zip(bytes.into_iter().zip(rays)) {
         let mut fl = l.fl;
         fl.offset = data.len() as u32;
         fl.rgb = rgb;
@@ -287,6 +310,9 @@ pub fn bake(
         dome_rays: ctx.dome.len(),
         rgb,
         bytes: data.len(),
+        bounce_emitters: bounced.emitters,
+        bounce_block: bounced.block,
+        bounce_rays: bounced.rays,
         time_ms: t0.elapsed().as_secs_f64() * 1e3,
     };
     Some((Lightmaps { faces, data }, stats))
