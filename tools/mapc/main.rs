@@ -79,7 +79,7 @@ enum Command {
         #[arg(long)]
         extra4: bool,
         /// One bounce of indirect light: every lit face gives back its light times its colour
-        /// (radiosity's first gather, as ericw-tools' -bounce; about 2-10x the direct light's time).
+        /// (radiosity's first gather, as ericw-tools' -bounce; id e1m1 4 s, lq_e1m5 21 s on 2 cores).
         #[arg(long)]
         bounce: bool,
     },
