@@ -62,7 +62,8 @@ pub(super) fn bounce(ctx: &Ctx<'_>, layouts: &[Layout], baked: &mut [Vec<u8>], r
             .par_iter()
             .map(|l| {
                 let plane = level.planes[level.faces[l.face].plane as usize];
-                let radius = level.face_points(&level.faces[l.face]).map(|p| (p - l.centre).length()).fold(0.0, f64::max);
+                let radius =
+                    level.face_points(&level.faces[l.face]).map(|p| (p - l.centre).length()).fold(0.0, f64::max);
                 let cluster = cluster_of(l);
                 emitters
                     .iter()
@@ -123,8 +124,8 @@ pub(super) fn bounce(ctx: &Ctx<'_>, layouts: &[Layout], baked: &mut [Vec<u8>], r
                             if !level.segment_open(p, e.pos, &mut stacks.segment) {
                                 continue;
                             }
-                            for c in 0..3 {
-                                sum[c] += k * e.light[c];
+                            for (s, l) in sum.iter_mut().zip(e.light) {
+                                *s += k * l;
                             }
                         }
                         let at = (j * w + i) * channels;
@@ -165,11 +166,7 @@ fn emitters(
             let m = &level.materials[face.material as usize];
             let albedo = m.colour.map(|c| f64::from(c) / 255.0);
             // Grey lightmaps bounce grey light: the colour's luminance.
-            let albedo = if rgb {
-                albedo
-            } else {
-                [0.299 * albedo[0] + 0.587 * albedo[1] + 0.114 * albedo[2]; 3]
-            };
+            let albedo = if rgb { albedo } else { [0.299 * albedo[0] + 0.587 * albedo[1] + 0.114 * albedo[2]; 3] };
             let pts: Vec<DVec3> = level.face_points(face).collect();
             let area = (1..pts.len().saturating_sub(1))
                 .map(|k| (pts[k] - pts[0]).cross(pts[k + 1] - pts[0]).length() / 2.0)

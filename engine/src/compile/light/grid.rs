@@ -150,16 +150,8 @@ impl Ctx<'_> {
                 continue;
             }
             let dir = to / d;
-            let mut v = light.value_at(d);
-            if let Some(spot) = light.spot {
-                let c = spot.dir.dot(-dir);
-                if c < spot.cos_outer {
-                    continue;
-                }
-                if c < spot.cos_inner {
-                    v *= (c - spot.cos_outer) / (spot.cos_inner - spot.cos_outer);
-                }
-            }
+            let Some(cone) = light.cone(dir) else { continue };
+            let v = light.value_at(d) * cone;
             if v.abs() < GATE {
                 continue;
             }

@@ -73,6 +73,22 @@ pub struct PointLight {
 pub const GATE: f64 = 0.5;
 
 impl PointLight {
+    /// A spotlight's factor toward a point the unit vector `dir` leads from to the light: `None`
+    /// outside the cone, 1 inside the full-strength cone, linear between (`_softangle`); 1 for a
+    /// point light.
+    #[must_use]
+    pub fn cone(&self, dir: DVec3) -> Option<f64> {
+        let Some(spot) = self.spot else { return Some(1.0) };
+        let c = spot.dir.dot(-dir);
+        if c < spot.cos_outer {
+            None
+        } else if c < spot.cos_inner {
+            Some((c - spot.cos_outer) / (spot.cos_inner - spot.cos_outer))
+        } else {
+            Some(1.0)
+        }
+    }
+
     /// The light's value at distance `d`, before angle and cone (ericw-tools' formulas).
     #[must_use]
     pub fn value_at(&self, d: f64) -> f64 {

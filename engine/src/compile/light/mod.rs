@@ -433,16 +433,8 @@ impl Ctx<'_> {
             if cos <= 0.0 {
                 continue;
             }
-            let mut v = light.value_at(d);
-            if let Some(spot) = light.spot {
-                let c = spot.dir.dot(-dir);
-                if c < spot.cos_outer {
-                    continue;
-                }
-                if c < spot.cos_inner {
-                    v *= (c - spot.cos_outer) / (spot.cos_inner - spot.cos_outer);
-                }
-            }
+            let Some(cone) = light.cone(dir) else { continue };
+            let mut v = light.value_at(d) * cone;
             if light.falloff != Falloff::LocalMin {
                 v *= (1.0 - light.anglescale) + light.anglescale * cos;
             }
