@@ -155,13 +155,14 @@ fn the_showcase_meets_the_lod_targets_along_its_path() {
     // the terrain, a lamp near a column) is what the colour error measures; docs/lod.md gives
     // these numbers (worst colour 9.4 % flat, 6.6 % Gouraud, 6.2 % Phong; worst switch 2.3 %,
     // 0.92 %, 0.47 %), and these bounds hold them with a margin.
+    let fixed_drawn = m.drawn[1];
     let lit = Scene::new(level);
     for (shading, colour_bound, pop_bound) in
         [(PropShading::Flat, 0.12, 0.03), (PropShading::Gouraud, 0.08, 0.012), (PropShading::Phong, 0.08, 0.008)]
     {
         let m = measure_path(&lit, &cams, shading, false);
         assert!(m.worst_cov <= 0.005, "{}: coverage error {:.3} %", shading.name(), m.worst_cov * 100.0);
-        assert!(m.drawn[1] * 5 <= m.drawn[0], "{}: τ 1 not 5× fewer triangles", shading.name());
+        assert_eq!(m.drawn[0], fixed_drawn, "{}: selection changed with the light", shading.name());
         assert!(
             m.worst_col <= colour_bound && m.worst_pop <= pop_bound,
             "{}: worst colour error {:.3} % (bound {:.1} %), worst switch {:.3} % (bound {:.1} %)",
@@ -183,8 +184,8 @@ struct PathMeasures {
     switches: usize,
 }
 
-/// The showcase's path at τ 0, 1 and 4 (τ 4 only with `all_taus`), props shaded by `shading`:
-/// τ 1's worst errors against full detail and its switches.
+/// The showcase's path at τ 1, and with `all_taus` also at τ 0 (which must be full detail) and
+/// 4, props shaded by `shading`: τ 1's worst errors against full detail and its switches.
 fn measure_path(
     scene: &sightline::render::Scene,
     cams: &[sightline::render::Camera],
@@ -196,7 +197,7 @@ fn measure_path(
     let (w, h) = (640, 400);
     let mut full = Framebuffer::new(w, h);
     let mut r0 = Renderer::new();
-    let taus: &[f32] = if all_taus { &[0.0, 1.0, 4.0] } else { &[0.0, 1.0] };
+    let taus: &[f32] = if all_taus { &[0.0, 1.0, 4.0] } else { &[1.0] };
     let mut runs: Vec<LodRun> = taus.iter().map(|&t| LodRun::shaded(t, shading, w, h)).collect();
     let mut m =
         PathMeasures { drawn: [0; 3], submitted: [0; 3], worst_cov: 0.0, worst_col: 0.0, worst_pop: 0.0, switches: 0 };
@@ -206,11 +207,11 @@ fn measure_path(
             let f = run.frame(scene, cam, &full, 1);
             m.drawn[k] += f.stats.triangles_drawn;
             m.submitted[k] += f.stats.triangles_submitted;
-            if k == 0 {
+            if run.tau == 0.0 {
                 assert_eq!(f.error.exact, 0.0, "τ 0 must be full detail");
                 assert!(f.switches.is_empty());
             }
-            if k == 1 {
+            if run.tau == 1.0 {
                 m.worst_cov = m.worst_cov.max(f.error.coverage);
                 m.worst_col = m.worst_col.max(f.error.colour);
                 m.switches += f.switches.len();
@@ -220,15 +221,16 @@ fn measure_path(
             }
         }
     }
+    let k1 = taus.iter().position(|&t| t == 1.0).unwrap_or(0);
     println!(
-        "{} τ 1 along {} frames: worst coverage error {:.3} %, worst colour error {:.3} %, drawn {:.2}× fewer \
-         (submitted {:.2}×), {} switches, worst {:.3} %",
+        "{} τ 1 along {} frames: worst coverage error {:.3} %, worst colour error {:.3} %, {} triangles drawn \
+         ({} submitted), {} switches, worst {:.3} %",
         shading.name(),
         cams.len(),
         m.worst_cov * 100.0,
         m.worst_col * 100.0,
-        m.drawn[0] as f64 / m.drawn[1] as f64,
-        m.submitted[0] as f64 / m.submitted[1] as f64,
+        m.drawn[k1],
+        m.submitted[k1],
         m.switches,
         m.worst_pop * 100.0
     );
