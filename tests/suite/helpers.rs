@@ -25,7 +25,22 @@ pub fn map_files() -> Vec<PathBuf> {
     v
 }
 
+/// A map compiled with the default options, once per suite run: many tests compile every
+/// shipped map (the LOD showcase alone takes seconds), so they share one compile each and get
+/// their own copy. A test of the compile itself (determinism) uses [`compile_fresh`].
 pub fn compile(path: &Path) -> (Level, CompileReport) {
+    type Cell = std::sync::Arc<std::sync::OnceLock<(Level, CompileReport)>>;
+    static CACHE: std::sync::OnceLock<std::sync::Mutex<std::collections::HashMap<PathBuf, Cell>>> =
+        std::sync::OnceLock::new();
+    let cell = {
+        let mut map = CACHE.get_or_init(Default::default).lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        map.entry(path.to_path_buf()).or_default().clone()
+    };
+    cell.get_or_init(|| compile_fresh(path)).clone()
+}
+
+/// A map compiled now, with the default options.
+pub fn compile_fresh(path: &Path) -> (Level, CompileReport) {
     compile_file(path, &CompileOptions::default())
         .unwrap_or_else(|e| panic!("{} does not compile: {e}", path.display()))
 }

@@ -104,8 +104,8 @@ fn subsectors_are_convex_and_tile_the_sectors_exactly() {
 fn compiling_twice_gives_identical_bytes() {
     let dir = scratch("determinism");
     for path in map_files() {
-        let (a, _) = compile(&path);
-        let (b, _) = compile(&path);
+        let (a, _) = super::helpers::compile_fresh(&path);
+        let (b, _) = super::helpers::compile_fresh(&path);
         assert_eq!(sightline::level::io::to_bytes(&a), sightline::level::io::to_bytes(&b), "{}", path.display());
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         let (o1, o2) = (dir.join(format!("{stem}-1.lvl")), dir.join(format!("{stem}-2.lvl")));
