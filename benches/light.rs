@@ -2,7 +2,7 @@
 //! rate through the same BSP (ericw-tools' `light` needs Embree, which is not packaged here in a
 //! usable version, so the anchor is measured in the same run).
 //!
-//!     cargo bench --bench light -- [--maps DIR] [--only a,b] [--threads N] [--out FILE.md]
+//!     cargo bench --bench light -- [--maps DIR] [--only a,b] [--threads N] [--out FILE.md] [--draw-only]
 //!
 //! Per map: the level is compiled once without light (fast PVS: the light stage culls lights by
 //! the PVS, and a looser PVS only makes it do more); then `--light full` and `--light full
@@ -15,6 +15,7 @@
 //! `textures` folder) and `--light full`, 24 random cameras at 640x400, front-to-back with every
 //! culling stage, textured and lit against the same textures unlit (`fullbright`), interleaved
 //! per camera, fastest of 3 each; the per-map median frame of each and their ratio.
+//! `--draw-only` skips the light-stage timings (for profiling the drawing).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -32,12 +33,13 @@ struct Args {
     only: Vec<String>,
     threads: usize,
     out: Option<PathBuf>,
+    draw_only: bool,
 }
 
 fn args() -> Args {
     let default =
         std::env::var_os("SIGHTLINE_QUAKE_MAPS").map_or_else(|| PathBuf::from("../shared/quake3d/maps"), PathBuf::from);
-    let mut a = Args { maps: default, only: Vec::new(), threads: 2, out: None };
+    let mut a = Args { maps: default, only: Vec::new(), threads: 2, out: None, draw_only: false };
     let mut it = std::env::args().skip(1);
     while let Some(s) = it.next() {
         match s.as_str() {
@@ -45,6 +47,7 @@ fn args() -> Args {
             "--only" => a.only = it.next().unwrap_or_default().split(',').map(str::to_string).collect(),
             "--threads" => a.threads = it.next().and_then(|t| t.parse().ok()).expect("--threads N"),
             "--out" => a.out = it.next().map(PathBuf::from),
+            "--draw-only" => a.draw_only = true,
             "--bench" => {}
             other => panic!("unknown argument {other}"),
         }
@@ -97,9 +100,27 @@ fn run(
     Some((stats, t0.elapsed().as_secs_f64()))
 }
 
-/// Median frame (ms) textured and lit vs textured unlit, over random cameras, or `None` when
-/// the map's textures are not there.
-fn render_cost(path: &std::path::Path, maps: &std::path::Path) -> Option<(f64, f64)> {
+/// The drawing costs of one map (median frames over its cameras, ms) and what drawing lit
+/// surfaces changes against lighting every pixel.
+struct DrawCost {
+    /// Textured and lit from the surface cache, warm.
+    lit: f64,
+    /// Textured, full bright.
+    unlit: f64,
+    /// The first lit frame of a fresh renderer.
+    cold: f64,
+    /// Lit with the lightmap sampled per pixel (`surface_cache` off).
+    per_pixel: f64,
+    /// Pixels (surface vs per pixel) whose largest channel difference is over 8, and the mean
+    /// absolute channel difference: textured and lit, and in the lightmap look (light alone).
+    over8: [f64; 2],
+    mean_diff: [f64; 2],
+}
+
+/// Median frames (ms) textured and lit (warm surface cache), textured unlit, the first lit
+/// frame of a fresh renderer, and lit per pixel, over random cameras; or `None` when the map's
+/// textures are not there.
+fn render_cost(path: &std::path::Path, maps: &std::path::Path) -> Option<DrawCost> {
     use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
     let import = sightline::source::ImportOptions { wad_paths: vec![maps.join("../textures")], ..Default::default() };
     let (source, warnings) = sightline::source::load_file_with(path, &import).ok()?;
@@ -111,20 +132,67 @@ fn render_cost(path: &std::path::Path, maps: &std::path::Path) -> Option<(f64, f
     let cams = sightline::render::cameras::random_cameras(&level, 24, 1);
     let scene = Scene::new(level);
     let mut r = Renderer::new();
-    let mut fb = Framebuffer::new(640, 400);
-    let (mut lit, mut unlit) = (Vec::new(), Vec::new());
+    let (mut fb, mut per) = (Framebuffer::new(640, 400), Framebuffer::new(640, 400));
+    let (mut lit, mut unlit, mut cold, mut per_pixel) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut over8, mut diff, mut pixels) = ([0u64; 2], [0u64; 2], [0u64; 2]);
+    let base = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() };
     for cam in &cams {
-        for (shading, out) in [(Shading::Textured, &mut lit), (Shading::Fullbright, &mut unlit)] {
-            let o = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, shading, ..RenderOptions::default() };
-            let best = (0..3).map(|_| r.render(&scene, cam, &o, &mut fb).time_ms).fold(f64::INFINITY, f64::min);
+        // The first lit frame of a fresh renderer: every surface it shows built in it.
+        let o = RenderOptions { shading: Shading::Textured, ..base };
+        cold.push(Renderer::new().render(&scene, cam, &o, &mut fb).time_ms);
+        let looks = [
+            (Shading::Textured, true, &mut lit),
+            (Shading::Fullbright, true, &mut unlit),
+            (Shading::Textured, false, &mut per_pixel),
+        ];
+        for (shading, surface_cache, out) in looks {
+            let o = RenderOptions { shading, surface_cache, ..base };
+            let target = if surface_cache { &mut fb } else { &mut per };
+            let best = (0..3).map(|_| r.render(&scene, cam, &o, target).time_ms).fold(f64::INFINITY, f64::min);
             out.push(best);
         }
+        r.render(&scene, cam, &RenderOptions { shading: Shading::Textured, ..base }, &mut fb);
+        let mut compare = |fb: &Framebuffer, per: &Framebuffer, k: usize| {
+            for (&a, &b) in fb.color.iter().zip(&per.color) {
+                let d = [16, 8, 0].map(|s| ((a >> s) & 0xFF).abs_diff((b >> s) & 0xFF));
+                over8[k] += u64::from(d.iter().any(|&d| d > 8));
+                diff[k] += u64::from(d[0] + d[1] + d[2]);
+                pixels[k] += 1;
+            }
+        };
+        compare(&fb, &per, 0);
+        // The light alone (the lightmap look): the texels out of the picture.
+        for (target, surface_cache) in [(&mut fb, true), (&mut per, false)] {
+            r.render(&scene, cam, &RenderOptions { shading: Shading::Lightmap, surface_cache, ..base }, target);
+        }
+        compare(&fb, &per, 1);
     }
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    Some((median(&mut lit), median(&mut unlit)))
+    Some(DrawCost {
+        lit: median(&mut lit),
+        unlit: median(&mut unlit),
+        cold: median(&mut cold),
+        per_pixel: median(&mut per_pixel),
+        over8: [0, 1].map(|k| over8[k] as f64 / pixels[k] as f64),
+        mean_diff: [0, 1].map(|k| diff[k] as f64 / (3 * pixels[k]) as f64),
+    })
+}
+
+fn print_cost(name: &str, r: &DrawCost) {
+    println!(
+        "{name} drawing: lit {:.3} ms, unlit {:.3} ms, {:.2}x; first frame {:.3} ms; per pixel {:.3} ms ({:.2}x), {:.2} % pixels > 8 apart ({:.3} % in the light alone)",
+        r.lit,
+        r.unlit,
+        r.lit / r.unlit,
+        r.cold,
+        r.per_pixel,
+        r.per_pixel / r.unlit,
+        r.over8[0] * 100.0,
+        r.over8[1] * 100.0
+    );
 }
 
 fn main() {
@@ -149,6 +217,13 @@ fn main() {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let (source, warnings) = load_file(path).unwrap_or_else(|e| panic!("{name}: {e}"));
         let Source::Map3D(map) = &source else { continue };
+        if a.draw_only {
+            if let Some(r) = render_cost(path, &a.maps) {
+                print_cost(&name, &r);
+                render_rows.push((name, r));
+            }
+            continue;
+        }
         let unlit = CompileOptions {
             vis: VisMode::Fast,
             light: LightOptions { mode: LightMode::None, extra: 1, bounce: false },
@@ -185,18 +260,41 @@ fn main() {
         table.push_str(&row);
         table.push('\n');
         if let Some(r) = render_cost(path, &a.maps) {
-            println!("{name} drawing: lit {:.3} ms, unlit {:.3} ms, {:.2}x", r.0, r.1, r.0 / r.1);
+            print_cost(&name, &r);
             render_rows.push((name, r));
         }
     }
     let mut render = String::from(
         "\n## Drawing with lightmaps (640x400, front-to-back + all culling, 24 random cameras, fastest of 3)\n\n\
-         | map | textured + lightmap ms | textured only (fullbright) ms | ratio |\n|---|---:|---:|---:|\n",
+         Lightmapped faces are drawn from lit surfaces (Quake's surface cache, kept by the renderer across frames, \
+         the light sampled at texel centres): the timed frames find them built. *First frame* is the first lit frame \
+         of a fresh renderer at each camera, which builds every surface it shows; *per pixel* samples the lightmap at \
+         every pixel instead (`RenderOptions::surface_cache` off, `vischeck render --light-per-pixel`), and the last \
+         columns say how much the two pictures differ: pixels with a channel more than 8 apart and the mean channel \
+         difference (of 255), textured and in the lightmap look (the light alone). Textured, most of the difference is \
+         which texel a pixel centre lands on where a texture is minified (the two paths compute the same texture \
+         coordinate from different origins, rounding apart at texel edges); the light itself moves little.\n\n\
+         | map | textured + lightmap ms | textured only (fullbright) ms | ratio | first frame, empty cache ms | per pixel ms | per pixel ÷ textured | textured: pixels > 8 apart | mean difference | light alone: pixels > 8 apart | mean difference |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut ratios = Vec::new();
-    for (name, (lit, unlit)) in &render_rows {
-        writeln!(render, "| {name} | {lit:.3} | {unlit:.3} | {:.2} |", lit / unlit).unwrap();
-        ratios.push(lit / unlit);
+    for (name, r) in &render_rows {
+        writeln!(
+            render,
+            "| {name} | {:.3} | {:.3} | {:.2} | {:.3} | {:.3} | {:.2} | {:.2} % | {:.2} | {:.3} % | {:.2} |",
+            r.lit,
+            r.unlit,
+            r.lit / r.unlit,
+            r.cold,
+            r.per_pixel,
+            r.per_pixel / r.unlit,
+            r.over8[0] * 100.0,
+            r.mean_diff[0],
+            r.over8[1] * 100.0,
+            r.mean_diff[1]
+        )
+        .unwrap();
+        ratios.push(r.lit / r.unlit);
     }
     ratios.sort_by(f64::total_cmp);
     if !ratios.is_empty() {
@@ -215,7 +313,10 @@ fn main() {
         a.threads
     );
     println!("{summary}");
-    if let Some(out) = a.out {
+    if a.draw_only && a.out.is_some() {
+        println!("--draw-only: the light-stage table is not measured, so --out is not written");
+    }
+    if let Some(out) = a.out.filter(|_| !a.draw_only) {
         let doc = format!(
             "# Light benchmark\n\nGenerated by `cargo bench --bench light -- --out {}` ({} threads; the level compiled with the fast PVS first, untimed). \
              Rays are shadow rays (segment tests through the tree) plus sky rays (first-hit tests toward the sun and the dome); \

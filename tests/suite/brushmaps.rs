@@ -578,9 +578,79 @@ fn libre_quake_maps_take_their_wad2_textures_and_exact_methods_still_agree() {
             let differ = (0..rc.color.len()).filter(|&i| rc.ids[i] == zb.ids[i] && rc.color[i] != zb.color[i]).count();
             assert_eq!(differ, 0, "{name} {cam:?}: {differ} pixels of the same face differ in colour");
         }
+        surfaces_draw_what_they_drew_from_an_empty_cache(&name, &scene, &cams);
         checked += 1;
     }
     assert!(checked >= 3, "only {checked} LibreQuake maps");
+}
+
+/// Lightmapped faces are drawn from lit surfaces cached by the renderer: a frame must not depend
+/// on what the cache held before (an empty cache, one warmed by other views and looks), a repeat
+/// builds nothing, and sampling the light per pixel instead moves little of the light.
+fn surfaces_draw_what_they_drew_from_an_empty_cache(name: &str, scene: &Scene, cams: &[sightline::render::Camera]) {
+    use sightline::render::Shading;
+    let o = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() };
+    let mut warm = Renderer::new();
+    let (mut a, mut b) = (Framebuffer::new(320, 200), Framebuffer::new(320, 200));
+    for cam in cams.iter().rev() {
+        warm.render(scene, cam, &o, &mut a);
+        let grey = RenderOptions { shading: Shading::Lightmap, overbright: false, ..o };
+        warm.render(scene, cam, &grey, &mut a);
+    }
+    let mut built = 0;
+    for cam in cams {
+        let fresh = Renderer::new().render(scene, cam, &o, &mut a);
+        built += fresh.surfaces_built;
+        warm.render(scene, cam, &o, &mut b);
+        assert!(a.color == b.color, "{name} {cam:?}: the frame depends on what the surface cache held");
+        let again = warm.render(scene, cam, &o, &mut b);
+        assert_eq!(again.surfaces_built, 0, "{name} {cam:?}: a repeated frame rebuilt surfaces");
+        // The light alone, from surfaces (texel centres) and per pixel.
+        let grey = RenderOptions { shading: Shading::Lightmap, ..o };
+        warm.render(scene, cam, &grey, &mut a);
+        warm.render(scene, cam, &RenderOptions { surface_cache: false, ..grey }, &mut b);
+        let apart = (a.color.iter().zip(&b.color))
+            .filter(|(p, q)| [16, 8, 0].iter().any(|s| ((**p >> s) & 0xFF).abs_diff((**q >> s) & 0xFF) > 8))
+            .count();
+        // Only across hard shadow edges, where the light falls steeply within a luxel: a texel
+        // centre (a mip-3 texel is half a luxel) is not the pixel's centre. 1.7 % at worst seen.
+        assert!(apart * 100 <= a.color.len() * 3, "{name} {cam:?}: {apart} pixels' light moved by more than 8");
+    }
+    assert!(built > 0, "{name}: no surface was built");
+}
+
+/// `vischeck render --light-per-pixel`: the lightmap sampled per pixel, not from surfaces.
+#[test]
+fn vischeck_renders_lightmaps_per_pixel_on_request() {
+    let Some(maps) = shared_maps() else { return };
+    let Some(start) = maps.iter().find(|p| p.file_stem().is_some_and(|s| s == "lq_start")) else {
+        panic!("no lq_start.map among the shared maps")
+    };
+    let textures = start.parent().unwrap().parent().unwrap().join("textures");
+    let dir = scratch("light-per-pixel");
+    let lvl = dir.join("start.lvl");
+    let out = run(
+        "mapc",
+        &["build", start.to_str().unwrap(), "--wad-path", textures.to_str().unwrap(), "--vis", "fast", "-o"]
+            .into_iter()
+            .chain([lvl.to_str().unwrap()])
+            .collect::<Vec<_>>(),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut frames = Vec::new();
+    for extra in [&[][..], &["--light-per-pixel"][..]] {
+        let png = dir.join(format!("{}.png", frames.len()));
+        let mut args = vec!["render", lvl.to_str().unwrap(), "--light", "lightmap", "-o", png.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let out = run("vischeck", &args);
+        assert!(out.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+        frames.push(image::open(&png).unwrap().to_rgb8());
+    }
+    let (a, b) = (&frames[0], &frames[1]);
+    let differ = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    let apart = a.pixels().zip(b.pixels()).filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 8)).count();
+    assert!(differ > 0, "--light-per-pixel drew the surfaces' frame");
+    assert!(apart * 100 <= a.pixels().len(), "{apart} pixels' light moved by more than 8");
 }
 
 #[test]

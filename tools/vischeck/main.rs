@@ -140,6 +140,10 @@ struct RenderArgs {
     /// Lightmaps never brighten a texture beyond its own colours (Quake's overbright off).
     #[arg(long)]
     no_overbright: bool,
+    /// Sample lightmaps at every pixel instead of drawing lit surfaces (the surface cache, whose
+    /// light is sampled at texel centres): slower, for comparing the two.
+    #[arg(long)]
+    light_per_pixel: bool,
     /// How props, patches and terrain are shaded: `flat` (one light per triangle), `gouraud`
     /// (light at the vertices, interpolated) or `phong` (normals interpolated, light per pixel).
     #[arg(long, default_value = "gouraud", value_parser = cli::named(&PropShading::ALL, PropShading::name))]
@@ -163,6 +167,7 @@ impl RenderArgs {
             lod_tint: self.lod_tint,
             shading: self.light,
             overbright: !self.no_overbright,
+            surface_cache: !self.light_per_pixel,
             prop_shading: self.prop_shading,
             no_monsters: self.no_monsters,
             count_writes: view == DebugView::Overdraw,

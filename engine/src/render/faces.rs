@@ -7,6 +7,7 @@ use super::framebuffer::Framebuffer;
 use super::options::{FrameStats, RenderOptions};
 use super::raster::{Coverage, FaceShade, RasterScratch, SpanSink};
 use super::scene::Scene;
+use super::surfcache::SurfaceCache;
 use super::texture::Paint;
 use super::visible::LeafFilter;
 use crate::geom::Aabb;
@@ -19,6 +20,8 @@ pub(crate) struct Frame<'a> {
     pub filter: &'a LeafFilter,
     /// The sky's texture column per screen column (empty: no sky, or flat shading).
     pub sky_cols: &'a [i32],
+    /// Lightmapped faces' lit surfaces, built as they are first drawn.
+    pub surfaces: &'a SurfaceCache,
 }
 
 /// Pixels some face covers (depth set), for the methods that may write a pixel more than once.

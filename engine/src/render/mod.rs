@@ -33,6 +33,7 @@ pub mod raster;
 mod scene;
 pub mod shade;
 mod sprites;
+mod surfcache;
 pub mod texture;
 mod visible;
 mod walk;
@@ -61,6 +62,8 @@ pub struct Renderer {
     sky_cols: Vec<i32>,
     /// The sprites' drawing order, this frame.
     sprite_order: Vec<(f64, usize)>,
+    /// Lit surfaces of lightmapped faces, kept across frames (Quake's surface cache).
+    surfaces: surfcache::SurfaceCache,
 }
 
 impl Renderer {
@@ -108,10 +111,21 @@ impl Renderer {
         // 2. The leaves this frame may draw.
         self.filter.decide(&scene.level, &view, options, &mut stats);
         match scene.skin() {
-            Some(skin) if options.shading.textured() => skin.sky_columns(&view, &mut self.sky_cols),
+            Some(skin) if options.shading.textured() => {
+                skin.sky_columns(&view, &mut self.sky_cols);
+                let cap = if options.overbright { 255 } else { 128 };
+                self.surfaces.begin(skin.id(), scene.level.faces.len(), options.shading == Shading::Lightmap, cap);
+            }
             _ => self.sky_cols.clear(),
         }
-        let frame = Frame { scene, view: &view, options, filter: &self.filter, sky_cols: &self.sky_cols };
+        let frame = Frame {
+            scene,
+            view: &view,
+            options,
+            filter: &self.filter,
+            sky_cols: &self.sky_cols,
+            surfaces: &self.surfaces,
+        };
         // 3. The world, by the chosen method.
         let scratch = &mut self.methods;
         match options.method {
@@ -122,6 +136,9 @@ impl Renderer {
             Method::BspPainter => methods::bsp_painter::render(&frame, scratch, fb, &mut stats),
         }
         stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let cache = self.surfaces.stats();
+        (stats.surfaces_built, stats.surface_texels_built, stats.surface_cache_bytes) =
+            (cache.built, cache.texels_built, cache.bytes as u64);
         // 4. Dynamic objects and props through the depth buffer.
         let props = options.lod_tau >= 0.0 && !scene.level.props.is_empty();
         let sprites = options.sprites && options.shading.textured() && scene.skin().is_some();

@@ -303,6 +303,10 @@ pub struct RenderOptions {
     /// Lightmaps may brighten a texture up to twice (Quake's overbright: luxel 255 is 2×); off,
     /// light above 128 shows the texture as drawn.
     pub overbright: bool,
+    /// Lightmapped faces drawn from lit surfaces, light sampled at texel centres (Quake's
+    /// surface cache, the default); off, the lightmap is sampled at every pixel's centre instead
+    /// (slower: for measuring what the cache changes).
+    pub surface_cache: bool,
     /// How props, patches and terrain are shaded.
     pub prop_shading: PropShading,
     /// Seconds of game time, for what moves with it (Quake's sky layers and liquids); 0 in
@@ -330,6 +334,7 @@ impl Default for RenderOptions {
             no_monsters: false,
             sprites: true,
             overbright: true,
+            surface_cache: true,
             prop_shading: PropShading::Gouraud,
             time: 0.0,
         }
@@ -385,6 +390,11 @@ pub struct FrameStats {
     pub pixels_covered: u64,
     /// Writes per covered pixel.
     pub overdraw: f64,
+    /// Lit surfaces (lightmapped faces, see `surfcache`) built this frame, their texels, and
+    /// the bytes the renderer's surface cache holds after it.
+    pub surfaces_built: u64,
+    pub surface_texels_built: u64,
+    pub surface_cache_bytes: u64,
     pub camera_leaf: u32,
     pub time_ms: f64,
 }

@@ -70,6 +70,16 @@ macro_rules! with_row_colour {
                 let $row = t.warp_row($y);
                 $body
             }
+            $crate::render::texture::Paint::Surface(s) => {
+                let w_row = $face.row($y);
+                if $face.a == 0.0 {
+                    let $row = s.row::<true>($y, w_row);
+                    $body
+                } else {
+                    let $row = s.row::<false>($y, w_row);
+                    $body
+                }
+            }
             $crate::render::texture::Paint::Lit(t) => match (t.pow2(), t.grey()) {
                 (true, false) => {
                     let $row = t.row::<true, false>($y);

@@ -15,6 +15,7 @@ use super::camera::View;
 use super::faces::Frame;
 use super::options::Shading;
 use super::shade::{pack, ramp_index, RAMP_LEN};
+use super::surfcache::{Surface, MAX_SURFACE_TEXELS, MIPS};
 use crate::level::surfaces::{LightModel, Surfaces, TexInfo};
 use crate::level::{FaceKind, Level, MaterialFlags};
 
@@ -66,8 +67,10 @@ pub(crate) struct Skin {
     sky: Option<u32>,
     /// Per face, its lightmap (when it has one and a texture to light).
     lightmaps: Vec<Option<LmFace>>,
-    /// Every face's luxels, `0x00RRGGBB`.
+    /// Every face's luxels, `0x00RRGGBB`, each face's followed by `width + 1` of padding.
     luxels: Vec<u32>,
+    /// This skin's number among those built (the surface cache's key).
+    id: u64,
 }
 
 /// A face's lightmap prepared for drawing: where its luxels are and its axes in luxels
@@ -79,11 +82,44 @@ struct LmFace {
     height: u32,
     s: [f32; 4],
     t: [f32; 4],
+    /// The face's extents in mip-0 texture space: `[u_min, u_max, v_min, v_max]`.
+    extents: [f64; 4],
+    /// Luxel coordinates as affine functions of texture coordinates on the face's plane,
+    /// `ls = a·u + b·v + c`, `lt = d·u + e·v + f`, or `None` when the texture axes do not span
+    /// the plane (such a face is lit per pixel, not from a surface).
+    from_texture: Option<[f64; 6]>,
+    /// Its texture animates: lit per pixel (a surface would hold one frame).
+    animated: bool,
 }
 
 /// The light table of no light at all (row 0 everywhere): `fullbright` shading and lightmapped
 /// faces, whose light comes from the lightmap.
 const FULLBRIGHT: u16 = 2 * LIGHT_LEVELS as u16;
+
+/// A texture coordinate (mip 0) of world point `p` along texture axis `axis`.
+fn tex_coord(axis: &[f32; 4], p: glam::DVec3) -> f64 {
+    f64::from(axis[0]) * p.x + f64::from(axis[1]) * p.y + f64::from(axis[2]) * p.z + f64::from(axis[3])
+}
+
+/// The luxel coordinates `(ls, lt)` of the point of plane `n·p = dist` at texture coordinates
+/// `(u, v)`, as affine functions of `(u, v)` (see [`LmFace::from_texture`]).
+fn luxels_from_texture(ti: &TexInfo, n: glam::DVec3, dist: f64, s: &[f32; 4], t: &[f32; 4]) -> Option<[f64; 6]> {
+    let row = |a: &[f32; 4]| glam::DVec3::new(f64::from(a[0]), f64::from(a[1]), f64::from(a[2]));
+    let m = glam::DMat3::from_cols(row(&ti.s), row(&ti.t), n).transpose();
+    if m.determinant().abs() < 1e-9 {
+        return None;
+    }
+    let inv = m.inverse();
+    // The point at (u, v): inv·(u − s₃, v − t₃, dist).
+    let at = |u: f64, v: f64| inv * glam::DVec3::new(u - f64::from(ti.s[3]), v - f64::from(ti.t[3]), dist);
+    let (p0, pu, pv) = (at(0.0, 0.0), at(1.0, 0.0), at(0.0, 1.0));
+    let l = |a: &[f32; 4], p: glam::DVec3| tex_coord(a, p);
+    let (s0, t0) = (l(s, p0), l(t, p0));
+    Some([l(s, pu) - s0, l(s, pv) - s0, s0, l(t, pu) - t0, l(t, pv) - t0, t0])
+}
+
+/// Skins built so far, for telling levels apart in a renderer's surface cache.
+static SKINS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 /// vanilla's `zlight`/`scalelight` start: `((LIGHTLEVELS − 1 − i)·2)·NUMCOLORMAPS/LIGHTLEVELS`.
 fn start_map(level: usize) -> i32 {
@@ -213,10 +249,30 @@ impl Skin {
                         luxels.push(pack([r, g, b]));
                     }
                 }
+                // Padding: the bilinear read past the last luxel (weight 0, see `LitRow`).
+                luxels.extend(std::iter::repeat_n(0, w as usize + 1));
                 let k = 1.0 / crate::compile::light::LUXEL as f32;
                 let axis = |a: &[f32; 4], o: i32| [a[0] * k, a[1] * k, a[2] * k, a[3] * k - o as f32];
-                lightmaps[fi] =
-                    Some(LmFace { offset, width: w, height: h, s: axis(&fl.s, fl.s0), t: axis(&fl.t, fl.t0) });
+                let (s, t) = (axis(&fl.s, fl.s0), axis(&fl.t, fl.t0));
+                let face = &level.faces[fi];
+                let ti = &surf.texinfo[fi];
+                let mut extents = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+                for p in level.face_points(face) {
+                    let (u, v) = (tex_coord(&ti.s, p), tex_coord(&ti.t, p));
+                    extents = [extents[0].min(u), extents[1].max(u), extents[2].min(v), extents[3].max(v)];
+                }
+                let plane = &level.planes[face.plane as usize];
+                let animated = surf.anims.get(ti.texture as usize).is_some_and(|&(_, n)| n > 1);
+                lightmaps[fi] = Some(LmFace {
+                    offset,
+                    width: w,
+                    height: h,
+                    s,
+                    t,
+                    extents,
+                    from_texture: luxels_from_texture(ti, plane.normal, plane.dist, &s, &t),
+                    animated,
+                });
                 *lightmap = true;
             }
         }
@@ -227,7 +283,13 @@ impl Skin {
             pixels.extend_from_slice(&t.pixels);
         }
         let sky = (surf.sky != TexInfo::NONE).then_some(surf.sky);
-        Self { lut, tables, faces, textures, pixels, sky, lightmaps, luxels }
+        let id = SKINS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Self { lut, tables, faces, textures, pixels, sky, lightmaps, luxels, id }
+    }
+
+    /// This skin's number (see [`super::surfcache::SurfaceCache`]).
+    pub fn id(&self) -> u64 {
+        self.id
     }
 
     /// The colours (by palette index) of a sprite at `scale` (screen pixels per texel, for a
@@ -378,16 +440,21 @@ impl Skin {
                 let shading = frame.options.shading;
                 let v_shift = if wall { WALL_V_SHIFT } else { 0.0 };
                 if let (true, Some(lm)) = (lightmap && shading != Shading::Fullbright, &self.lightmaps[fi]) {
+                    let (grey, cap) = (shading == Shading::Lightmap, if frame.options.overbright { 255 } else { 128 });
+                    if let Some(p) = self.surface_paint(frame, fi, lm, (texture, mip), v_shift, (a, b, c), (grey, cap))
+                    {
+                        return p;
+                    }
                     let tex = self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift);
                     return Paint::Lit(LitShade {
                         tex,
                         lu: screen_axis_unreduced(view, &lm.s, (a, b, c)),
                         lv: screen_axis_unreduced(view, &lm.t, (a, b, c)),
-                        luxels: &self.luxels[lm.offset..lm.offset + (lm.width * lm.height) as usize],
+                        luxels: &self.luxels[lm.offset..lm.offset + (lm.width * lm.height + lm.width + 1) as usize],
                         lw: lm.width,
                         lh: lm.height,
-                        cap: if frame.options.overbright { 255 } else { 128 },
-                        grey: shading == Shading::Lightmap,
+                        cap,
+                        grey,
                     });
                 }
                 if shading == Shading::Fullbright {
@@ -401,6 +468,107 @@ impl Skin {
                 Paint::Texture(self.tex_shade(texture, u, v, light, (kw, kz), v_shift))
             }
         }
+    }
+}
+
+impl Skin {
+    /// Face `fi` drawn from its surface at `mip` (built into the frame's cache if missing), or
+    /// `None` when it is not drawn from a surface (too large, animated, degenerate axes).
+    #[allow(clippy::too_many_arguments)]
+    fn surface_paint<'s>(
+        &'s self,
+        frame: &Frame<'s>,
+        fi: usize,
+        lm: &LmFace,
+        (texture, mip): (u32, u8),
+        v_shift: f32,
+        abc: (f64, f64, f64),
+        look: (bool, u32),
+    ) -> Option<Paint<'s>> {
+        let from_texture = lm.from_texture?;
+        if lm.animated || usize::from(mip) >= MIPS || !frame.options.surface_cache {
+            return None;
+        }
+        let k = 1.0 / f64::from(1u32 << mip);
+        let e = &lm.extents;
+        let (u0, v0) = ((e[0] * k).floor() as i64 - 1, (e[2] * k).floor() as i64 - 1);
+        let (w, h) = ((e[1] * k).ceil() as i64 + 1 - u0, (e[3] * k).ceil() as i64 + 1 - v0);
+        if w <= 0 || h <= 0 || (w as u64) * (h as u64) > MAX_SURFACE_TEXELS {
+            return None;
+        }
+        let surface = frame.surfaces.get(fi, usize::from(mip), || {
+            self.build_surface(lm, &from_texture, texture, k, (u0, v0, w as u32, h as u32), look)
+        })?;
+        let ti = &frame.scene.level.surfaces.as_ref()?.texinfo[fi];
+        let view = frame.view;
+        let gradient = |a: &[f32; 4], o: i64| {
+            let sv = glam::DVec3::new(f64::from(a[0]), f64::from(a[1]), f64::from(a[2])) * k;
+            axis_gradient(view, sv, sv.dot(view.origin) + f64::from(a[3]) * k - o as f64, abc)
+        };
+        Some(Paint::Surface(SurfShade {
+            u: gradient(&ti.s, u0),
+            v: gradient(&ti.t, v0),
+            pixels: &surface.pixels,
+            width: surface.width,
+            wmax: surface.width as i32 - 1,
+            hmax: surface.height as i32 - 1,
+            v_shift,
+        }))
+    }
+
+    /// The surface of a face: texel `(u0 + i, v0 + j)` of `texture` (a mip level `k` = 2⁻ᵐⁱᵖ)
+    /// times the lightmap at that texel's centre, for `i < w`, `j < h`.
+    fn build_surface(
+        &self,
+        lm: &LmFace,
+        from_texture: &[f64; 6],
+        texture: u32,
+        k: f64,
+        (u0, v0, w, h): (i64, i64, u32, u32),
+        (grey, cap): (bool, u32),
+    ) -> Surface {
+        let (off, tw, th, mask) = self.textures[texture as usize];
+        let tex = &self.pixels[off..off + (tw * th) as usize];
+        let luxels = &self.luxels[lm.offset..lm.offset + (lm.width * lm.height + lm.width + 1) as usize];
+        let (lxmax, lymax) = ((lm.width as i32 - 1) * 256, (lm.height as i32 - 1) * 256);
+        let [a, b, c, d, e, f] = *from_texture;
+        let lw = lm.width as usize;
+        // Luxel coordinates step along a row in fixed point, 2⁻²⁴ luxel (256ths: `>> 16`).
+        let fixed = |x: f64| (x * 16_777_216.0).round() as i64;
+        let (sx, sy) = (fixed(a / k), fixed(d / k));
+        let mut column = vec![0u32; lw + 1];
+        let mut pixels = Vec::with_capacity((w * h) as usize);
+        for j in 0..i64::from(h) {
+            let vt = v0 + j;
+            let trow = &tex[(vt.rem_euclid(i64::from(th)) as u32 * tw) as usize..][..tw as usize];
+            // The first texel centre in mip-0 texture units, and its luxel coordinates.
+            let (uc, vc) = ((u0 as f64 + 0.5) / k, (vt as f64 + 0.5) / k);
+            let (mut ax, mut ay) = (fixed(a * uc + b * vc + c), fixed(d * uc + e * vc + f));
+            let texel =
+                |ut: i64| if grey { 0x0080_8080 } else { self.lut[usize::from(trow[(ut as u32 & mask) as usize])] };
+            if sy == 0 {
+                // The whole row at one `ly`: each luxel column's vertical blend once.
+                let ly = (ay >> 16).clamp(0, i64::from(lymax)) as usize;
+                let (at, fy) = ((ly >> 8) * lw, (ly & 255) as u32);
+                for (x, v) in column.iter_mut().enumerate() {
+                    *v = lerp_rgb(luxels[at + x], luxels[at + lw + x], fy);
+                }
+                for i in 0..i64::from(w) {
+                    let lx = (ax >> 16).clamp(0, i64::from(lxmax)) as usize;
+                    ax += sx;
+                    let light = lerp_rgb(column[lx >> 8], column[(lx >> 8) + 1], (lx & 255) as u32);
+                    pixels.push(modulate(texel(u0 + i), light, cap));
+                }
+            } else {
+                for i in 0..i64::from(w) {
+                    let lx = (ax >> 16).clamp(0, i64::from(lxmax)) as i32;
+                    let ly = (ay >> 16).clamp(0, i64::from(lymax)) as i32;
+                    (ax, ay) = (ax + sx, ay + sy);
+                    pixels.push(lit_texel(texel(u0 + i), luxels, lw, lx, ly, cap));
+                }
+            }
+        }
+        Surface { pixels: pixels.into_boxed_slice(), width: w, height: h }
     }
 }
 
@@ -434,8 +602,65 @@ pub enum Paint<'a> {
     QuakeSky(QuakeSkyShade<'a>),
     /// A liquid: the texture warped (`v_shift` holds the time).
     Warp(TexShade<'a>),
-    /// A texture lit by its face's lightmap.
+    /// A texture lit by its face's lightmap, per pixel.
     Lit(LitShade<'a>),
+    /// A lightmapped face drawn from its cached surface.
+    Surface(SurfShade<'a>),
+}
+
+/// A face drawn from its surface (see [`super::surfcache`]): `u·w`, `v·w` affine in the screen as
+/// a texture's, in the surface's own texels (`0..width`, `0..height`; clamped at its edges).
+#[derive(Clone, Copy, Debug)]
+pub struct SurfShade<'a> {
+    u: [f32; 3],
+    v: [f32; 3],
+    pixels: &'a [u32],
+    width: u32,
+    wmax: i32,
+    hmax: i32,
+    v_shift: f32,
+}
+
+/// One row of a surface; `CONST_W` as [`TexRow`]'s.
+#[derive(Clone, Copy)]
+pub struct SurfRow<'a, const CONST_W: bool> {
+    au: f32,
+    av: f32,
+    urow: f32,
+    vrow: f32,
+    pixels: &'a [u32],
+    width: u32,
+    wmax: i32,
+    hmax: i32,
+    inv: f32,
+}
+
+impl<'a> SurfShade<'a> {
+    #[inline(always)]
+    pub fn row<const CONST_W: bool>(&'a self, y: usize, w_row: f32) -> SurfRow<'a, CONST_W> {
+        let yc = y as f32 + 0.5;
+        SurfRow {
+            au: self.u[0],
+            av: self.v[0],
+            urow: self.u[2] + self.u[1] * yc + self.u[0] * U_SHIFT,
+            vrow: self.v[2] + self.v[1] * (yc + self.v_shift) + self.v[0] * U_SHIFT,
+            pixels: self.pixels,
+            width: self.width,
+            wmax: self.wmax,
+            hmax: self.hmax,
+            inv: if CONST_W { 1.0 / w_row } else { 0.0 },
+        }
+    }
+}
+
+impl<const CONST_W: bool> RowColour for SurfRow<'_, CONST_W> {
+    #[inline(always)]
+    fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
+        let inv = if CONST_W { self.inv } else { 1.0 / w };
+        let col = fast_floor((self.urow + self.au * xc) * inv).clamp(0, self.wmax) as u32;
+        let row = fast_floor((self.vrow + self.av * xc) * inv).clamp(0, self.hmax) as u32;
+        self.pixels[(row * self.width + col) as usize]
+    }
 }
 
 /// A lightmapped face: its texture at full brightness times the lightmap sampled bilinearly at
@@ -457,13 +682,17 @@ pub struct LitShade<'a> {
 #[derive(Clone, Copy)]
 pub struct LitRow<'a, const POW2: bool, const GREY: bool> {
     tex: TexRow<'a, POW2, false>,
+    /// `256·ls·w` and `256·lt·w` at the row's start and their steps along it (powers of two
+    /// scale exactly, so `floor` of their quotient is the luxel coordinate in 256ths).
     lurow: f32,
     lvrow: f32,
     lua: f32,
     lva: f32,
     luxels: &'a [u32],
     lw: u32,
-    lh: u32,
+    /// The largest luxel coordinates in 256ths: `(width − 1)·256`, `(height − 1)·256`.
+    lxmax: i32,
+    lymax: i32,
     cap: u32,
 }
 
@@ -486,13 +715,14 @@ impl<'a> LitShade<'a> {
         let yc = y as f32 + 0.5;
         LitRow {
             tex: self.tex.row::<POW2, false>(y, 0.0),
-            lurow: self.lu[2] + self.lu[1] * yc,
-            lvrow: self.lv[2] + self.lv[1] * yc,
-            lua: self.lu[0],
-            lva: self.lv[0],
+            lurow: (self.lu[2] + self.lu[1] * yc) * 256.0,
+            lvrow: (self.lv[2] + self.lv[1] * yc) * 256.0,
+            lua: self.lu[0] * 256.0,
+            lva: self.lv[0] * 256.0,
             luxels: self.luxels,
             lw: self.lw,
-            lh: self.lh,
+            lxmax: (self.lw as i32 - 1) * 256,
+            lymax: (self.lh as i32 - 1) * 256,
             cap: self.cap,
         }
     }
@@ -507,33 +737,44 @@ fn lerp_rgb(a: u32, b: u32, f: u32) -> u32 {
     rb | gg
 }
 
-/// A luxel coordinate's cell (clamped so the cell and the next exist) and its fraction in 256ths.
-#[inline(always)]
-fn luxel_cell(x: f32, n: u32) -> (u32, u32) {
-    let i = fast_floor(x).clamp(0, n as i32 - 2);
-    let f = ((x - i as f32).clamp(0.0, 1.0) * 256.0) as u32;
-    (i as u32, f)
-}
-
 impl<const POW2: bool, const GREY: bool> RowColour for LitRow<'_, POW2, GREY> {
+    /// The texel times the face's lightmap, bilinear at the pixel: the luxel coordinates in
+    /// 256ths, clamped to the map (an edge luxel then has weight 256, its neighbour 0: the
+    /// lightmap is padded so that neighbour exists).
     #[inline(always)]
     fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
         let inv = 1.0 / w;
         let texel = if GREY { 0x0080_8080 } else { self.tex.lut[usize::from(self.tex.texel(xc, inv))] };
-        let (i, fx) = luxel_cell((self.lurow + self.lua * xc) * inv, self.lw);
-        let (j, fy) = luxel_cell((self.lvrow + self.lva * xc) * inv, self.lh);
-        let at = (j * self.lw + i) as usize;
-        let l = &self.luxels[at..at + self.lw as usize + 2];
-        let top = lerp_rgb(l[0], l[1], fx);
-        let bottom = lerp_rgb(l[self.lw as usize], l[self.lw as usize + 1], fx);
-        let light = lerp_rgb(top, bottom, fy);
-        let channel = |shift: u32| {
-            let t = (texel >> shift) & 0xFF;
-            let l = ((light >> shift) & 0xFF).min(self.cap);
-            ((t * l) >> 7).min(255) << shift
-        };
-        channel(16) | channel(8) | channel(0)
+        let lx = fast_floor((self.lurow + self.lua * xc) * inv).clamp(0, self.lxmax);
+        let ly = fast_floor((self.lvrow + self.lva * xc) * inv).clamp(0, self.lymax);
+        lit_texel(texel, self.luxels, self.lw as usize, lx, ly, self.cap)
     }
+}
+
+/// `texel` times the light of `luxels` (a face's, `lw` wide, padded) bilinear at luxel
+/// coordinates `(lx, ly)` in 256ths (clamped to the map).
+#[inline(always)]
+fn lit_texel(texel: u32, luxels: &[u32], lw: usize, lx: i32, ly: i32, cap: u32) -> u32 {
+    let (fx, fy) = ((lx & 255) as u32, (ly & 255) as u32);
+    let at = (ly >> 8) as usize * lw + (lx >> 8) as usize;
+    let l = &luxels[at..at + lw + 2];
+    // Down the two columns first, then across: a surface row of constant `ly` does the first
+    // step once per luxel column (`build_surface`), with the same bits.
+    let left = lerp_rgb(l[0], l[lw], fy);
+    let right = lerp_rgb(l[1], l[lw + 1], fy);
+    modulate(texel, lerp_rgb(left, right, fx), cap)
+}
+
+/// `texel` times `light` per channel, the light capped at `cap` (128 = the texture as drawn,
+/// 255 = up to twice it).
+#[inline(always)]
+fn modulate(texel: u32, light: u32, cap: u32) -> u32 {
+    let channel = |shift: u32| {
+        let t = (texel >> shift) & 0xFF;
+        let l = ((light >> shift) & 0xFF).min(cap);
+        ((t * l) >> 7).min(255) << shift
+    };
+    channel(16) | channel(8) | channel(0)
 }
 
 #[derive(Clone, Copy, Debug)]
