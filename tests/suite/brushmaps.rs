@@ -653,10 +653,8 @@ fn vischeck_renders_lightmaps_per_pixel_on_request() {
     assert!(apart * 100 <= a.pixels().len(), "{apart} pixels' light moved by more than 8");
 }
 
-#[test]
-fn a_missing_texture_wad_and_texture_are_named_and_counted() {
-    let dir = super::helpers::scratch("wad2-missing");
-    // A WAD2 with one 16x16 miptex "ONE" and a palette file beside the map.
+/// A WAD2 with one 16x16 miptex "ONE" (palette index 7 at mip 0, 8, 9, 10 below).
+fn one_texture_wad2() -> Vec<u8> {
     let mut lump = Vec::new();
     let mut name = [0u8; 16];
     name[..3].copy_from_slice(b"ONE");
@@ -680,6 +678,65 @@ fn a_missing_texture_wad_and_texture_are_named_and_counted() {
     wad.extend_from_slice(&(lump.len() as u32).to_le_bytes());
     wad.extend_from_slice(&[0x44, 0, 0, 0]);
     wad.extend_from_slice(&name);
+    wad
+}
+
+/// A native RON 3D map names its texture WADs with a worldspawn `wad` key, as a Quake map does.
+#[test]
+fn a_ron_3d_map_takes_its_textures_from_the_wads_its_worldspawn_names() {
+    let dir = super::helpers::scratch("ron-wad");
+    std::fs::write(dir.join("one.wad"), one_texture_wad2()).unwrap();
+    let palette: Vec<u8> = (0..768).map(|i| (i % 256) as u8).collect();
+    std::fs::write(dir.join("palette.lmp"), palette).unwrap();
+    let mut brushes = String::new();
+    for (min, max) in [
+        ([-80, -80, -16], [80, 80, 0]),
+        ([-80, -80, 128], [80, 80, 144]),
+        ([-80, -80, 0], [-64, 80, 128]),
+        ([64, -80, 0], [80, 80, 128]),
+        ([-64, -80, 0], [64, -64, 128]),
+        ([-64, 64, 0], [64, 80, 128]),
+    ] {
+        brushes += &format!(
+            "Brush(cuboid: Cuboid(min: ({}, {}, {}), max: ({}, {}, {}), material: \"ONE\")),\n",
+            min[0], min[1], min[2], max[0], max[1], max[2]
+        );
+    }
+    let text = format!(
+        "Map3D(\n    version: 1,\n    name: \"ron-wad\",\n    brushes: [\n{brushes}    ],\n    entities: [\n        \
+         (classname: \"worldspawn\", keys: {{\"wad\": \"gfx/one.wad\", \"light\": \"40\"}}),\n        \
+         (classname: \"info_player_start\", origin: Some((0, 0, 24))),\n        \
+         (classname: \"light\", origin: Some((0, 0, 96)), keys: {{\"light\": \"300\"}}),\n    ],\n)\n"
+    );
+    let path = dir.join("room.ron");
+    std::fs::write(&path, &text).unwrap();
+    let (source, warnings) = sightline::source::load_file(&path).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert!(warnings.iter().all(|w| !w.message.contains("checkerboards")), "{warnings:?}");
+    let lit = CompileOptions { vis: VisMode::Fast, ..CompileOptions::default() };
+    let (level, _) = compile(&source, &path, &lit, warnings).unwrap();
+    let surf = level.surfaces.as_ref().expect("textured from one.wad");
+    let one = surf.textures.iter().position(|t| t.name == "ONE").expect("ONE is loaded") as u32;
+    let textured = surf.texinfo.iter().filter(|t| t.texture == one).count();
+    assert_eq!(textured, level.faces.len(), "every face takes ONE");
+    assert!(level.lightmaps.is_some(), "lit");
+    // Drawn textured and lit: one texel colour (palette index 7 is (21, 22, 23)) in many lights.
+    let cam =
+        sightline::render::Camera { position: DVec3::new(-56.0, -56.0, 100.0), yaw: 45.0, pitch: -35.0, hfov: 90.0 };
+    let scene = Scene::new(level);
+    let mut fb = Framebuffer::new(160, 100);
+    Renderer::new().render(&scene, &cam, &RenderOptions::default(), &mut fb);
+    let colours: std::collections::BTreeSet<u32> = fb.color.iter().copied().collect();
+    assert!(colours.len() > 3, "the lightmap does not vary the picture: {colours:x?}");
+    let unlit = RenderOptions { shading: sightline::render::Shading::Fullbright, ..RenderOptions::default() };
+    Renderer::new().render(&scene, &cam, &unlit, &mut fb);
+    let flat: std::collections::BTreeSet<u32> = fb.color.iter().copied().collect();
+    assert_eq!(flat.len(), 1, "full bright, the one texel colour: {flat:x?}");
+}
+
+#[test]
+fn a_missing_texture_wad_and_texture_are_named_and_counted() {
+    let dir = super::helpers::scratch("wad2-missing");
+    let wad = one_texture_wad2();
     std::fs::write(dir.join("one.wad"), &wad).unwrap();
     let palette: Vec<u8> = (0..768).map(|i| (i % 256) as u8).collect();
     std::fs::write(dir.join("palette.lmp"), palette).unwrap();

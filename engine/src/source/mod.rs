@@ -217,7 +217,14 @@ pub fn load_file_with(path: &Path, import: &ImportOptions) -> Result<Loaded, Sou
         location: Box::new(Location::file(path)),
         kind: Invalid::Syntax(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),
     })?;
-    load_ron(&crate::input::strip_bom(text), path)
+    let (mut source, mut w) = load_ron(&crate::input::strip_bom(text), path)?;
+    // A native 3D map names its texture WADs as a Quake map does (worldspawn `wad`).
+    if let Source::Map3D(m) = &mut source {
+        if m.entities.first().is_some_and(|e| e.keys.contains_key("wad")) {
+            m.art = wad2::load(m, path, &import.wad_paths, &mut w).map(std::sync::Arc::new);
+        }
+    }
+    Ok((source, w))
 }
 
 /// The first identifier after comments, whitespace and `#![...]` attributes.
