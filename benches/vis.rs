@@ -99,7 +99,12 @@ fn main() {
             Source::Map3D(m) => m.brushes.len(),
             Source::Map2D(_) => 0,
         };
-        let opts = CompileOptions { vis: VisMode::None, ..CompileOptions::default() };
+        // No light stage: the BSP + portals column is the compile qbsp does, not light's.
+        let opts = CompileOptions {
+            vis: VisMode::None,
+            light: sightline::compile::light::LightOptions::NONE,
+            ..CompileOptions::default()
+        };
         let t = Instant::now();
         let (level, mut report) =
             pool.install(|| compile(&source, path, &opts, warnings)).unwrap_or_else(|e| panic!("{e}"));
