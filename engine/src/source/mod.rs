@@ -145,7 +145,11 @@ pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
             Ok((Source::Map2D(m), w))
         }
         Some("Map3D") => {
-            let (m, w) = map3d::from_ron(text, path)?;
+            let (mut m, w) = map3d::from_ron(text, path)?;
+            // Without texture WADs (see `load_file_with`), procedural pictures, as the 2D maps.
+            if !names_wads(&m) {
+                m.art = Some(std::sync::Arc::new(procedural::quake_art(&m)));
+            }
             Ok((Source::Map3D(m), w))
         }
         other => {
@@ -159,6 +163,11 @@ pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
             })
         }
     }
+}
+
+/// Does a 3D map's worldspawn name texture WADs (`wad`)?
+fn names_wads(m: &map3d::Map3D) -> bool {
+    m.entities.first().is_some_and(|e| e.keys.contains_key("wad"))
 }
 
 /// True if the file starts like a WAD.
@@ -220,7 +229,7 @@ pub fn load_file_with(path: &Path, import: &ImportOptions) -> Result<Loaded, Sou
     let (mut source, mut w) = load_ron(&crate::input::strip_bom(text), path)?;
     // A native 3D map names its texture WADs as a Quake map does (worldspawn `wad`).
     if let Source::Map3D(m) = &mut source {
-        if m.entities.first().is_some_and(|e| e.keys.contains_key("wad")) {
+        if names_wads(m) {
             m.art = wad2::load(m, path, &import.wad_paths, &mut w).map(std::sync::Arc::new);
         }
     }

@@ -166,3 +166,23 @@ pub fn art(walls: &BTreeSet<String>, flats: &BTreeSet<String>, colour: &dyn Fn(&
         masked: BTreeMap::new(),
     }
 }
+
+/// Procedural pictures for a native 3D map that names no texture WAD: one 64x64 picture per
+/// visible side material (the pattern by its name, in its `materials` colour or the name's
+/// colour), so its faces are drawn textured and, with a light stage, lit. Sky sides keep their
+/// flat colour (Quake's sky needs a 256x128 picture).
+#[must_use]
+pub fn quake_art(map: &crate::source::map3d::Map3D) -> crate::source::wad2::QuakeArt {
+    let names: BTreeSet<String> = (map.brushes.iter().flat_map(|b| &b.sides))
+        .filter(|s| s.visible && !crate::compile::is_sky_name(&s.material))
+        .map(|s| s.material.to_ascii_uppercase())
+        .collect();
+    let colours: BTreeMap<String, [u8; 3]> = map.colours.iter().map(|(k, &c)| (k.to_ascii_uppercase(), c)).collect();
+    let colour = |n: &str| colours.get(n).copied().unwrap_or_else(|| crate::compile::colour_for_name(n));
+    let art = art(&names, &BTreeSet::new(), &colour);
+    crate::source::wad2::QuakeArt {
+        palette: art.palette,
+        textures: art.walls.into_iter().filter(|(k, _)| names.contains(k)).map(|(k, t)| (k, vec![t])).collect(),
+        missing: BTreeSet::new(),
+    }
+}
