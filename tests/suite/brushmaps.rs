@@ -83,16 +83,19 @@ fn compile_text(text: &str, name: &str) -> Result<(Level, Vec<String>), CompileE
 
 /// A box room (inside -64..64 × -64..64 × 0..128, walls 16 thick) in Quake's standard format;
 /// `extra` brushes are added to the world.
+/// The six slabs of the test room: floor, ceiling and four walls (128 high inside).
+const ROOM_SLABS: [([i32; 3], [i32; 3]); 6] = [
+    ([-80, -80, -16], [80, 80, 0]),
+    ([-80, -80, 128], [80, 80, 144]),
+    ([-80, -80, 0], [-64, 80, 128]),
+    ([64, -80, 0], [80, 80, 128]),
+    ([-64, -80, 0], [64, -64, 128]),
+    ([-64, 64, 0], [64, 80, 128]),
+];
+
 fn room(extra: &str) -> String {
     let mut s = String::from("{\n\"classname\" \"worldspawn\"\n");
-    for (min, max) in [
-        ([-80, -80, -16], [80, 80, 0]),
-        ([-80, -80, 128], [80, 80, 144]),
-        ([-80, -80, 0], [-64, 80, 128]),
-        ([64, -80, 0], [80, 80, 128]),
-        ([-64, -80, 0], [64, -64, 128]),
-        ([-64, 64, 0], [64, 80, 128]),
-    ] {
+    for (min, max) in ROOM_SLABS {
         s.push_str(&cuboid(min, max, "WALL"));
     }
     s.push_str(extra);
@@ -689,14 +692,7 @@ fn a_ron_3d_map_takes_its_textures_from_the_wads_its_worldspawn_names() {
     let palette: Vec<u8> = (0..768).map(|i| (i % 256) as u8).collect();
     std::fs::write(dir.join("palette.lmp"), palette).unwrap();
     let mut brushes = String::new();
-    for (min, max) in [
-        ([-80, -80, -16], [80, 80, 0]),
-        ([-80, -80, 128], [80, 80, 144]),
-        ([-80, -80, 0], [-64, 80, 128]),
-        ([64, -80, 0], [80, 80, 128]),
-        ([-64, -80, 0], [64, -64, 128]),
-        ([-64, 64, 0], [64, 80, 128]),
-    ] {
+    for (min, max) in ROOM_SLABS {
         brushes += &format!(
             "Brush(cuboid: Cuboid(min: ({}, {}, {}), max: ({}, {}, {}), material: \"ONE\")),\n",
             min[0], min[1], min[2], max[0], max[1], max[2]
