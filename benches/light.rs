@@ -181,18 +181,26 @@ fn render_cost(path: &std::path::Path, maps: &std::path::Path) -> Option<DrawCos
     })
 }
 
+impl DrawCost {
+    /// The table's cells after the map's name, formatted once for the table and the log.
+    fn cells(&self) -> [String; 10] {
+        [
+            format!("{:.3}", self.lit),
+            format!("{:.3}", self.unlit),
+            format!("{:.2}", self.lit / self.unlit),
+            format!("{:.3}", self.cold),
+            format!("{:.3}", self.per_pixel),
+            format!("{:.2}", self.per_pixel / self.unlit),
+            format!("{:.2} %", self.over8[0] * 100.0),
+            format!("{:.2}", self.mean_diff[0]),
+            format!("{:.3} %", self.over8[1] * 100.0),
+            format!("{:.2}", self.mean_diff[1]),
+        ]
+    }
+}
+
 fn print_cost(name: &str, r: &DrawCost) {
-    println!(
-        "{name} drawing: lit {:.3} ms, unlit {:.3} ms, {:.2}x; first frame {:.3} ms; per pixel {:.3} ms ({:.2}x), {:.2} % pixels > 8 apart ({:.3} % in the light alone)",
-        r.lit,
-        r.unlit,
-        r.lit / r.unlit,
-        r.cold,
-        r.per_pixel,
-        r.per_pixel / r.unlit,
-        r.over8[0] * 100.0,
-        r.over8[1] * 100.0
-    );
+    println!("{name} drawing (the table's columns): {}", r.cells().join(" | "));
 }
 
 fn main() {
@@ -279,21 +287,7 @@ fn main() {
     );
     let mut ratios = Vec::new();
     for (name, r) in &render_rows {
-        writeln!(
-            render,
-            "| {name} | {:.3} | {:.3} | {:.2} | {:.3} | {:.3} | {:.2} | {:.2} % | {:.2} | {:.3} % | {:.2} |",
-            r.lit,
-            r.unlit,
-            r.lit / r.unlit,
-            r.cold,
-            r.per_pixel,
-            r.per_pixel / r.unlit,
-            r.over8[0] * 100.0,
-            r.mean_diff[0],
-            r.over8[1] * 100.0,
-            r.mean_diff[1]
-        )
-        .unwrap();
+        writeln!(render, "| {name} | {} |", r.cells().join(" | ")).unwrap();
         ratios.push(r.lit / r.unlit);
     }
     ratios.sort_by(f64::total_cmp);

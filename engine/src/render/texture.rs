@@ -497,7 +497,12 @@ impl Skin {
             return None;
         }
         let surface = frame.surfaces.get(fi, usize::from(mip), || {
-            self.build_surface(lm, &from_texture, texture, k, (u0, v0, w as u32, h as u32), look)
+            // The look chosen once per surface: the texel loop has no branch on it.
+            let rect = (u0, v0, w as u32, h as u32);
+            match look {
+                (true, cap) => self.build_surface::<true>(lm, &from_texture, texture, k, rect, cap),
+                (false, cap) => self.build_surface::<false>(lm, &from_texture, texture, k, rect, cap),
+            }
         })?;
         let ti = &frame.scene.level.surfaces.as_ref()?.texinfo[fi];
         let view = frame.view;
@@ -516,16 +521,17 @@ impl Skin {
         }))
     }
 
-    /// The surface of a face: texel `(u0 + i, v0 + j)` of `texture` (a mip level `k` = 2⁻ᵐⁱᵖ)
-    /// times the lightmap at that texel's centre, for `i < w`, `j < h`.
-    fn build_surface(
+    /// The surface of a face: texel `(u0 + i, v0 + j)` of `texture` (a mip level `k` = 2⁻ᵐⁱᵖ;
+    /// `GREY`: mid grey instead, the lightmap look) times the lightmap at that texel's centre,
+    /// capped at `cap`, for `i < w`, `j < h`.
+    fn build_surface<const GREY: bool>(
         &self,
         lm: &LmFace,
         from_texture: &[f64; 6],
         texture: u32,
         k: f64,
         (u0, v0, w, h): (i64, i64, u32, u32),
-        (grey, cap): (bool, u32),
+        cap: u32,
     ) -> Surface {
         let (off, tw, th, mask) = self.textures[texture as usize];
         let tex = &self.pixels[off..off + (tw * th) as usize];
@@ -545,7 +551,7 @@ impl Skin {
             let (uc, vc) = ((u0 as f64 + 0.5) / k, (vt as f64 + 0.5) / k);
             let (mut ax, mut ay) = (fixed(a * uc + b * vc + c), fixed(d * uc + e * vc + f));
             let texel =
-                |ut: i64| if grey { 0x0080_8080 } else { self.lut[usize::from(trow[(ut as u32 & mask) as usize])] };
+                |ut: i64| if GREY { 0x0080_8080 } else { self.lut[usize::from(trow[(ut as u32 & mask) as usize])] };
             if sy == 0 {
                 // The whole row at one `ly`: each luxel column's vertical blend once.
                 let ly = (ay >> 16).clamp(0, i64::from(lymax)) as usize;
