@@ -171,8 +171,9 @@ pub struct ImportArgs {
     /// Draw a WAD's doors shut, as in the map, instead of open.
     #[arg(long)]
     pub closed_doors: bool,
-    /// A folder where a Quake map's texture WADs (its worldspawn `wad` key, by file name) and
-    /// `palette.lmp` are looked for after the map's own folder. Repeatable.
+    /// A folder where a map's texture sources are looked for, by file name, after the map's own
+    /// folder: a Quake or 3D map's WAD2 files and PNG folders (worldspawn `wad`) and
+    /// `palette.lmp`, a 2D map's Doom WADs and PNG folders (`textures`). Repeatable.
     #[arg(long = "wad-path", value_name = "DIR")]
     pub wad_paths: Vec<std::path::PathBuf>,
 }

@@ -20,6 +20,8 @@ pub enum Kind {
     Model,
     /// A heightmap PNG.
     Heightmap,
+    /// A texture picture (PNG) from a map's texture folder.
+    Picture,
     /// A walk script or a camera path.
     Script,
 }
@@ -34,6 +36,7 @@ impl Kind {
             Kind::Map => 64 << 20,
             Kind::Wad | Kind::Level => 1 << 30,
             Kind::Model | Kind::Heightmap => 256 << 20,
+            Kind::Picture => 64 << 20,
             Kind::Script => 16 << 20,
         }
     }
@@ -46,6 +49,7 @@ impl Kind {
             Kind::Level => "a level",
             Kind::Model => "a model",
             Kind::Heightmap => "a heightmap",
+            Kind::Picture => "a texture picture",
             Kind::Script => "a script",
         }
     }

@@ -84,7 +84,7 @@ fn compile_text(text: &str, name: &str) -> Result<(Level, Vec<String>), CompileE
 /// A box room (inside -64..64 × -64..64 × 0..128, walls 16 thick) in Quake's standard format;
 /// `extra` brushes are added to the world.
 /// The six slabs of the test room: floor, ceiling and four walls (128 high inside).
-const ROOM_SLABS: [([i32; 3], [i32; 3]); 6] = [
+pub(crate) const ROOM_SLABS: [([i32; 3], [i32; 3]); 6] = [
     ([-80, -80, -16], [80, 80, 0]),
     ([-80, -80, 128], [80, 80, 144]),
     ([-80, -80, 0], [-64, 80, 128]),

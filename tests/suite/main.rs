@@ -13,5 +13,6 @@ mod lod;
 mod malformed;
 mod maps;
 mod regression;
+mod texsources;
 mod visibility;
 mod walk;

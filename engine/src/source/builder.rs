@@ -218,6 +218,7 @@ impl MapBuilder {
             lines,
             things: self.things.clone(),
             materials: self.materials.clone(),
+            textures: Vec::new(),
             art: None,
         }
     }

@@ -35,6 +35,11 @@ pub struct Map2D {
     /// Optional colours for material names; others get a colour derived from the name.
     #[serde(default)]
     pub materials: BTreeMap<String, MaterialColour>,
+    /// Texture sources, in order: Doom WADs and folders of PNG pictures, each found as written
+    /// from the map's folder, then by file name there and in the `--wad-path` folders (see
+    /// `source::texdir`). Empty: procedural pictures.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub textures: Vec<String>,
     /// Pictures for the material names (a WAD's textures, flats, palette and light tables), when
     /// the source has them; not part of the RON format.
     #[serde(skip)]

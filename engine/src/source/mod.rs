@@ -7,6 +7,7 @@ pub mod map3d;
 pub mod procedural;
 pub mod quake;
 pub mod ron_locate;
+pub mod texdir;
 pub mod wad;
 pub mod wad2;
 
@@ -86,6 +87,7 @@ pub enum Invalid {
     SectorNotClosed { vertex: u32, x: f64, y: f64, leaving: u32, arriving: u32, lines: Vec<usize> },
     NoPlayerStart,
     PlayerStartOutside { x: f64, y: f64 },
+    Picture(String),
 }
 
 impl fmt::Display for Invalid {
@@ -130,6 +132,7 @@ impl fmt::Display for Invalid {
             ),
             Invalid::NoPlayerStart => write!(f, "the map has no player start (a thing with kind: PlayerStart)"),
             Invalid::PlayerStartOutside { x, y } => write!(f, "the player start ({x}, {y}) is outside every sector"),
+            Invalid::Picture(m) => write!(f, "{m}"),
         }
     }
 }
@@ -219,7 +222,7 @@ pub fn load_file_with(path: &Path, import: &ImportOptions) -> Result<Loaded, Sou
         let body = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
         let text: String = body.iter().map(|&b| b as char).collect();
         let (mut m, mut w) = quake::parse(&text, path)?;
-        m.art = wad2::load(&m, path, &import.wad_paths, &mut w).map(std::sync::Arc::new);
+        m.art = wad2::load(&m, path, &import.wad_paths, &mut w)?.map(std::sync::Arc::new);
         return Ok((Source::Map3D(m), w));
     }
     let text = String::from_utf8(bytes).map_err(|e| SourceError::Invalid {
@@ -227,11 +230,18 @@ pub fn load_file_with(path: &Path, import: &ImportOptions) -> Result<Loaded, Sou
         kind: Invalid::Syntax(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),
     })?;
     let (mut source, mut w) = load_ron(&crate::input::strip_bom(text), path)?;
-    // A native 3D map names its texture WADs as a Quake map does (worldspawn `wad`).
-    if let Source::Map3D(m) = &mut source {
-        if names_wads(m) {
-            m.art = wad2::load(m, path, &import.wad_paths, &mut w).map(std::sync::Arc::new);
+    match &mut source {
+        // A native 3D map names its texture WADs (and PNG folders) as a Quake map does
+        // (worldspawn `wad`).
+        Source::Map3D(m) if names_wads(m) => {
+            m.art = wad2::load(m, path, &import.wad_paths, &mut w)?.map(std::sync::Arc::new);
         }
+        // A native 2D map lists Doom WADs and PNG folders in `textures`; without them (or when
+        // none is found) the compile draws procedural pictures.
+        Source::Map2D(m) if !m.textures.is_empty() => {
+            m.art = texdir::doom_art(m, path, &import.wad_paths, &mut w)?.map(std::sync::Arc::new);
+        }
+        _ => {}
     }
     Ok((source, w))
 }

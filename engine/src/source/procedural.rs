@@ -94,6 +94,27 @@ fn sky_texture(name: &str) -> Texture {
     Texture { name: name.to_string(), width: w as u16, height: h as u16, pixels }
 }
 
+/// A Doom-style light table for a 256-colour `palette`: row `r` (of [`COLORMAP_ROWS`]) maps each
+/// colour to the palette's nearest to it at `1 − r/32` brightness.
+#[must_use]
+pub fn light_rows(palette: &[[u8; 3]]) -> Vec<u8> {
+    let mut colormap = Vec::with_capacity(COLORMAP_ROWS * 256);
+    for r in 0..COLORMAP_ROWS {
+        let f = 1.0 - r as f64 / COLORMAP_ROWS as f64;
+        for c in palette {
+            let want = c.map(|v| f64::from(v) * f);
+            let best = (0..256)
+                .min_by(|&a, &b| {
+                    let d = |i: usize| (0..3).map(|k| (f64::from(palette[i][k]) - want[k]).powi(2)).sum::<f64>();
+                    d(a).total_cmp(&d(b)).then(a.cmp(&b))
+                })
+                .unwrap_or(0);
+            colormap.push(best as u8);
+        }
+    }
+    colormap
+}
+
 /// Pictures, palette and light tables for `names`, each in its colour from `colour`.
 #[must_use]
 pub fn art(walls: &BTreeSet<String>, flats: &BTreeSet<String>, colour: &dyn Fn(&str) -> [u8; 3]) -> WadArt {
@@ -118,20 +139,7 @@ pub fn art(walls: &BTreeSet<String>, flats: &BTreeSet<String>, colour: &dyn Fn(&
     }
     // The sky's ramp takes the last slot.
     fill(&mut palette, SLOTS - 1, [96, 140, 210]);
-    let mut colormap = Vec::with_capacity(COLORMAP_ROWS * 256);
-    for r in 0..COLORMAP_ROWS {
-        let f = 1.0 - r as f64 / COLORMAP_ROWS as f64;
-        for c in &palette {
-            let want = c.map(|v| f64::from(v) * f);
-            let best = (0..256)
-                .min_by(|&a, &b| {
-                    let d = |i: usize| (0..3).map(|k| (f64::from(palette[i][k]) - want[k]).powi(2)).sum::<f64>();
-                    d(a).total_cmp(&d(b)).then(a.cmp(&b))
-                })
-                .unwrap_or(0);
-            colormap.push(best as u8);
-        }
-    }
+    let colormap = light_rows(&palette);
     let picture = |name: &str, seed: u32| {
         let slot = slot_of.get(name).copied().unwrap_or(0);
         let (w, h) = (64usize, 64usize);

@@ -8,6 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use super::map3d::Map3D;
+use super::{texdir, SourceError};
 use crate::diag::{Location, Warning};
 use crate::level::surfaces::Texture;
 
@@ -19,6 +20,12 @@ pub struct QuakeArt {
     pub textures: BTreeMap<String, Vec<Texture>>,
     /// Names the map uses that no WAD holds (drawn as checkerboards).
     pub missing: BTreeSet<String>,
+}
+
+/// One entry of the `wad` key, read: a WAD2's miptex by name, or a folder's pictures.
+enum Source {
+    Miptex(BTreeMap<String, Vec<Texture>>),
+    Folder(BTreeMap<String, texdir::Picture>),
 }
 
 /// Miptex lump type in a WAD2 directory.
@@ -95,15 +102,15 @@ fn checkerboard(name: &str, palette: &[[u8; 3]]) -> Vec<Texture> {
         .collect()
 }
 
-/// Where a file the `wad` key names is: by its file name, in the map's folder, then in `dirs`.
-fn find(file: &str, map_dir: &Path, dirs: &[PathBuf]) -> Option<PathBuf> {
-    let base = Path::new(file.trim()).file_name()?;
-    std::iter::once(map_dir).chain(dirs.iter().map(PathBuf::as_path)).map(|d| d.join(base)).find(|p| p.is_file())
-}
-
-/// The textures `map` uses, from the WADs its `wad` key names; `None` (and a warning) when it
-/// names none that can be found or no palette is found.
-pub fn load(map: &Map3D, map_path: &Path, dirs: &[PathBuf], warnings: &mut Vec<Warning>) -> Option<QuakeArt> {
+/// The textures `map` uses, from the WADs (and PNG folders, see `source::texdir`) its `wad`
+/// key names, in order, the first holding a name giving it; `Ok(None)` (and a warning) when it
+/// names none that can be found or no palette is found. A PNG that cannot be read is an error.
+pub fn load(
+    map: &Map3D,
+    map_path: &Path,
+    dirs: &[PathBuf],
+    warnings: &mut Vec<Warning>,
+) -> Result<Option<QuakeArt>, SourceError> {
     let used: BTreeSet<String> = map
         .brushes
         .iter()
@@ -117,7 +124,7 @@ pub fn load(map: &Map3D, map_path: &Path, dirs: &[PathBuf], warnings: &mut Vec<W
     let mut found = Vec::new();
     let mut not_found = Vec::new();
     for n in &names {
-        match find(n, map_dir, dirs) {
+        match texdir::locate(n, map_dir, dirs) {
             Some(p) => found.push(p),
             None => not_found.push(*n),
         }
@@ -136,27 +143,62 @@ pub fn load(map: &Map3D, map_path: &Path, dirs: &[PathBuf], warnings: &mut Vec<W
         });
     }
     if found.is_empty() {
-        return None;
+        return Ok(None);
     }
     let mut palette: Option<Vec<[u8; 3]>> = std::iter::once(map_dir)
         .chain(dirs.iter().map(PathBuf::as_path))
         .map(|d| d.join("palette.lmp"))
         .find_map(|p| std::fs::read(p).ok().filter(|b| b.len() >= 768))
         .map(|b| b[..768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
-    let mut textures: BTreeMap<String, Vec<Texture>> = BTreeMap::new();
+    // Each source in the key's order: a WAD2's miptex, or a folder's pictures.
+    let mut sources: Vec<Source> = Vec::new();
     for path in &found {
+        if path.is_dir() {
+            sources.push(Source::Folder(texdir::read_folder(path, &used)?));
+            continue;
+        }
         let Ok(data) = crate::input::read(path, crate::input::Kind::Wad) else { continue };
         let Some(lumps) = wad2_lumps(&data) else {
             warnings.push(Warning { location: Location::file(path), message: "not a WAD2 file; ignored".into() });
             continue;
         };
+        let mut here_tex = BTreeMap::new();
         for (name, ty, range) in lumps {
             if ty == TYPE_PALETTE && palette.is_none() && range.len() >= 768 {
                 palette = Some(data[range.start..range.start + 768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
             }
-            if ty == TYPE_MIPTEX && used.contains(&name) && !textures.contains_key(&name) {
+            if ty == TYPE_MIPTEX && used.contains(&name) && !here_tex.contains_key(&name) {
                 if let Some(m) = miptex(&name, &data[range]) {
-                    textures.insert(name, m);
+                    here_tex.insert(name, m);
+                }
+            }
+        }
+        sources.push(Source::Miptex(here_tex));
+    }
+    if palette.is_none() && sources.iter().any(|s| matches!(s, Source::Folder(_))) {
+        // PNG folders alone: a palette of their own, from the pictures the map uses.
+        let mut pics: BTreeMap<&String, &texdir::Picture> = BTreeMap::new();
+        for f in sources.iter().filter_map(|s| if let Source::Folder(f) = s { Some(f) } else { None }) {
+            for (n, p) in f {
+                pics.entry(n).or_insert(p);
+            }
+        }
+        palette = Some(texdir::palette_for(pics.values().copied(), false));
+    }
+    let mut textures: BTreeMap<String, Vec<Texture>> = BTreeMap::new();
+    if let Some(pal) = &palette {
+        let mut nearest = texdir::Nearest::new(pal, texdir::QUANT_COLOURS);
+        for src in sources {
+            match src {
+                Source::Miptex(wad) => {
+                    for (n, t) in wad {
+                        textures.entry(n).or_insert(t);
+                    }
+                }
+                Source::Folder(folder) => {
+                    for (n, p) in folder {
+                        textures.entry(n.clone()).or_insert_with(|| texdir::indexed(&n, &p, &mut nearest, 4));
+                    }
                 }
             }
         }
@@ -166,7 +208,7 @@ pub fn load(map: &Map3D, map_path: &Path, dirs: &[PathBuf], warnings: &mut Vec<W
             location: here,
             message: "no palette (palette.lmp beside the map or the WADs, or a PALETTE lump): drawn untextured".into(),
         });
-        return None;
+        return Ok(None);
     };
     let missing: BTreeSet<String> = used
         .iter()
@@ -188,5 +230,5 @@ pub fn load(map: &Map3D, map_path: &Path, dirs: &[PathBuf], warnings: &mut Vec<W
     for n in &missing {
         textures.insert(n.clone(), checkerboard(n, &palette));
     }
-    Some(QuakeArt { palette, textures, missing })
+    Ok(Some(QuakeArt { palette, textures, missing }))
 }

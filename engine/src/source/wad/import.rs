@@ -247,6 +247,7 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
         lines,
         things,
         materials: BTreeMap::new(),
+        textures: Vec::new(),
         art: None,
     };
 

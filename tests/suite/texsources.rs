@@ -1,0 +1,173 @@
+//! Texture sources native maps name: a 2D map's `textures` list (Doom WADs, PNG folders) and
+//! PNG folders in a 3D map's worldspawn `wad` key.
+
+use std::path::Path;
+
+use sightline::compile::{compile, CompileOptions};
+use sightline::vis::VisMode;
+
+use super::helpers::{freedoom, root, run, scratch};
+
+/// `maps/room.ron` with a `textures` list.
+fn room_with(sources: &str) -> String {
+    let text = std::fs::read_to_string(root().join("maps/room.ron")).unwrap();
+    text.replacen("    name: \"One room\",\n", &format!("    name: \"One room\",\n    textures: [{sources}],\n"), 1)
+}
+
+/// A 64x64 PNG: vertical stripes of `a` and `b`, 8 texels wide.
+fn stripes(path: &Path, a: [u8; 3], b: [u8; 3]) {
+    let img = image::RgbImage::from_fn(64, 64, |x, _| image::Rgb(if (x / 8) % 2 == 0 { a } else { b }));
+    img.save(path).unwrap();
+}
+
+fn fast() -> CompileOptions {
+    CompileOptions { vis: VisMode::Fast, ..CompileOptions::default() }
+}
+
+/// The room's walls and flats from a folder of PNGs: each picture in the level, its texels the
+/// palette's nearest colours to the PNG's (a palette of the folder's own), and a name the
+/// folder lacks counted in one warning.
+#[test]
+fn a_2d_map_takes_its_pictures_from_a_png_folder_it_names() {
+    let dir = scratch("tex-png-2d");
+    std::fs::create_dir(dir.join("pics")).unwrap();
+    stripes(&dir.join("pics/startan3.png"), [200, 40, 40], [240, 200, 60]);
+    stripes(&dir.join("pics/FLOOR4_8.png"), [40, 160, 40], [20, 60, 20]);
+    stripes(&dir.join("pics/CEIL3_5.PNG"), [40, 40, 200], [150, 150, 230]);
+    std::fs::write(dir.join("pics/notes.txt"), "not a picture").unwrap();
+    let path = dir.join("room.ron");
+    std::fs::write(&path, room_with("\"pics\"")).unwrap();
+    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let msgs: Vec<&str> = warnings.iter().map(|w| w.message.as_str()).collect();
+    let missing: Vec<&&str> = msgs.iter().filter(|m| m.contains("in none of the map's texture sources")).collect();
+    assert_eq!(missing.len(), 1, "{msgs:?}");
+    assert!(missing[0].starts_with("1 picture(s)") && missing[0].contains("BROWN1"), "{msgs:?}");
+    let (level, _) = compile(&source, &path, &fast(), warnings).unwrap();
+    let surf = level.surfaces.as_ref().expect("textured");
+    let cases: [(&str, [[u8; 3]; 2]); 3] = [
+        ("STARTAN3", [[200, 40, 40], [240, 200, 60]]),
+        ("FLOOR4_8", [[40, 160, 40], [20, 60, 20]]),
+        ("CEIL3_5", [[40, 40, 200], [150, 150, 230]]),
+    ];
+    for (name, colours) in cases {
+        let t = surf.textures.iter().find(|t| t.name == name).unwrap_or_else(|| panic!("{name} not in the level"));
+        assert_eq!((t.width, t.height), (64, 64), "{name}");
+        for (x, want) in [(0usize, colours[0]), (8, colours[1])] {
+            let got = surf.palette.rgb[usize::from(t.pixels[x])];
+            let err = (0..3).map(|k| (i32::from(got[k]) - i32::from(want[k])).abs()).max().unwrap();
+            assert!(err <= 8, "{name} texel {x}: {got:?} for {want:?}");
+            // Darkened through the light rows, it stays its own colour: the palette holds each
+            // picture's darker shades, as Doom's does.
+            for row in [8usize, 16, 24] {
+                let dim = surf.palette.rgb[usize::from(surf.palette.colormap[row * 256 + usize::from(t.pixels[x])])];
+                let f = 1.0 - row as f64 / 32.0;
+                let err = (0..3).map(|k| (f64::from(dim[k]) - f64::from(want[k]) * f).abs()).fold(0.0, f64::max);
+                assert!(err <= 20.0, "{name} texel {x} at light row {row}: {dim:?} for {want:?} x {f}");
+            }
+        }
+    }
+    assert!(surf.textures.iter().all(|t| t.name != "BROWN1"), "BROWN1 is drawn in flat colour");
+    // The same map without the list is procedural: the folder's pictures are what changed it.
+    let plain = dir.join("plain.ron");
+    std::fs::write(&plain, std::fs::read_to_string(root().join("maps/room.ron")).unwrap()).unwrap();
+    let (p, w) = sightline::source::load_file(&plain).unwrap();
+    let (pl, _) = compile(&p, &plain, &fast(), w).unwrap();
+    assert_ne!(
+        pl.surfaces.unwrap().textures.iter().find(|t| t.name == "STARTAN3").unwrap().pixels[..16],
+        surf.textures.iter().find(|t| t.name == "STARTAN3").unwrap().pixels[..16]
+    );
+}
+
+/// `textures: ["freedoom2.wad"]` found through `--wad-path`: the room's walls and flats are
+/// Freedoom's, byte for byte the pictures a Freedoom map imported from the WAD gets.
+#[test]
+fn a_2d_map_naming_a_doom_wad_draws_its_pictures() {
+    let iwad = freedoom("freedoom2");
+    let dir = scratch("tex-doom-2d");
+    let path = dir.join("room.ron");
+    std::fs::write(&path, room_with("\"freedoom2.wad\"")).unwrap();
+    let out = dir.join("room.lvl");
+    let wad_dir = iwad.parent().unwrap().to_str().unwrap();
+    let r = run(
+        "mapc",
+        &["build", path.to_str().unwrap(), "--vis", "fast", "--wad-path", wad_dir, "-o", out.to_str().unwrap()],
+    );
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let level = sightline::level::io::load(&out).unwrap();
+    let surf = level.surfaces.as_ref().expect("textured");
+    let wad = sightline::source::wad::Wad::open(&iwad).unwrap();
+    let names: std::collections::BTreeSet<String> =
+        ["STARTAN3", "BROWN1", "FLOOR4_8", "CEIL3_5"].iter().map(|s| (*s).to_string()).collect();
+    let art =
+        sightline::source::wad::textures::load_art(&wad, &names, "SKY1", &Default::default(), &Default::default())
+            .unwrap();
+    for n in &names {
+        let t = surf.textures.iter().find(|t| &t.name == n).unwrap_or_else(|| panic!("{n} not in the level"));
+        let want = art.walls.get(n).or_else(|| art.flats.get(n)).unwrap();
+        assert_eq!(t.pixels, want.pixels, "{n}");
+    }
+    assert_eq!(surf.palette.rgb[..], art.palette[..], "PLAYPAL");
+    // Without --wad-path the WAD is not found: named in a warning, and the map still compiles
+    // (procedural pictures).
+    let r = run("mapc", &["build", path.to_str().unwrap(), "--vis", "fast", "-o", out.to_str().unwrap(), "--force"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{err}");
+    assert!(err.contains("freedoom2.wad") && err.contains("--wad-path"), "{err}");
+}
+
+/// A 3D map's worldspawn `wad` key naming a PNG folder: four mip levels per picture, texels
+/// close to the PNG's colours, none in Quake's full-bright range.
+#[test]
+fn a_3d_map_takes_pictures_from_a_png_folder_in_its_wad_key() {
+    let dir = scratch("tex-png-3d");
+    std::fs::create_dir(dir.join("pics")).unwrap();
+    stripes(&dir.join("pics/rock.png"), [120, 90, 60], [60, 45, 30]);
+    let mut brushes = String::new();
+    for (min, max) in super::brushmaps::ROOM_SLABS {
+        brushes += &format!(
+            "Brush(cuboid: Cuboid(min: ({}, {}, {}), max: ({}, {}, {}), material: \"rock\")),\n",
+            min[0], min[1], min[2], max[0], max[1], max[2]
+        );
+    }
+    let text = format!(
+        "Map3D(\n    version: 1,\n    name: \"png-room\",\n    brushes: [\n{brushes}    ],\n    entities: [\n        \
+         (classname: \"worldspawn\", keys: {{\"wad\": \"pics\"}}),\n        \
+         (classname: \"info_player_start\", origin: Some((0, 0, 24))),\n    ],\n)\n"
+    );
+    let path = dir.join("room.ron");
+    std::fs::write(&path, &text).unwrap();
+    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    assert!(warnings.iter().all(|w| !w.message.contains("checkerboards")), "{warnings:?}");
+    let (level, _) = compile(&source, &path, &fast(), warnings).unwrap();
+    let surf = level.surfaces.as_ref().expect("textured from pics/");
+    let k = surf.textures.iter().position(|t| t.name == "ROCK").expect("ROCK loaded");
+    assert_eq!(surf.mips[k], 4, "four mip levels");
+    let t = &surf.textures[k];
+    assert!(t.pixels.iter().all(|&p| p < 224), "a texel in the full-bright range");
+    let got = surf.palette.rgb[usize::from(t.pixels[0])];
+    assert!((0..3).all(|c| (i32::from(got[c]) - [120, 90, 60][c]).abs() <= 8), "{got:?}");
+    assert_eq!(surf.texinfo.iter().filter(|ti| ti.texture == k as u32).count(), level.faces.len());
+}
+
+/// A picture that is not a PNG, or is too large, stops the compile with its file named, and
+/// nothing is written.
+#[test]
+fn a_broken_picture_in_a_texture_folder_is_an_error_naming_it() {
+    let dir = scratch("tex-bad");
+    std::fs::create_dir(dir.join("pics")).unwrap();
+    std::fs::write(dir.join("pics/STARTAN3.png"), b"\x89PNG\r\n\x1a\n truncated").unwrap();
+    let path = dir.join("room.ron");
+    std::fs::write(&path, room_with("\"pics\"")).unwrap();
+    let out = dir.join("room.lvl");
+    let r = run("mapc", &["build", path.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success(), "{err}");
+    assert!(err.contains("STARTAN3.png") && err.contains("PNG"), "{err}");
+    assert!(!out.exists(), "a level was written");
+    // A picture past 4096 texels a side is refused by its declared size.
+    image::RgbImage::new(5000, 1).save(dir.join("pics/STARTAN3.png")).unwrap();
+    let r = run("mapc", &["build", path.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success() && err.contains("5000x1") && err.contains("4096"), "{err}");
+    assert!(!out.exists(), "a level was written");
+}
