@@ -115,17 +115,13 @@ fn a_2d_map_naming_a_doom_wad_draws_its_pictures() {
     assert!(err.contains("freedoom2.wad") && err.contains("--wad-path"), "{err}");
 }
 
-/// A 3D map's worldspawn `wad` key naming a PNG folder: four mip levels per picture, texels
-/// close to the PNG's colours, none in Quake's full-bright range.
-#[test]
-fn a_3d_map_takes_pictures_from_a_png_folder_in_its_wad_key() {
-    let dir = scratch("tex-png-3d");
-    std::fs::create_dir(dir.join("pics")).unwrap();
-    stripes(&dir.join("pics/rock.png"), [120, 90, 60], [60, 45, 30]);
+/// The test room (brushmaps' six slabs) as a native 3D map, every side in `material`, its
+/// worldspawn `wad` key naming the folder `pics`.
+fn room_3d(dir: &Path, material: &str) -> std::path::PathBuf {
     let mut brushes = String::new();
     for (min, max) in super::brushmaps::ROOM_SLABS {
         brushes += &format!(
-            "Brush(cuboid: Cuboid(min: ({}, {}, {}), max: ({}, {}, {}), material: \"rock\")),\n",
+            "Brush(cuboid: Cuboid(min: ({}, {}, {}), max: ({}, {}, {}), material: \"{material}\")),\n",
             min[0], min[1], min[2], max[0], max[1], max[2]
         );
     }
@@ -136,6 +132,17 @@ fn a_3d_map_takes_pictures_from_a_png_folder_in_its_wad_key() {
     );
     let path = dir.join("room.ron");
     std::fs::write(&path, &text).unwrap();
+    path
+}
+
+/// A 3D map's worldspawn `wad` key naming a PNG folder: four mip levels per picture, texels
+/// close to the PNG's colours, none in Quake's full-bright range.
+#[test]
+fn a_3d_map_takes_pictures_from_a_png_folder_in_its_wad_key() {
+    let dir = scratch("tex-png-3d");
+    std::fs::create_dir(dir.join("pics")).unwrap();
+    stripes(&dir.join("pics/rock.png"), [120, 90, 60], [60, 45, 30]);
+    let path = room_3d(&dir, "rock");
     let (source, warnings) = sightline::source::load_file(&path).unwrap();
     assert!(warnings.iter().all(|w| !w.message.contains("checkerboards")), "{warnings:?}");
     let (level, _) = compile(&source, &path, &fast(), warnings).unwrap();
@@ -170,4 +177,44 @@ fn a_broken_picture_in_a_texture_folder_is_an_error_naming_it() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(!r.status.success() && err.contains("5000x1") && err.contains("4096"), "{err}");
     assert!(!out.exists(), "a level was written");
+}
+
+/// Quake repeats a texture at its own width, Doom at the largest power of two not above it: a
+/// 96-wide Quake texture (LibreQuake's `met_*_trim28`) shows its last 32 columns, in every exact
+/// method alike, in the textured look (per pixel) and the lit one (surfaces).
+#[test]
+fn a_quake_texture_repeats_at_its_own_width_in_every_method() {
+    use sightline::render::{Camera, Cull, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
+    let dir = scratch("tex-wrap-96");
+    std::fs::create_dir(dir.join("pics")).unwrap();
+    // Columns 0..64 red, 64..96 blue: a 64-texel wrap never shows blue.
+    let img = image::RgbImage::from_fn(96, 64, |x, _| image::Rgb(if x < 64 { [200, 30, 30] } else { [30, 30, 200] }));
+    img.save(dir.join("pics/trim96.png")).unwrap();
+    let path = room_3d(&dir, "trim96");
+    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let (level, _) = compile(&source, &path, &CompileOptions::default(), warnings).unwrap();
+    let scene = Scene::new(level);
+    let mut r = Renderer::new();
+    let cam = Camera { position: sightline::glam::DVec3::new(0.0, 0.0, 64.0), yaw: 0.0, pitch: 0.0, hfov: 100.0 };
+    for shading in [Shading::Fullbright, Shading::default()] {
+        let mut frames = Vec::new();
+        for (method, cull) in [
+            (Method::Raycast, Cull::BACKFACE_ONLY),
+            (Method::ZBuffer, Cull::BACKFACE_ONLY),
+            (Method::FrontToBack, Cull::ALL),
+        ] {
+            let mut fb = Framebuffer::new(160, 100);
+            r.render(&scene, &cam, &RenderOptions { method, cull, shading, ..RenderOptions::default() }, &mut fb);
+            frames.push(fb);
+        }
+        let blue = frames[0].color.iter().filter(|&&c| (c & 0xFF) > 2 * ((c >> 16) & 0xFF)).count();
+        let red = frames[0].color.iter().filter(|&&c| ((c >> 16) & 0xFF) > 2 * (c & 0xFF)).count();
+        assert!(blue > 500 && red > 2 * blue, "{shading:?}: {blue} blue and {red} red pixels of 16000");
+        for f in &frames[1..] {
+            let differ = (0..f.color.len())
+                .filter(|&i| f.ids[i] == frames[0].ids[i] && f.color[i] != frames[0].color[i])
+                .count();
+            assert_eq!(differ, 0, "{shading:?}: {differ} pixels of the same face differ from the ray cast");
+        }
+    }
 }

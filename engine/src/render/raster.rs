@@ -39,21 +39,29 @@ macro_rules! with_row_colour {
             }
             $crate::render::texture::Paint::Texture(t) => {
                 let w_row = $face.row($y);
-                match (t.pow2(), $face.a == 0.0) {
-                    (true, true) => {
-                        let $row = t.row::<true, true>($y, w_row);
+                match (t.wrap(), $face.a == 0.0) {
+                    ($crate::render::texture::WRAP_MASKS, true) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, true>($y, w_row);
                         $body
                     }
-                    (true, false) => {
-                        let $row = t.row::<true, false>($y, w_row);
+                    ($crate::render::texture::WRAP_MASKS, false) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false>($y, w_row);
                         $body
                     }
-                    (false, true) => {
-                        let $row = t.row::<false, true>($y, w_row);
+                    ($crate::render::texture::WRAP_ROWS, true) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, true>($y, w_row);
                         $body
                     }
-                    (false, false) => {
-                        let $row = t.row::<false, false>($y, w_row);
+                    ($crate::render::texture::WRAP_ROWS, false) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false>($y, w_row);
+                        $body
+                    }
+                    ($crate::render::texture::WRAP_BOTH, true) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, true>($y, w_row);
+                        $body
+                    }
+                    _ => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false>($y, w_row);
                         $body
                     }
                 }
@@ -80,21 +88,29 @@ macro_rules! with_row_colour {
                     $body
                 }
             }
-            $crate::render::texture::Paint::Lit(t) => match (t.pow2(), t.grey()) {
-                (true, false) => {
-                    let $row = t.row::<true, false>($y);
+            $crate::render::texture::Paint::Lit(t) => match (t.wrap(), t.grey()) {
+                ($crate::render::texture::WRAP_MASKS, false) => {
+                    let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false>($y);
                     $body
                 }
-                (false, false) => {
-                    let $row = t.row::<false, false>($y);
+                ($crate::render::texture::WRAP_MASKS, true) => {
+                    let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, true>($y);
                     $body
                 }
-                (true, true) => {
-                    let $row = t.row::<true, true>($y);
+                ($crate::render::texture::WRAP_ROWS, false) => {
+                    let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false>($y);
                     $body
                 }
-                (false, true) => {
-                    let $row = t.row::<false, true>($y);
+                ($crate::render::texture::WRAP_ROWS, true) => {
+                    let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, true>($y);
+                    $body
+                }
+                ($crate::render::texture::WRAP_BOTH, false) => {
+                    let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false>($y);
+                    $body
+                }
+                _ => {
+                    let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, true>($y);
                     $body
                 }
             },

@@ -61,8 +61,10 @@ pub(crate) struct Skin {
     /// Light tables: walls then flats, [`LIGHT_LEVELS`] each, a light row per index.
     tables: Vec<[u8; LIGHT_TABLE]>,
     faces: Vec<FacePaint>,
-    /// Textures as (offset into `pixels`, width, height, column mask).
-    textures: Vec<(usize, u32, u32, u32)>,
+    /// Textures as (offset into `pixels`, width, height, column mask, column wrap): Doom's
+    /// columns wrap at the largest power of two not above the width (vanilla's mask), Quake's
+    /// at the width itself (a 96-wide trim repeats every 96 texels).
+    textures: Vec<(usize, u32, u32, u32, u32)>,
     pixels: Vec<u8>,
     sky: Option<u32>,
     /// Per face, its lightmap (when it has one and a texture to light).
@@ -279,7 +281,9 @@ impl Skin {
         let mut pixels = Vec::new();
         let mut textures = Vec::with_capacity(surf.textures.len());
         for t in &surf.textures {
-            textures.push((pixels.len(), u32::from(t.width), u32::from(t.height), t.column_mask()));
+            let mask = t.column_mask();
+            let wrap = if level.family == crate::level::Family::Doom { mask + 1 } else { u32::from(t.width.max(1)) };
+            textures.push((pixels.len(), u32::from(t.width), u32::from(t.height), mask, wrap));
             pixels.extend_from_slice(&t.pixels);
         }
         let sky = (surf.sky != TexInfo::NONE).then_some(surf.sky);
@@ -322,7 +326,7 @@ impl Skin {
         (kw, kz): (f32, f32),
         v_shift: f32,
     ) -> TexShade<'_> {
-        let (off, w, h, mask) = self.textures[texture as usize];
+        let (off, w, h, mask, wrap) = self.textures[texture as usize];
         TexShade {
             u,
             v,
@@ -332,6 +336,10 @@ impl Skin {
             inv_height: 1.0 / h as f32,
             hmax: h as i32 - 1,
             mask,
+            wrap: wrap as f32,
+            inv_wrap: 1.0 / wrap as f32,
+            wmax: wrap as i32 - 1,
+            masked_columns: wrap == mask + 1,
             light: &self.tables[usize::from(light)],
             kw,
             kz,
@@ -362,7 +370,7 @@ impl Skin {
             FacePaint::Ramp => Paint::Ramp,
             FacePaint::QuakeSky => {
                 let Some(sky) = self.sky else { return Paint::Ramp };
-                let (off, w, h, _) = self.textures[sky as usize];
+                let (off, w, h, _, _) = self.textures[sky as usize];
                 if w < 256 || h < 128 {
                     return Paint::Ramp;
                 }
@@ -381,8 +389,8 @@ impl Skin {
             }
             FacePaint::Warp { texture } => {
                 let ti = &surf.texinfo[fi];
-                let (_, _, h, mask) = self.textures[texture as usize];
-                let u = screen_axis(view, &ti.s, 1.0, f64::from(mask + 1), (a, b, c));
+                let (_, _, h, _, wrap) = self.textures[texture as usize];
+                let u = screen_axis(view, &ti.s, 1.0, f64::from(wrap), (a, b, c));
                 let v = screen_axis(view, &ti.t, 1.0, f64::from(h), (a, b, c));
                 Paint::Warp(self.tex_shade(
                     texture,
@@ -398,7 +406,7 @@ impl Skin {
                 if sky_cols.len() != view.width {
                     return Paint::Ramp;
                 }
-                let (off, w, h, mask) = self.textures[sky as usize];
+                let (off, w, h, mask, _) = self.textures[sky as usize];
                 // Vanilla: texture row = 100 + (y − centre)·(200 / height) at 320x200.
                 let scale = 200.0 / view.height as f64;
                 Paint::Sky(SkyShade {
@@ -433,8 +441,8 @@ impl Skin {
                 };
                 let texture = texture + u32::from(mip);
                 let k = 1.0 / f64::from(1u32 << mip);
-                let (_, _, h, mask) = self.textures[texture as usize];
-                let u = screen_axis(view, &ti.s, k, f64::from(mask + 1), (a, b, c));
+                let (_, _, h, _, wrap) = self.textures[texture as usize];
+                let u = screen_axis(view, &ti.s, k, f64::from(wrap), (a, b, c));
                 let v = screen_axis(view, &ti.t, k, f64::from(h), (a, b, c));
                 // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
                 let shading = frame.options.shading;
@@ -499,9 +507,15 @@ impl Skin {
         let surface = frame.surfaces.get(fi, usize::from(mip), || {
             // The look chosen once per surface: the texel loop has no branch on it.
             let rect = (u0, v0, w as u32, h as u32);
-            match look {
-                (true, cap) => self.build_surface::<true>(lm, &from_texture, texture, k, rect, cap),
-                (false, cap) => self.build_surface::<false>(lm, &from_texture, texture, k, rect, cap),
+            let masked = {
+                let t = self.textures[texture as usize];
+                t.4 == t.3 + 1
+            };
+            match (look, masked) {
+                ((true, cap), true) => self.build_surface::<true, true>(lm, &from_texture, texture, k, rect, cap),
+                ((false, cap), true) => self.build_surface::<false, true>(lm, &from_texture, texture, k, rect, cap),
+                ((true, cap), false) => self.build_surface::<true, false>(lm, &from_texture, texture, k, rect, cap),
+                ((false, cap), false) => self.build_surface::<false, false>(lm, &from_texture, texture, k, rect, cap),
             }
         })?;
         let ti = &frame.scene.level.surfaces.as_ref()?.texinfo[fi];
@@ -523,8 +537,9 @@ impl Skin {
 
     /// The surface of a face: texel `(u0 + i, v0 + j)` of `texture` (a mip level `k` = 2⁻ᵐⁱᵖ;
     /// `GREY`: mid grey instead, the lightmap look) times the lightmap at that texel's centre,
-    /// capped at `cap`, for `i < w`, `j < h`.
-    fn build_surface<const GREY: bool>(
+    /// capped at `cap`, for `i < w`, `j < h`. `MASKED`: columns wrap by the texture's mask (else
+    /// by a remainder of its wrap width; chosen once per surface).
+    fn build_surface<const GREY: bool, const MASKED: bool>(
         &self,
         lm: &LmFace,
         from_texture: &[f64; 6],
@@ -533,8 +548,10 @@ impl Skin {
         (u0, v0, w, h): (i64, i64, u32, u32),
         cap: u32,
     ) -> Surface {
-        let (off, tw, th, mask) = self.textures[texture as usize];
+        let (off, tw, th, mask, wrap) = self.textures[texture as usize];
         let tex = &self.pixels[off..off + (tw * th) as usize];
+        let column =
+            |ut: i64| if MASKED { (ut as u32 & mask) as usize } else { ut.rem_euclid(i64::from(wrap)) as usize };
         let luxels = &self.luxels[lm.offset..lm.offset + (lm.width * lm.height + lm.width + 1) as usize];
         let (lxmax, lymax) = ((lm.width as i32 - 1) * 256, (lm.height as i32 - 1) * 256);
         let [a, b, c, d, e, f] = *from_texture;
@@ -542,7 +559,7 @@ impl Skin {
         // Luxel coordinates step along a row in fixed point, 2⁻²⁴ luxel (256ths: `>> 16`).
         let fixed = |x: f64| (x * 16_777_216.0).round() as i64;
         let (sx, sy) = (fixed(a / k), fixed(d / k));
-        let mut column = vec![0u32; lw + 1];
+        let mut blended = vec![0u32; lw + 1];
         let mut pixels = Vec::with_capacity((w * h) as usize);
         for j in 0..i64::from(h) {
             let vt = v0 + j;
@@ -550,19 +567,18 @@ impl Skin {
             // The first texel centre in mip-0 texture units, and its luxel coordinates.
             let (uc, vc) = ((u0 as f64 + 0.5) / k, (vt as f64 + 0.5) / k);
             let (mut ax, mut ay) = (fixed(a * uc + b * vc + c), fixed(d * uc + e * vc + f));
-            let texel =
-                |ut: i64| if GREY { 0x0080_8080 } else { self.lut[usize::from(trow[(ut as u32 & mask) as usize])] };
+            let texel = |ut: i64| if GREY { 0x0080_8080 } else { self.lut[usize::from(trow[column(ut)])] };
             if sy == 0 {
                 // The whole row at one `ly`: each luxel column's vertical blend once.
                 let ly = (ay >> 16).clamp(0, i64::from(lymax)) as usize;
                 let (at, fy) = ((ly >> 8) * lw, (ly & 255) as u32);
-                for (x, v) in column.iter_mut().enumerate() {
+                for (x, v) in blended.iter_mut().enumerate() {
                     *v = lerp_rgb(luxels[at + x], luxels[at + lw + x], fy);
                 }
                 for i in 0..i64::from(w) {
                     let lx = (ax >> 16).clamp(0, i64::from(lxmax)) as usize;
                     ax += sx;
-                    let light = lerp_rgb(column[lx >> 8], column[(lx >> 8) + 1], (lx & 255) as u32);
+                    let light = lerp_rgb(blended[lx >> 8], blended[(lx >> 8) + 1], (lx & 255) as u32);
                     pixels.push(modulate(texel(u0 + i), light, cap));
                 }
             } else {
@@ -686,8 +702,8 @@ pub struct LitShade<'a> {
 }
 
 #[derive(Clone, Copy)]
-pub struct LitRow<'a, const POW2: bool, const GREY: bool> {
-    tex: TexRow<'a, POW2, false>,
+pub struct LitRow<'a, const WRAP: u8, const GREY: bool> {
+    tex: TexRow<'a, WRAP, false>,
     /// `256·ls·w` and `256·lt·w` at the row's start and their steps along it (powers of two
     /// scale exactly, so `floor` of their quotient is the luxel coordinate in 256ths).
     lurow: f32,
@@ -705,8 +721,8 @@ pub struct LitRow<'a, const POW2: bool, const GREY: bool> {
 impl<'a> LitShade<'a> {
     #[inline(always)]
     #[must_use]
-    pub fn pow2(&self) -> bool {
-        self.tex.pow2()
+    pub fn wrap(&self) -> u8 {
+        self.tex.wrap()
     }
 
     /// Lightmap only (the texture replaced by mid grey)? Chosen once per face, as a row type.
@@ -717,10 +733,10 @@ impl<'a> LitShade<'a> {
     }
 
     #[inline(always)]
-    pub fn row<const POW2: bool, const GREY: bool>(&'a self, y: usize) -> LitRow<'a, POW2, GREY> {
+    pub fn row<const WRAP: u8, const GREY: bool>(&'a self, y: usize) -> LitRow<'a, WRAP, GREY> {
         let yc = y as f32 + 0.5;
         LitRow {
-            tex: self.tex.row::<POW2, false>(y, 0.0),
+            tex: self.tex.row::<WRAP, false>(y, 0.0),
             lurow: (self.lu[2] + self.lu[1] * yc) * 256.0,
             lvrow: (self.lv[2] + self.lv[1] * yc) * 256.0,
             lua: self.lu[0] * 256.0,
@@ -743,7 +759,7 @@ fn lerp_rgb(a: u32, b: u32, f: u32) -> u32 {
     rb | gg
 }
 
-impl<const POW2: bool, const GREY: bool> RowColour for LitRow<'_, POW2, GREY> {
+impl<const WRAP: u8, const GREY: bool> RowColour for LitRow<'_, WRAP, GREY> {
     /// The texel times the face's lightmap, bilinear at the pixel: the luxel coordinates in
     /// 256ths, clamped to the map (an edge luxel then has weight 256, its neighbour 0: the
     /// lightmap is padded so that neighbour exists).
@@ -865,7 +881,9 @@ impl RowColour for WarpRow<'_> {
         let time = t.v_shift;
         let k = 256.0 / std::f32::consts::TAU;
         let (u2, v2) = (u + turb((v * 0.125 + time) * k), v + turb((u * 0.125 + time) * k));
-        let col = (floor_i(u2) as u32) & t.mask;
+        // Columns by a remainder of the wrap: for a power-of-two wrap every step is exact, so
+        // this is `floor(u2) & mask`; a 96-wide liquid repeats every 96 texels.
+        let col = floor_i(u2 - t.wrap * floor_i(u2 * t.inv_wrap) as f32).clamp(0, t.wmax) as u32;
         let vr = v2 - t.height * floor_i(v2 * t.inv_height) as f32;
         let row = (vr as i32).clamp(0, t.hmax) as u32;
         t.lut[usize::from(t.pixels[(row * t.width + col) as usize])]
@@ -890,6 +908,12 @@ pub struct TexShade<'a> {
     inv_height: f32,
     hmax: i32,
     mask: u32,
+    /// The column wrap (see `Skin::textures`), its inverse and less one; `masked_columns`: it
+    /// is `mask + 1` (columns by mask).
+    wrap: f32,
+    inv_wrap: f32,
+    wmax: i32,
+    masked_columns: bool,
     light: &'a [u8; LIGHT_TABLE],
     kw: f32,
     kz: f32,
@@ -936,12 +960,14 @@ fn fast_floor(x: f32) -> i32 {
     ((x - 0.5 + 12_582_912.0).to_bits() as i32).wrapping_sub(0x4B40_0000)
 }
 
-/// One row of a textured face. `POW2`: the texture's height is a power of two (rows by mask,
-/// else by a float remainder); `CONST_W`: the face's `w` does not change along the row (its `a`
+/// One row of a textured face. `WRAP`: [`WRAP_MASKS`] (columns and rows by mask),
+/// [`WRAP_ROWS`] (columns by mask, rows by a float remainder: a height that is not a power of
+/// two) or [`WRAP_BOTH`] (both by remainders: a Quake width that is not a power of two);
+/// `CONST_W`: the face's `w` does not change along the row (its `a`
 /// is zero — floors and ceilings seen level — so `1/w` and the light row are computed once;
 /// the same values as per pixel, since every pixel's `w` is then the row's).
 #[derive(Clone, Copy)]
-pub struct TexRow<'a, const POW2: bool, const CONST_W: bool> {
+pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool> {
     au: f32,
     av: f32,
     urow: f32,
@@ -951,6 +977,9 @@ pub struct TexRow<'a, const POW2: bool, const CONST_W: bool> {
     height: f32,
     inv_height: f32,
     hmax: i32,
+    wrap: f32,
+    inv_wrap: f32,
+    wmax: i32,
     width: u32,
     kw: f32,
     kz: f32,
@@ -963,15 +992,19 @@ pub struct TexRow<'a, const POW2: bool, const CONST_W: bool> {
 }
 
 impl<'a> TexShade<'a> {
-    /// Is the height a power of two (rows by mask)?
+    /// How the texture wraps ([`TexRow`]'s `WRAP`), chosen once per face.
     #[inline(always)]
     #[must_use]
-    pub fn pow2(&self) -> bool {
-        (self.hmax + 1) & self.hmax == 0
+    pub fn wrap(&self) -> u8 {
+        match (self.masked_columns, (self.hmax + 1) & self.hmax == 0) {
+            (true, true) => WRAP_MASKS,
+            (true, false) => WRAP_ROWS,
+            (false, _) => WRAP_BOTH,
+        }
     }
 
     #[inline(always)]
-    pub fn row<const POW2: bool, const CONST_W: bool>(&'a self, y: usize, w_row: f32) -> TexRow<'a, POW2, CONST_W> {
+    pub fn row<const WRAP: u8, const CONST_W: bool>(&'a self, y: usize, w_row: f32) -> TexRow<'a, WRAP, CONST_W> {
         let yc = y as f32 + 0.5;
         let (inv, lrow) = if CONST_W {
             let inv = 1.0 / w_row;
@@ -989,6 +1022,9 @@ impl<'a> TexShade<'a> {
             height: self.height,
             inv_height: self.inv_height,
             hmax: self.hmax,
+            wrap: self.wrap,
+            inv_wrap: self.inv_wrap,
+            wmax: self.wmax,
             width: self.width,
             kw: self.kw,
             kz: self.kz,
@@ -1007,7 +1043,12 @@ fn light_index(x: f32) -> usize {
     fast_floor(x).clamp(0, LIGHT_TABLE as i32 - 1) as usize
 }
 
-impl<const POW2: bool, const CONST_W: bool> TexRow<'_, POW2, CONST_W> {
+/// [`TexRow`] wrap modes.
+pub const WRAP_MASKS: u8 = 0;
+pub const WRAP_ROWS: u8 = 1;
+pub const WRAP_BOTH: u8 = 2;
+
+impl<const WRAP: u8, const CONST_W: bool> TexRow<'_, WRAP, CONST_W> {
     /// The texel (palette index) at pixel centre `xc` of the row, given `1/w` there.
     #[inline(always)]
     fn texel(&self, xc: f32, inv: f32) -> u8 {
@@ -1015,8 +1056,13 @@ impl<const POW2: bool, const CONST_W: bool> TexRow<'_, POW2, CONST_W> {
         let vw = self.vrow + self.av * xc;
         let u = uw * inv;
         let v = vw * inv;
-        let col = (fast_floor(u) as u32) & self.mask;
-        let row = if POW2 {
+        let col = if WRAP == WRAP_BOTH {
+            let ur = u - self.wrap * fast_floor(u * self.inv_wrap) as f32;
+            fast_floor(ur).clamp(0, self.wmax) as u32
+        } else {
+            (fast_floor(u) as u32) & self.mask
+        };
+        let row = if WRAP == WRAP_MASKS {
             (fast_floor(v) as u32) & self.vmask
         } else {
             let vr = v - self.height * fast_floor(v * self.inv_height) as f32;
@@ -1026,7 +1072,7 @@ impl<const POW2: bool, const CONST_W: bool> TexRow<'_, POW2, CONST_W> {
     }
 }
 
-impl<const POW2: bool, const CONST_W: bool> RowColour for TexRow<'_, POW2, CONST_W> {
+impl<const WRAP: u8, const CONST_W: bool> RowColour for TexRow<'_, WRAP, CONST_W> {
     #[inline(always)]
     fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
         let inv = if CONST_W { self.inv } else { 1.0 / w };
