@@ -219,10 +219,14 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
             let d = done.fetch_add(units, Ordering::Relaxed) + units;
             progress(d, total.load(Ordering::Relaxed));
         };
+        let plan = PlanFlood::of(&graph);
         let might: Vec<BitSet> = (0..graph.portals.len())
             .into_par_iter()
             .map(|p| {
-                let r = flood(&graph, p as u32);
+                let r = match &plan {
+                    Some(plan) => plan.flood(&graph, p as u32),
+                    None => flood(&graph, p as u32),
+                };
                 tick(1);
                 r
             })
@@ -331,6 +335,98 @@ fn flood(graph: &Graph, p: u32) -> BitSet {
         }
     }
     seen
+}
+
+/// Base vis of a floor plan, laid out for the flood: when every portal's plane is vertical
+/// (normal `z` exactly 0) and its corners stand on two points of the plan, a plane test against
+/// a portal only needs those two points — the `z` term of the dot product is exactly zero, so
+/// the distances are the same values [`may_follow`] computes — and the portals leaving each
+/// cluster are stored together, each with its plane and its two points (one cache line), so a
+/// flood over thousands of clusters reads memory in order. Freedoom 2's MAP12 (27,144 portals):
+/// the flood was most of a default compile's vis.
+struct PlanFlood {
+    /// Edges of cluster `c`: `edges[start[c]..start[c + 1]]`.
+    start: Vec<u32>,
+    edges: Vec<PlanEdge>,
+    /// Each portal's own edge, by portal index.
+    of_portal: Vec<u32>,
+}
+
+#[derive(Clone, Copy)]
+struct PlanEdge {
+    to: u32,
+    n: glam::DVec2,
+    d: f64,
+    a: glam::DVec2,
+    b: glam::DVec2,
+}
+
+impl PlanEdge {
+    /// Some of `other`'s points in front of this plane by more than `eps` (`front`), or behind
+    /// it by more than `-eps`: the two halves of [`may_follow`].
+    #[inline]
+    fn reaches(&self, other: &PlanEdge, eps: f64, front: bool) -> bool {
+        let d = |q: glam::DVec2| (self.n.x * q.x + self.n.y * q.y) - self.d;
+        if front {
+            d(other.a) > eps || d(other.b) > eps
+        } else {
+            d(other.a) < eps || d(other.b) < eps
+        }
+    }
+}
+
+impl PlanFlood {
+    fn of(graph: &Graph) -> Option<PlanFlood> {
+        let mut edge_of = Vec::with_capacity(graph.portals.len());
+        for p in &graph.portals {
+            if p.plane.normal.z != 0.0 {
+                return None;
+            }
+            let mut xy: Vec<glam::DVec2> = Vec::with_capacity(2);
+            for q in &p.points {
+                let q = glam::DVec2::new(q.x, q.y);
+                if !xy.contains(&q) {
+                    xy.push(q);
+                }
+            }
+            let [a, b] = xy[..] else { return None };
+            let n = glam::DVec2::new(p.plane.normal.x, p.plane.normal.y);
+            edge_of.push(PlanEdge { to: p.to, n, d: p.plane.dist, a, b });
+        }
+        let mut start = Vec::with_capacity(graph.clusters + 1);
+        let mut edges = Vec::with_capacity(graph.portals.len());
+        let mut of_portal = vec![0u32; graph.portals.len()];
+        for leaving in &graph.leaving {
+            start.push(edges.len() as u32);
+            for &q in leaving {
+                of_portal[q as usize] = edges.len() as u32;
+                edges.push(edge_of[q as usize]);
+            }
+        }
+        start.push(edges.len() as u32);
+        Some(PlanFlood { start, edges, of_portal })
+    }
+
+    /// [`flood`] from portal `p`: the same set.
+    fn flood(&self, graph: &Graph, p: u32) -> BitSet {
+        let src = self.edges[self.of_portal[p as usize] as usize];
+        let mut seen = BitSet::new(graph.clusters);
+        let mut stack = vec![src.to];
+        seen.insert(src.to as usize);
+        while let Some(c) = stack.pop() {
+            let (lo, hi) = (self.start[c as usize] as usize, self.start[c as usize + 1] as usize);
+            for q in &self.edges[lo..hi] {
+                if seen.contains(q.to as usize) {
+                    continue;
+                }
+                if src.reaches(q, FOLLOW_EPSILON, true) && q.reaches(&src, -FOLLOW_EPSILON, false) {
+                    seen.insert(q.to as usize);
+                    stack.push(q.to);
+                }
+            }
+        }
+        seen
+    }
 }
 
 /// The cluster graph as a Quake portal file (`PRT1`: clusters, portals, then one line per
