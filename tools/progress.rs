@@ -36,6 +36,13 @@ impl Progress {
         Self { bar, label: label.to_string(), start, last: Mutex::new((start, 0)) }
     }
 
+    /// A report in plain lines even on a terminal (for work that runs beside other work).
+    #[must_use]
+    pub fn lines(label: &str) -> Self {
+        let start = Instant::now();
+        Self { bar: None, label: label.to_string(), start, last: Mutex::new((start, 0)) }
+    }
+
     pub fn update(&self, done: usize, total: usize) {
         if let Some(b) = &self.bar {
             b.set_length(total as u64);

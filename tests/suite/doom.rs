@@ -297,3 +297,45 @@ fn every_freedoom_maps_full_pvs_is_conservative_within_the_default_budget() {
         capped.join(" ")
     );
 }
+
+/// `mapc build WAD --all` (a README command): every map written and reported in the WAD's
+/// order, two maps compiling at a time, each level byte for byte what `--map` alone writes and
+/// what one thread writes.
+#[test]
+fn mapc_build_all_writes_every_map_in_order_and_the_same_bytes_as_one_map() {
+    let wad = freedoom("freedoom2");
+    let dir = scratch("build-all");
+    let run = |out: &str, extra: &[&str]| {
+        let mut args = vec!["build", wad.to_str().unwrap(), "--all", "--vis", "fast", "--json", "-o", out];
+        args.extend_from_slice(extra);
+        let r = super::helpers::run("mapc", &args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        r
+    };
+    let (two, one) = (dir.join("two"), dir.join("one"));
+    let r = run(two.to_str().unwrap(), &[]);
+    let maps: Vec<String> = String::from_utf8_lossy(&r.stdout)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["map"].as_str().unwrap().to_string())
+        .collect();
+    let want: Vec<String> = (1..=32).map(|n| format!("MAP{n:02}")).collect();
+    assert_eq!(maps, want, "one report per map, in the WAD's order");
+    // Each map's warnings come with it: MAP12's open doors before MAP13's report starts.
+    let err = String::from_utf8_lossy(&r.stderr);
+    let (w12, h13) = (err.find("MAP12: warning").unwrap(), err.find("[13/32] MAP13").unwrap());
+    assert!(w12 < h13, "MAP12's warning printed after MAP13 began:\n{err}");
+    run(one.to_str().unwrap(), &["-t", "1"]);
+    for name in ["MAP01", "MAP12", "MAP32"] {
+        let file = format!("freedoom2-{name}.lvl");
+        let a = std::fs::read(two.join(&file)).unwrap();
+        assert_eq!(a, std::fs::read(one.join(&file)).unwrap(), "{name}: two workers and one thread differ");
+        let single = dir.join(&file);
+        let r = super::helpers::run(
+            "mapc",
+            &["build", wad.to_str().unwrap(), "--map", name, "--vis", "fast", "-o", single.to_str().unwrap()],
+        );
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        assert_eq!(a, std::fs::read(&single).unwrap(), "{name}: --all and --map differ");
+    }
+    assert_eq!(std::fs::read_dir(&two).unwrap().count(), 32);
+}

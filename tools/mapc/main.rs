@@ -38,7 +38,7 @@ enum Command {
         /// The map to compile from a WAD (E1M1, MAP01, ...).
         #[arg(long)]
         map: Option<String>,
-        /// Compile every map of a WAD.
+        /// Compile every map of a WAD (two at a time; written and reported in the WAD's order).
         #[arg(long, conflicts_with = "map")]
         all: bool,
         /// Print the statistics as JSON: one object per map, one per line.
@@ -208,20 +208,105 @@ fn build_all(
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     let stem = input.file_stem().map_or_else(|| "map".into(), |s| s.to_string_lossy().into_owned());
     let t0 = std::time::Instant::now();
-    for (k, name) in maps.iter().enumerate() {
-        let dm = wad.read_map(name)?;
-        let (m, warnings) = source::wad::import::import_with(&wad, &dm, import.doors)?;
-        let out = dir.join(format!("{stem}-{name}.lvl"));
-        if json {
-            eprintln!("[{}/{}] {name}", k + 1, maps.len());
+    // Two maps at a time (one with `-t 1`): a map's stages before and after vis run on one
+    // thread, so a second map fills the other core; vis of both shares the pool. Results are
+    // written and reported in the WAD's order, each map's warnings with it.
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    let workers = options.threads.unwrap_or(cores).min(cores).clamp(1, 2).min(maps.len());
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, Result<Compiled>)>();
+    std::thread::scope(|scope| -> Result<()> {
+        for _ in 0..workers {
+            let tx = tx.clone();
+            let (wad, maps, next, stop) = (&wad, &maps, &next, &stop);
+            scope.spawn(move || loop {
+                use std::sync::atomic::Ordering::Relaxed;
+                let k = next.fetch_add(1, Relaxed);
+                if k >= maps.len() || stop.load(Relaxed) {
+                    break;
+                }
+                let result = compile_map(input, wad, &maps[k], import, options, workers > 1);
+                if tx.send((k, result)).is_err() {
+                    break;
+                }
+            });
         }
-        build_one(input, &Source::Map2D(m), warnings, &out, json, prt, options)
-            .with_context(|| format!("map {name}"))?;
-    }
+        drop(tx);
+        let mut pending = std::collections::BTreeMap::new();
+        let mut k = 0;
+        for (i, result) in rx {
+            pending.insert(i, result);
+            while let Some(result) = pending.remove(&k) {
+                let name = &maps[k];
+                if json {
+                    eprintln!("[{}/{}] {name}", k + 1, maps.len());
+                }
+                let out = dir.join(format!("{stem}-{name}.lvl"));
+                let written = result.and_then(|c| {
+                    for w in &c.warnings {
+                        eprintln!("{w}");
+                    }
+                    write_compiled(input, name, c.result, &out, json, prt)
+                });
+                if let Err(e) = written {
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                    return Err(e.context(format!("map {name}")));
+                }
+                k += 1;
+            }
+        }
+        Ok(())
+    })?;
     if !json {
         println!("{} maps in {:.1} s", maps.len(), t0.elapsed().as_secs_f64());
     }
     Ok(())
+}
+
+/// One map of `--all`, compiled on a worker: the result and the warnings to print with it.
+struct Compiled {
+    result: Result<(sightline::level::Level, CompileReport), sightline::compile::CompileError>,
+    warnings: Vec<String>,
+}
+
+/// A worker's view of one map's compile: warnings kept for the report (maps finish out of
+/// order), progress as plain lines naming the map when another map compiles beside it (two
+/// bars would draw over each other).
+struct MapObserver {
+    progress: Progress,
+    warnings: std::sync::Mutex<Vec<String>>,
+}
+
+impl sightline::compile::CompileObserver for MapObserver {
+    fn progress(&self, _stage: &str, done: usize, total: usize) {
+        self.progress.update(done, total);
+    }
+
+    fn warning(&self, warning: &sightline::diag::Warning) {
+        if let Ok(mut w) = self.warnings.lock() {
+            w.push(warning.to_string());
+        }
+    }
+}
+
+fn compile_map(
+    input: &Path,
+    wad: &source::wad::Wad,
+    name: &str,
+    import: &ImportOptions,
+    options: &CompileOptions,
+    beside_another: bool,
+) -> Result<Compiled> {
+    let dm = wad.read_map(name).with_context(|| format!("map {name}"))?;
+    let (m, warnings) =
+        source::wad::import::import_with(wad, &dm, import.doors).with_context(|| format!("map {name}"))?;
+    let label = format!("vis {} {name}", options.vis.name());
+    let progress = if beside_another { Progress::lines(&label) } else { Progress::new(&label) };
+    let observer = MapObserver { progress, warnings: std::sync::Mutex::new(Vec::new()) };
+    let result = sightline::compile::compile_with(&Source::Map2D(m), input, options, warnings, &observer);
+    observer.progress.finish();
+    Ok(Compiled { result, warnings: observer.warnings.into_inner().unwrap_or_default() })
 }
 
 fn build_one(
@@ -236,6 +321,18 @@ fn build_one(
     let progress = Progress::new(&format!("vis {}", options.vis.name()));
     let compiled = sightline::compile::compile_with(source, input, options, warnings, &progress);
     progress.finish();
+    write_compiled(input, source.name(), compiled, output, json, prt)
+}
+
+/// Write a compiled level (or, for a leak, its pointfile) and report it.
+fn write_compiled(
+    input: &Path,
+    name: &str,
+    compiled: Result<(sightline::level::Level, CompileReport), sightline::compile::CompileError>,
+    output: &Path,
+    json: bool,
+    prt: bool,
+) -> Result<()> {
     let (level, report) = match compiled {
         Ok(r) => r,
         Err(sightline::compile::CompileError::Leak(leak)) => {
@@ -260,12 +357,12 @@ fn build_one(
     if json {
         let mut v = serde_json::to_value(&report)?;
         v["input"] = json!(input.display().to_string());
-        v["map"] = json!(source.name());
+        v["map"] = json!(name);
         v["output"] = json!(output.display().to_string());
         v["warning_messages"] = json!(report.warning_list.iter().map(ToString::to_string).collect::<Vec<_>>());
         println!("{v}");
     } else {
-        print_report(input, source.name(), output, &report);
+        print_report(input, name, output, &report);
     }
     Ok(())
 }
