@@ -218,3 +218,50 @@ fn a_quake_texture_repeats_at_its_own_width_in_every_method() {
         }
     }
 }
+
+/// A two-sided line's middle texture from a PNG folder keeps the PNG's alpha: drawn masked, the
+/// room beyond shows through its transparent columns.
+#[test]
+fn a_png_middle_texture_on_a_two_sided_line_is_drawn_masked() {
+    use sightline::render::{Camera, Framebuffer, Method, RenderOptions, Renderer, Scene};
+    let dir = scratch("tex-png-masked");
+    std::fs::create_dir(dir.join("pics")).unwrap();
+    // Bars 4 texels wide, opaque green, with 4-texel holes between.
+    let img = image::RgbaImage::from_fn(64, 128, |x, _| {
+        image::Rgba(if (x / 4) % 2 == 0 { [40, 210, 40, 255] } else { [0, 0, 0, 0] })
+    });
+    img.save(dir.join("pics/GRATE.png")).unwrap();
+    let text = std::fs::read_to_string(root().join("maps/sectors.ron")).unwrap();
+    let doorway = "(v1: 4, v2: 7, front: (sector: 0, upper: \"STEP1\", lower: \"STEP1\"), back: (sector: 1, upper: \"STEP1\", lower: \"STEP1\"))";
+    assert!(text.contains(doorway), "maps/sectors.ron's doorway (line 7) changed");
+    let text = text
+        .replacen(
+            doorway,
+            "(v1: 4, v2: 7, front: (sector: 0, upper: \"STEP1\", middle: \"GRATE\", lower: \"STEP1\"), back: (sector: 1, upper: \"STEP1\", middle: \"GRATE\", lower: \"STEP1\"))",
+            1,
+        )
+        .replacen("Map2D(\n", "Map2D(\n    textures: [\"pics\"],\n", 1);
+    let path = dir.join("sectors.ron");
+    std::fs::write(&path, &text).unwrap();
+    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let (level, _) = compile(&source, &path, &fast(), warnings).unwrap();
+    let surf = level.surfaces.as_ref().expect("textured");
+    assert!(!surf.masked.is_empty(), "the grate is not a masked wall");
+    let scene = Scene::new(level);
+    let cam = Camera { position: sightline::glam::DVec3::new(300.0, 256.0, 41.0), yaw: 0.0, pitch: 0.0, hfov: 90.0 };
+    let mut fb = Framebuffer::new(320, 200);
+    let o = RenderOptions { method: Method::FrontToBack, ..RenderOptions::default() };
+    Renderer::new().render(&scene, &cam, &o, &mut fb);
+    let green = |c: u32| {
+        let (r, g, b) = ((c >> 16) & 255, (c >> 8) & 255, c & 255);
+        g > 2 * r.max(b) && g > 60
+    };
+    // Along a row through the grate: runs of bars and of the room beyond, alternating.
+    let rows: Vec<usize> =
+        (0..200).filter(|&y| (0..320).filter(|&x| green(fb.color[y * 320 + x])).count() > 8).collect();
+    assert!(!rows.is_empty(), "no grate pixels in the frame");
+    let y = rows[rows.len() / 2];
+    let row: Vec<bool> = (0..320).map(|x| green(fb.color[y * 320 + x])).collect();
+    let changes = row.windows(2).filter(|w| w[0] != w[1]).count();
+    assert!(changes >= 10, "row {y}: the bars and holes do not alternate ({changes} changes)");
+}

@@ -7,7 +7,8 @@
 //! A level stores 8-bit pictures. With a WAD's palette present, each PNG texel takes the
 //! palette's nearest colour; a map whose sources are only folders gets a palette of its own,
 //! NeuQuant over the pictures it uses ([`QUANT_COLOURS`] colours, so none lands in Quake's
-//! full-bright range), and light rows built from it. PNG alpha is ignored (pictures are opaque).
+//! full-bright range), and light rows built from it. A 2D map's two-sided middle textures keep
+//! their PNG's alpha as transparency (drawn masked, as a WAD's are); walls and flats are opaque.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
@@ -22,12 +23,13 @@ pub const MAX_SIDE: u32 = 4096;
 /// Colours a folder-only palette gets (Quake's entries 224–255 are full bright).
 pub const QUANT_COLOURS: usize = 224;
 
-/// A decoded picture, RGB, row by row.
+/// A decoded picture, RGB, row by row, and whether each texel is opaque (alpha ≥ 128).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Picture {
     pub width: u32,
     pub height: u32,
     pub rgb: Vec<[u8; 3]>,
+    pub opaque: Vec<bool>,
 }
 
 /// Where a texture source named `entry` is: as written from `map_dir`, then by its file name in
@@ -81,8 +83,9 @@ pub fn read_picture(path: &Path) -> Result<Picture, SourceError> {
     if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
         return Err(bad(path, format!("picture is {w}x{h}; a texture is 1 to {MAX_SIDE} pixels a side")));
     }
-    let img = reader().decode().map_err(|e| bad(path, format!("not a readable PNG: {e}")))?.to_rgb8();
-    Ok(Picture { width: w, height: h, rgb: img.pixels().map(|p| p.0).collect() })
+    let img = reader().decode().map_err(|e| bad(path, format!("not a readable PNG: {e}")))?.to_rgba8();
+    let rgb = img.pixels().map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
+    Ok(Picture { width: w, height: h, rgb, opaque: img.pixels().map(|p| p.0[3] >= 128).collect() })
 }
 
 /// Brightnesses a Doom-lit palette must hold every picture's colours at: sector light and
@@ -174,7 +177,7 @@ fn half(p: &Picture) -> Picture {
             rgb.push(sum.map(|s| ((s + 2) / 4) as u8));
         }
     }
-    Picture { width: w, height: h, rgb }
+    Picture { width: w, height: h, opaque: vec![true; rgb.len()], rgb }
 }
 
 /// The names a 2D map's walls and flats use (upper case): walls, flats, two-sided middles, and
@@ -301,6 +304,20 @@ pub fn doom_art(
             if flats.contains(name) && !art.flats.contains_key(name) {
                 art.flats.insert(name.clone(), indexed(name, pic, &mut nearest, 1).remove(0));
             }
+            if masked.contains(name) && !art.masked.contains_key(name) {
+                let t = indexed(name, pic, &mut nearest, 1).remove(0);
+                let mask = pic.opaque.iter().map(|&o| u8::from(o)).collect();
+                let sprite = crate::level::surfaces::Sprite {
+                    name: name.clone(),
+                    width: t.width,
+                    height: t.height,
+                    left: 0,
+                    top: 0,
+                    pixels: t.pixels,
+                    mask,
+                };
+                art.masked.insert(name.clone(), sprite);
+            }
         }
     }
     if has_sky && art.sky.is_none() {
@@ -354,16 +371,21 @@ mod tests {
 
     #[test]
     fn halving_averages_blocks_and_keeps_one_pixel() {
-        let p = Picture { width: 2, height: 2, rgb: vec![[0, 0, 0], [255, 255, 255], [0, 0, 0], [255, 255, 255]] };
-        assert_eq!(half(&p), Picture { width: 1, height: 1, rgb: vec![[128, 128, 128]] });
-        let one = Picture { width: 1, height: 1, rgb: vec![[9, 9, 9]] };
+        let p = Picture {
+            width: 2,
+            height: 2,
+            rgb: vec![[0, 0, 0], [255, 255, 255], [0, 0, 0], [255, 255, 255]],
+            opaque: vec![true; 4],
+        };
+        assert_eq!(half(&p), Picture { width: 1, height: 1, rgb: vec![[128, 128, 128]], opaque: vec![true] });
+        let one = Picture { width: 1, height: 1, rgb: vec![[9, 9, 9]], opaque: vec![true] };
         assert_eq!(half(&one), one);
     }
 
     #[test]
     fn a_folder_palette_holds_the_pictures_colours_below_the_full_bright_range() {
-        let red = Picture { width: 8, height: 8, rgb: vec![[200, 20, 20]; 64] };
-        let blue = Picture { width: 8, height: 8, rgb: vec![[20, 20, 200]; 64] };
+        let red = Picture { width: 8, height: 8, rgb: vec![[200, 20, 20]; 64], opaque: vec![true; 64] };
+        let blue = Picture { width: 8, height: 8, rgb: vec![[20, 20, 200]; 64], opaque: vec![true; 64] };
         let pal = palette_for([&red, &blue].into_iter(), false);
         assert_eq!(pal.len(), 256);
         assert!(pal[QUANT_COLOURS..].iter().all(|&c| c == [0, 0, 0]));
