@@ -44,6 +44,26 @@ pub fn locate(entry: &str, map_dir: &Path, dirs: &[PathBuf]) -> Option<PathBuf> 
         .find(usable)
 }
 
+/// The warning for the texture sources a map names that [`locate`] did not find (`what`: the
+/// kind of source, `total`: how many the map names).
+pub(crate) fn not_found_warning(
+    here: &Location,
+    what: &str,
+    not_found: &[&str],
+    total: usize,
+    dirs: &[PathBuf],
+) -> Warning {
+    Warning {
+        location: here.clone(),
+        message: format!(
+            "{} of the {total} {what} the map names are not in its folder{}: {}",
+            not_found.len(),
+            if dirs.is_empty() { " (add folders with --wad-path DIR)" } else { " or the --wad-path folders" },
+            not_found.join(", ")
+        ),
+    }
+}
+
 fn bad(path: &Path, what: String) -> SourceError {
     SourceError::Invalid { location: Box::new(Location::file(path)), kind: Invalid::Picture(what) }
 }
@@ -256,16 +276,7 @@ pub fn doom_art(
         }
     }
     if !not_found.is_empty() {
-        warnings.push(Warning {
-            location: here.clone(),
-            message: format!(
-                "{} of the {} texture sources the map names are not in its folder{}: {}",
-                not_found.len(),
-                map.textures.len(),
-                if dirs.is_empty() { " (add folders with --wad-path DIR)" } else { " or the --wad-path folders" },
-                not_found.join(", ")
-            ),
-        });
+        warnings.push(not_found_warning(&here, "texture sources", &not_found, map.textures.len(), dirs));
     }
     if art.is_none() && folders.is_empty() {
         return Ok(None);

@@ -131,16 +131,7 @@ pub fn load(
     }
     let here = Location::file(map_path).element("worldspawn".to_string());
     if !not_found.is_empty() && !names.is_empty() {
-        warnings.push(Warning {
-            location: here.clone(),
-            message: format!(
-                "{} of the {} texture WADs the map names are not in its folder{}: {}",
-                not_found.len(),
-                names.len(),
-                if dirs.is_empty() { " (add folders with --wad-path DIR)" } else { " or the --wad-path folders" },
-                not_found.join(", ")
-            ),
-        });
+        warnings.push(texdir::not_found_warning(&here, "texture WADs", &not_found, names.len(), dirs));
     }
     if found.is_empty() {
         return Ok(None);
