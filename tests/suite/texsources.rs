@@ -107,6 +107,24 @@ fn a_2d_map_naming_a_doom_wad_draws_its_pictures() {
         assert_eq!(t.pixels, want.pixels, "{n}");
     }
     assert_eq!(surf.palette.rgb[..], art.palette[..], "PLAYPAL");
+    // The first entry holding a name gives it: a folder listed before the WAD overrides its
+    // STARTAN3 (in PLAYPAL's nearest colours), the WAD gives the rest.
+    std::fs::create_dir(dir.join("pics")).unwrap();
+    stripes(&dir.join("pics/STARTAN3.png"), [200, 40, 40], [240, 200, 60]);
+    let first = dir.join("first.ron");
+    std::fs::write(&first, room_with("\"pics\", \"freedoom2.wad\"")).unwrap();
+    let import = sightline::source::ImportOptions {
+        wad_paths: vec![iwad.parent().unwrap().to_path_buf()],
+        ..Default::default()
+    };
+    let (src, w) = sightline::source::load_file_with(&first, &import).unwrap();
+    let (lv, _) = compile(&src, &first, &fast(), w).unwrap();
+    let s2 = lv.surfaces.as_ref().unwrap();
+    let start = s2.textures.iter().find(|t| t.name == "STARTAN3").unwrap();
+    let red = s2.palette.rgb[usize::from(start.pixels[0])];
+    assert!(red[0] > 120 && red[1] < 90 && red[2] < 90, "STARTAN3 is not the folder's: {red:?}");
+    let brown = s2.textures.iter().find(|t| t.name == "BROWN1").unwrap();
+    assert_eq!(brown.pixels, art.walls["BROWN1"].pixels, "BROWN1 is not the WAD's");
     // Without --wad-path the WAD is not found: named in a warning, and the map still compiles
     // (procedural pictures).
     let r = run("mapc", &["build", path.to_str().unwrap(), "--vis", "fast", "-o", out.to_str().unwrap(), "--force"]);

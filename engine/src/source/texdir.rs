@@ -249,8 +249,8 @@ pub fn doom_art(
         all.extend(sky_names.iter().cloned());
     }
     let types: BTreeSet<u16> = map.things.iter().filter_map(|t| t.doom_type).collect();
-    let mut art: Option<WadArt> = None;
-    let mut folders: Vec<BTreeMap<String, Picture>> = Vec::new();
+    // Every entry read, in the list's order.
+    let mut sources: Vec<Source2D> = Vec::new();
     let mut not_found = Vec::new();
     for entry in &map.textures {
         let Some(path) = locate(entry, map_dir, dirs) else {
@@ -258,76 +258,85 @@ pub fn doom_art(
             continue;
         };
         if path.is_dir() {
-            folders.push(read_folder(&path, &all)?);
+            sources.push(Source2D::Folder(read_folder(&path, &all)?));
             continue;
         }
         let wad = super::wad::Wad::open(&path)?;
         let sky = sky_texture_name(&map.name);
-        let Some(more) = super::wad::textures::load_art(&wad, &all, &sky, &types, &masked) else {
-            warnings.push(Warning {
+        match super::wad::textures::load_art(&wad, &all, &sky, &types, &masked) {
+            Some(a) => sources.push(Source2D::Wad(Box::new(a))),
+            None => warnings.push(Warning {
                 location: Location::file(&path),
                 message: "the WAD has no PLAYPAL or COLORMAP; its pictures are not used".into(),
-            });
-            continue;
-        };
-        match &mut art {
-            None => art = Some(more),
-            Some(a) => merge_wad(a, more),
+            }),
         }
     }
     if !not_found.is_empty() {
         warnings.push(not_found_warning(&here, "texture sources", &not_found, map.textures.len(), dirs));
     }
-    if art.is_none() && folders.is_empty() {
+    if sources.is_empty() {
         return Ok(None);
     }
-    let mut art = art.unwrap_or_else(|| {
-        // Folders alone: a palette of the pictures the map uses (the first folder holding each).
-        let mut used: BTreeMap<&String, &Picture> = BTreeMap::new();
-        for f in &folders {
-            for (n, p) in f {
-                used.entry(n).or_insert(p);
+    // The first WAD gives the palette, light tables, sprites and animations; without one, a
+    // palette of the pictures the map uses (the first folder holding each).
+    let first_wad = sources.iter().find_map(|s| if let Source2D::Wad(a) = s { Some(a) } else { None });
+    let mut art = match first_wad {
+        Some(a) => WadArt { walls: BTreeMap::new(), flats: BTreeMap::new(), masked: BTreeMap::new(), ..(**a).clone() },
+        None => {
+            let mut used: BTreeMap<&String, &Picture> = BTreeMap::new();
+            for s in &sources {
+                if let Source2D::Folder(f) = s {
+                    for (n, p) in f {
+                        used.entry(n).or_insert(p);
+                    }
+                }
+            }
+            let palette = palette_for(used.values().copied(), true);
+            let colormap = super::procedural::light_rows(&palette);
+            WadArt {
+                palette,
+                colormap,
+                walls: BTreeMap::new(),
+                flats: BTreeMap::new(),
+                sky: None,
+                things: BTreeMap::new(),
+                sprites: BTreeMap::new(),
+                wall_anims: Vec::new(),
+                flat_anims: Vec::new(),
+                masked: BTreeMap::new(),
             }
         }
-        let palette = palette_for(used.values().copied(), true);
-        let colormap = super::procedural::light_rows(&palette);
-        WadArt {
-            palette,
-            colormap,
-            walls: BTreeMap::new(),
-            flats: BTreeMap::new(),
-            sky: None,
-            things: BTreeMap::new(),
-            sprites: BTreeMap::new(),
-            wall_anims: Vec::new(),
-            flat_anims: Vec::new(),
-            masked: BTreeMap::new(),
-        }
-    });
+    };
+    // Each name from the first entry holding it.
     let palette = art.palette.clone();
     let mut nearest = Nearest::new(&palette, 256);
-    for folder in &folders {
-        for (name, pic) in folder {
-            let in_walls = walls.contains(name) || sky_names.contains(name);
-            if in_walls && !art.walls.contains_key(name) {
-                art.walls.insert(name.clone(), indexed(name, pic, &mut nearest, 1).remove(0));
-            }
-            if flats.contains(name) && !art.flats.contains_key(name) {
-                art.flats.insert(name.clone(), indexed(name, pic, &mut nearest, 1).remove(0));
-            }
-            if masked.contains(name) && !art.masked.contains_key(name) {
-                let t = indexed(name, pic, &mut nearest, 1).remove(0);
-                let mask = pic.opaque.iter().map(|&o| u8::from(o)).collect();
-                let sprite = crate::level::surfaces::Sprite {
-                    name: name.clone(),
-                    width: t.width,
-                    height: t.height,
-                    left: 0,
-                    top: 0,
-                    pixels: t.pixels,
-                    mask,
-                };
-                art.masked.insert(name.clone(), sprite);
+    for src in sources {
+        match src {
+            Source2D::Wad(b) => merge_wad(&mut art, *b),
+            Source2D::Folder(folder) => {
+                for (name, pic) in &folder {
+                    let in_walls = walls.contains(name) || sky_names.contains(name);
+                    if in_walls && !art.walls.contains_key(name) {
+                        art.walls.insert(name.clone(), indexed(name, pic, &mut nearest, 1).remove(0));
+                    }
+                    if flats.contains(name) && !art.flats.contains_key(name) {
+                        art.flats.insert(name.clone(), indexed(name, pic, &mut nearest, 1).remove(0));
+                    }
+                    if masked.contains(name) && !art.masked.contains_key(name) {
+                        let t = indexed(name, pic, &mut nearest, 1).remove(0);
+                        let mask = pic.opaque.iter().map(|&o| u8::from(o)).collect();
+                        let sprite = crate::level::surfaces::Sprite {
+                            name: name.clone(),
+                            width: t.width,
+                            height: t.height,
+                            left: 0,
+                            top: 0,
+                            pixels: t.pixels,
+                            mask,
+                        };
+                        art.masked.insert(name.clone(), sprite);
+                    }
+                }
             }
         }
     }
@@ -354,26 +363,47 @@ pub fn doom_art(
     Ok(Some(art))
 }
 
-/// Fill `a`'s missing walls, flats and masked middles from a later WAD's art, mapped to `a`'s
-/// palette.
+/// Fill `a`'s missing walls, flats and masked middles from a WAD's art, mapped to `a`'s palette
+/// (unchanged when it is the same palette).
 fn merge_wad(a: &mut WadArt, b: WadArt) {
-    let mut nearest = Nearest::new(&a.palette, 256);
-    let lut: Vec<u8> = (0..256).map(|i| nearest.index(b.palette.get(i).copied().unwrap_or([0; 3]))).collect();
-    let remap = |mut t: Texture| {
-        for p in &mut t.pixels {
-            *p = lut[usize::from(*p)];
-        }
-        t
+    let lut: Vec<u8> = if b.palette == a.palette {
+        (0..=255).collect()
+    } else {
+        let mut nearest = Nearest::new(&a.palette, 256);
+        (0..256).map(|i| nearest.index(b.palette.get(i).copied().unwrap_or([0; 3]))).collect()
     };
-    for (n, t) in b.walls {
-        a.walls.entry(n).or_insert_with(|| remap(t));
+    let remap = |p: &mut Vec<u8>| {
+        for v in p {
+            *v = lut[usize::from(*v)];
+        }
+    };
+    for (n, mut t) in b.walls {
+        a.walls.entry(n).or_insert_with(|| {
+            remap(&mut t.pixels);
+            t
+        });
     }
-    for (n, t) in b.flats {
-        a.flats.entry(n).or_insert_with(|| remap(t));
+    for (n, mut t) in b.flats {
+        a.flats.entry(n).or_insert_with(|| {
+            remap(&mut t.pixels);
+            t
+        });
+    }
+    for (n, mut t) in b.masked {
+        a.masked.entry(n).or_insert_with(|| {
+            remap(&mut t.pixels);
+            t
+        });
     }
     if a.sky.is_none() {
         a.sky = b.sky;
     }
+}
+
+/// One entry of a 2D map's `textures` list, read.
+enum Source2D {
+    Wad(Box<WadArt>),
+    Folder(BTreeMap<String, Picture>),
 }
 
 #[cfg(test)]
