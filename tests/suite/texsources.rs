@@ -195,6 +195,16 @@ fn a_broken_picture_in_a_texture_folder_is_an_error_naming_it() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(!r.status.success() && err.contains("5000x1") && err.contains("4096"), "{err}");
     assert!(!out.exists(), "a level was written");
+    // The texels a map reads from its folders are bounded: three of the largest pictures are
+    // one too many, refused by the third's declared size before it is decoded.
+    for n in ["STARTAN3", "FLOOR4_8", "CEIL3_5"] {
+        image::RgbImage::new(4096, 4096).save(dir.join(format!("pics/{n}.png"))).unwrap();
+    }
+    let r = run("mapc", &["build", path.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(!r.status.success() && err.contains("33554432 texels a map"), "{err}");
+    assert!(err.contains("STARTAN3.png"), "the third picture in name order is named: {err}");
+    assert!(!out.exists(), "a level was written");
 }
 
 /// Quake repeats a texture at its own width, Doom at the largest power of two not above it: a

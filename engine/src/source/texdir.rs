@@ -22,6 +22,11 @@ use crate::level::surfaces::Texture;
 pub const MAX_SIDE: u32 = 4096;
 /// Colours a folder-only palette gets (Quake's entries 224–255 are full bright).
 pub const QUANT_COLOURS: usize = 224;
+/// The most texels one map reads from its texture folders (two of the largest pictures): the
+/// work and memory of the import stay bounded whatever the folders hold.
+pub const MAX_FOLDER_TEXELS: u64 = 2 * (MAX_SIDE as u64) * (MAX_SIDE as u64);
+/// The most colour samples the palette is fitted to (an even stride through the pictures).
+const MAX_PALETTE_SAMPLES: usize = 1 << 20;
 
 /// A decoded picture, RGB, row by row, and whether each texel is opaque (alpha ≥ 128).
 #[derive(Clone, Debug, PartialEq)]
@@ -70,7 +75,11 @@ fn bad(path: &Path, what: String) -> SourceError {
 
 /// The pictures of folder `dir` whose names (file stems, upper case) are in `names`. A picture
 /// that cannot be decoded, or is larger than [`MAX_SIDE`], is an error naming its file.
-pub fn read_folder(dir: &Path, names: &BTreeSet<String>) -> Result<BTreeMap<String, Picture>, SourceError> {
+pub fn read_folder(
+    dir: &Path,
+    names: &BTreeSet<String>,
+    budget: &mut u64,
+) -> Result<BTreeMap<String, Picture>, SourceError> {
     let entries = std::fs::read_dir(dir).map_err(|source| SourceError::Io { path: dir.to_path_buf(), source })?;
     // By name, the first path in byte order when two files differ only in case: deterministic.
     let mut files: BTreeMap<String, PathBuf> = BTreeMap::new();
@@ -89,13 +98,14 @@ pub fn read_folder(dir: &Path, names: &BTreeSet<String>) -> Result<BTreeMap<Stri
     }
     let mut out = BTreeMap::new();
     for (name, path) in files {
-        out.insert(name, read_picture(&path)?);
+        out.insert(name, read_picture(&path, budget)?);
     }
     Ok(out)
 }
 
-/// One PNG, its declared size checked before it is decoded.
-pub fn read_picture(path: &Path) -> Result<Picture, SourceError> {
+/// One PNG, its declared size checked before it is decoded (against [`MAX_SIDE`] and the texels
+/// left of `budget`, which it then takes).
+pub fn read_picture(path: &Path, budget: &mut u64) -> Result<Picture, SourceError> {
     let bytes = crate::input::read(path, crate::input::Kind::Picture)
         .map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
     let reader = || image::ImageReader::with_format(std::io::Cursor::new(&bytes), image::ImageFormat::Png);
@@ -103,6 +113,18 @@ pub fn read_picture(path: &Path) -> Result<Picture, SourceError> {
     if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
         return Err(bad(path, format!("picture is {w}x{h}; a texture is 1 to {MAX_SIDE} pixels a side")));
     }
+    let texels = u64::from(w) * u64::from(h);
+    if texels > *budget {
+        return Err(bad(
+            path,
+            format!(
+                "picture is {w}x{h} ({texels} texels), past what is left ({}) of the {MAX_FOLDER_TEXELS} texels a map \
+                 may read from its texture folders",
+                *budget
+            ),
+        ));
+    }
+    *budget -= texels;
     let img = reader().decode().map_err(|e| bad(path, format!("not a readable PNG: {e}")))?.to_rgba8();
     let rgb = img.pixels().map(|p| [p.0[0], p.0[1], p.0[2]]).collect();
     Ok(Picture { width: w, height: h, rgb, opaque: img.pixels().map(|p| p.0[3] >= 128).collect() })
@@ -118,12 +140,15 @@ const RAMP: [f64; 6] = [1.0, 0.78, 0.6, 0.44, 0.3, 0.16];
 /// light rows); without, to the pictures as they are (a 3D map is lit by RGB lightmaps).
 #[must_use]
 pub fn palette_for<'a>(pictures: impl Iterator<Item = &'a Picture>, ramps: bool) -> Vec<[u8; 3]> {
-    let mut rgba = Vec::new();
+    let pictures: Vec<&Picture> = pictures.collect();
     let levels: &[f64] = if ramps { &RAMP } else { &RAMP[..1] };
-    for p in pictures {
+    let total: usize = pictures.iter().map(|p| p.rgb.len()).sum::<usize>() * levels.len();
+    let stride = total.div_ceil(MAX_PALETTE_SAMPLES).max(1);
+    let mut rgba = Vec::with_capacity(4 * total.min(MAX_PALETTE_SAMPLES + levels.len()));
+    for p in &pictures {
         for &f in levels {
             let dim = |v: u8| (f64::from(v) * f).round() as u8;
-            rgba.extend(p.rgb.iter().flat_map(|c| [dim(c[0]), dim(c[1]), dim(c[2]), 255]));
+            rgba.extend(p.rgb.iter().step_by(stride).flat_map(|c| [dim(c[0]), dim(c[1]), dim(c[2]), 255]));
         }
     }
     if rgba.is_empty() {
@@ -148,9 +173,12 @@ impl<'a> Nearest<'a> {
         Self { palette, usable: usable.clamp(1, palette.len()), memo: HashMap::new() }
     }
 
-    /// The index of the nearest colour to `c` (squared RGB distance; ties to the lower index).
+    /// The index of the nearest colour to `c` (squared RGB distance; ties to the lower index),
+    /// `c` taken to the centre of its cell of 4 levels a channel first, so a picture of millions
+    /// of colours costs at most 2¹⁸ searches (the cell moves a channel by at most 2).
     pub fn index(&mut self, c: [u8; 3]) -> u8 {
         let (palette, usable) = (self.palette, self.usable);
+        let c = c.map(|v| (v & !3) + 2);
         *self.memo.entry(c).or_insert_with(|| {
             let d = |p: [u8; 3]| (0..3).map(|k| (i32::from(p[k]) - i32::from(c[k])).pow(2)).sum::<i32>();
             (0..usable).min_by_key(|&i| (d(palette[i]), i)).unwrap_or(0) as u8
@@ -252,13 +280,14 @@ pub fn doom_art(
     // Every entry read, in the list's order.
     let mut sources: Vec<Source2D> = Vec::new();
     let mut not_found = Vec::new();
+    let mut budget = MAX_FOLDER_TEXELS;
     for entry in &map.textures {
         let Some(path) = locate(entry, map_dir, dirs) else {
             not_found.push(entry.as_str());
             continue;
         };
         if path.is_dir() {
-            sources.push(Source2D::Folder(read_folder(&path, &all)?));
+            sources.push(Source2D::Folder(read_folder(&path, &all, &mut budget)?));
             continue;
         }
         let wad = super::wad::Wad::open(&path)?;

@@ -143,9 +143,10 @@ pub fn load(
         .map(|b| b[..768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
     // Each source in the key's order: a WAD2's miptex, or a folder's pictures.
     let mut sources: Vec<Source> = Vec::new();
+    let mut budget = texdir::MAX_FOLDER_TEXELS;
     for path in &found {
         if path.is_dir() {
-            sources.push(Source::Folder(texdir::read_folder(path, &used)?));
+            sources.push(Source::Folder(texdir::read_folder(path, &used, &mut budget)?));
             continue;
         }
         let Ok(data) = crate::input::read(path, crate::input::Kind::Wad) else { continue };
