@@ -16,8 +16,6 @@ use crate::source::map3d::{Map3D, TexAxes};
 
 /// Quake's full-bright palette entries (never darkened).
 const FULLBRIGHT_FROM: usize = 224;
-/// Light rows in the generated table.
-const ROWS: usize = 32;
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub(crate) struct SkinStats {
@@ -38,25 +36,7 @@ fn plane_key(n: DVec3, d: f64) -> PlaneKey {
 /// A palette's light rows: row `r` is each colour at `1 − r/32` brightness, matched to the
 /// nearest palette colour; full-bright entries stay themselves.
 fn light_rows(palette: &[[u8; 3]]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(ROWS * 256);
-    for r in 0..ROWS {
-        let f = 1.0 - r as f64 / ROWS as f64;
-        for (i, c) in palette.iter().enumerate() {
-            if i >= FULLBRIGHT_FROM || r == 0 {
-                out.push(i as u8);
-                continue;
-            }
-            let want = c.map(|v| f64::from(v) * f);
-            let best = (0..FULLBRIGHT_FROM)
-                .min_by(|&a, &b| {
-                    let d = |k: usize| (0..3).map(|j| (f64::from(palette[k][j]) - want[j]).powi(2)).sum::<f64>();
-                    d(a).total_cmp(&d(b)).then(a.cmp(&b))
-                })
-                .unwrap_or(0);
-            out.push(best as u8);
-        }
-    }
-    out
+    crate::source::procedural::light_rows_keeping(palette, FULLBRIGHT_FROM, true)
 }
 
 /// Give every face of `lb` its texture and axes from `map`'s art (nothing when it has none).

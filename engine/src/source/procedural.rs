@@ -98,12 +98,24 @@ fn sky_texture(name: &str) -> Texture {
 /// colour to the palette's nearest to it at `1 − r/32` brightness.
 #[must_use]
 pub fn light_rows(palette: &[[u8; 3]]) -> Vec<u8> {
+    light_rows_keeping(palette, 256, false)
+}
+
+/// [`light_rows`], the darkened colours matched among the first `matched` entries only; the
+/// entries from `matched` on (Quake's full-bright colours) and, with `row0_as_is`, all of row 0
+/// stay themselves.
+#[must_use]
+pub fn light_rows_keeping(palette: &[[u8; 3]], matched: usize, row0_as_is: bool) -> Vec<u8> {
     let mut colormap = Vec::with_capacity(COLORMAP_ROWS * 256);
     for r in 0..COLORMAP_ROWS {
         let f = 1.0 - r as f64 / COLORMAP_ROWS as f64;
-        for c in palette {
+        for (i, c) in palette.iter().enumerate() {
+            if i >= matched || (row0_as_is && r == 0) {
+                colormap.push(i as u8);
+                continue;
+            }
             let want = c.map(|v| f64::from(v) * f);
-            let best = (0..256)
+            let best = (0..matched)
                 .min_by(|&a, &b| {
                     let d = |i: usize| (0..3).map(|k| (f64::from(palette[i][k]) - want[k]).powi(2)).sum::<f64>();
                     d(a).total_cmp(&d(b)).then(a.cmp(&b))

@@ -160,6 +160,20 @@ pub fn palette_for<'a>(pictures: impl Iterator<Item = &'a Picture>, ramps: bool)
     palette
 }
 
+/// [`palette_for`] the pictures of `folders`, each name's from the first folder holding it.
+pub(crate) fn folders_palette<'a>(
+    folders: impl Iterator<Item = &'a BTreeMap<String, Picture>>,
+    ramps: bool,
+) -> Vec<[u8; 3]> {
+    let mut used: BTreeMap<&String, &Picture> = BTreeMap::new();
+    for f in folders {
+        for (n, p) in f {
+            used.entry(n).or_insert(p);
+        }
+    }
+    palette_for(used.values().copied(), ramps)
+}
+
 /// Nearest palette entries (among the first `usable`), remembered per colour.
 pub struct Nearest<'a> {
     palette: &'a [[u8; 3]],
@@ -278,7 +292,7 @@ pub fn doom_art(
     }
     let types: BTreeSet<u16> = map.things.iter().filter_map(|t| t.doom_type).collect();
     // Every entry read, in the list's order.
-    let mut sources: Vec<Source2D> = Vec::new();
+    let mut sources: Vec<Entry> = Vec::new();
     let mut not_found = Vec::new();
     let mut budget = MAX_FOLDER_TEXELS;
     for entry in &map.textures {
@@ -287,13 +301,13 @@ pub fn doom_art(
             continue;
         };
         if path.is_dir() {
-            sources.push(Source2D::Folder(read_folder(&path, &all, &mut budget)?));
+            sources.push(Entry::Folder(read_folder(&path, &all, &mut budget)?));
             continue;
         }
         let wad = super::wad::Wad::open(&path)?;
         let sky = sky_texture_name(&map.name);
         match super::wad::textures::load_art(&wad, &all, &sky, &types, &masked) {
-            Some(a) => sources.push(Source2D::Wad(Box::new(a))),
+            Some(a) => sources.push(Entry::Wad(Box::new(a))),
             None => warnings.push(Warning {
                 location: Location::file(&path),
                 message: "the WAD has no PLAYPAL or COLORMAP; its pictures are not used".into(),
@@ -308,19 +322,12 @@ pub fn doom_art(
     }
     // The first WAD gives the palette, light tables, sprites and animations; without one, a
     // palette of the pictures the map uses (the first folder holding each).
-    let first_wad = sources.iter().find_map(|s| if let Source2D::Wad(a) = s { Some(a) } else { None });
+    let first_wad = sources.iter().find_map(|s| if let Entry::Wad(a) = s { Some(a) } else { None });
     let mut art = match first_wad {
         Some(a) => WadArt { walls: BTreeMap::new(), flats: BTreeMap::new(), masked: BTreeMap::new(), ..(**a).clone() },
         None => {
-            let mut used: BTreeMap<&String, &Picture> = BTreeMap::new();
-            for s in &sources {
-                if let Source2D::Folder(f) = s {
-                    for (n, p) in f {
-                        used.entry(n).or_insert(p);
-                    }
-                }
-            }
-            let palette = palette_for(used.values().copied(), true);
+            let folders = sources.iter().filter_map(|s| if let Entry::Folder(f) = s { Some(f) } else { None });
+            let palette = folders_palette(folders, true);
             let colormap = super::procedural::light_rows(&palette);
             WadArt {
                 palette,
@@ -341,18 +348,24 @@ pub fn doom_art(
     let mut nearest = Nearest::new(&palette, 256);
     for src in sources {
         match src {
-            Source2D::Wad(b) => merge_wad(&mut art, *b),
-            Source2D::Folder(folder) => {
+            Entry::Wad(b) => merge_wad(&mut art, *b),
+            Entry::Folder(folder) => {
                 for (name, pic) in &folder {
-                    let in_walls = walls.contains(name) || sky_names.contains(name);
-                    if in_walls && !art.walls.contains_key(name) {
-                        art.walls.insert(name.clone(), indexed(name, pic, &mut nearest, 1).remove(0));
+                    let wall = (walls.contains(name) || sky_names.contains(name)) && !art.walls.contains_key(name);
+                    let flat = flats.contains(name) && !art.flats.contains_key(name);
+                    let middle = masked.contains(name) && !art.masked.contains_key(name);
+                    if !(wall || flat || middle) {
+                        continue;
                     }
-                    if flats.contains(name) && !art.flats.contains_key(name) {
-                        art.flats.insert(name.clone(), indexed(name, pic, &mut nearest, 1).remove(0));
+                    // Indexed once, for each use it fills.
+                    let t = indexed(name, pic, &mut nearest, 1).remove(0);
+                    if wall {
+                        art.walls.insert(name.clone(), t.clone());
                     }
-                    if masked.contains(name) && !art.masked.contains_key(name) {
-                        let t = indexed(name, pic, &mut nearest, 1).remove(0);
+                    if flat {
+                        art.flats.insert(name.clone(), t.clone());
+                    }
+                    if middle {
                         let mask = pic.opaque.iter().map(|&o| u8::from(o)).collect();
                         let sprite = crate::level::surfaces::Sprite {
                             name: name.clone(),
@@ -430,7 +443,7 @@ fn merge_wad(a: &mut WadArt, b: WadArt) {
 }
 
 /// One entry of a 2D map's `textures` list, read.
-enum Source2D {
+enum Entry {
     Wad(Box<WadArt>),
     Folder(BTreeMap<String, Picture>),
 }

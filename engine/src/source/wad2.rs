@@ -23,7 +23,7 @@ pub struct QuakeArt {
 }
 
 /// One entry of the `wad` key, read: a WAD2's miptex by name, or a folder's pictures.
-enum Source {
+enum Entry {
     Miptex(BTreeMap<String, Vec<Texture>>),
     Folder(BTreeMap<String, texdir::Picture>),
 }
@@ -142,11 +142,11 @@ pub fn load(
         .find_map(|p| std::fs::read(p).ok().filter(|b| b.len() >= 768))
         .map(|b| b[..768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
     // Each source in the key's order: a WAD2's miptex, or a folder's pictures.
-    let mut sources: Vec<Source> = Vec::new();
+    let mut sources: Vec<Entry> = Vec::new();
     let mut budget = texdir::MAX_FOLDER_TEXELS;
     for path in &found {
         if path.is_dir() {
-            sources.push(Source::Folder(texdir::read_folder(path, &used, &mut budget)?));
+            sources.push(Entry::Folder(texdir::read_folder(path, &used, &mut budget)?));
             continue;
         }
         let Ok(data) = crate::input::read(path, crate::input::Kind::Wad) else { continue };
@@ -165,29 +165,24 @@ pub fn load(
                 }
             }
         }
-        sources.push(Source::Miptex(here_tex));
+        sources.push(Entry::Miptex(here_tex));
     }
-    if palette.is_none() && sources.iter().any(|s| matches!(s, Source::Folder(_))) {
+    if palette.is_none() && sources.iter().any(|s| matches!(s, Entry::Folder(_))) {
         // PNG folders alone: a palette of their own, from the pictures the map uses.
-        let mut pics: BTreeMap<&String, &texdir::Picture> = BTreeMap::new();
-        for f in sources.iter().filter_map(|s| if let Source::Folder(f) = s { Some(f) } else { None }) {
-            for (n, p) in f {
-                pics.entry(n).or_insert(p);
-            }
-        }
-        palette = Some(texdir::palette_for(pics.values().copied(), false));
+        let folders = sources.iter().filter_map(|s| if let Entry::Folder(f) = s { Some(f) } else { None });
+        palette = Some(texdir::folders_palette(folders, false));
     }
     let mut textures: BTreeMap<String, Vec<Texture>> = BTreeMap::new();
     if let Some(pal) = &palette {
         let mut nearest = texdir::Nearest::new(pal, texdir::QUANT_COLOURS);
         for src in sources {
             match src {
-                Source::Miptex(wad) => {
+                Entry::Miptex(wad) => {
                     for (n, t) in wad {
                         textures.entry(n).or_insert(t);
                     }
                 }
-                Source::Folder(folder) => {
+                Entry::Folder(folder) => {
                     for (n, p) in folder {
                         textures.entry(n.clone()).or_insert_with(|| texdir::indexed(&n, &p, &mut nearest, 4));
                     }
