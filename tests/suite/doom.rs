@@ -298,6 +298,98 @@ fn every_freedoom_maps_full_pvs_is_conservative_within_the_default_budget() {
     );
 }
 
+/// `--vis-clusters convex` (the default) merges a Doom map's leaves into clusters that are convex
+/// in the plan: fewer clusters than leaves, each cluster's floors filling their convex hull, and
+/// the PVS still conservative under random rays; `--vis-clusters leaves` keeps one a leaf.
+#[test]
+fn a_doom_maps_convex_clusters_are_convex_fewer_than_its_leaves_and_conservative() {
+    use sightline::compile::PlanClusters;
+    use sightline::level::FaceKind;
+    let wad = freedoom("freedoom2");
+    let dir = scratch("vis-clusters");
+    let mut counts = Vec::new();
+    for (mode, clusters) in [("convex", PlanClusters::Convex), ("leaves", PlanClusters::Leaves)] {
+        let out = dir.join(format!("{mode}.lvl"));
+        let r = super::helpers::run(
+            "mapc",
+            &["build", wad.to_str().unwrap(), "--map", "MAP01", "--vis-clusters", mode, "-o", out.to_str().unwrap()],
+        );
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let level = sightline::level::io::load(&out).unwrap();
+        let open = level.leaves.iter().filter(|l| l.contents.is_open()).count();
+        let nc = level.cluster_count();
+        // The CLI's level is the library's with the same option.
+        let (map, warnings) = {
+            let w = Wad::open(&wad).unwrap();
+            import(&w, &w.read_map("MAP01").unwrap()).unwrap()
+        };
+        let options = CompileOptions { clusters, ..CompileOptions::default() };
+        let (lib, _) = compile(&Source::Map2D(map), &wad, &options, warnings).unwrap();
+        assert_eq!(lib.cluster_count(), nc, "{mode}: the CLI and the library disagree");
+        // Every cluster's floor polygons fill their hull: the cluster is convex in the plan.
+        let mut pts: Vec<Vec<sightline::glam::DVec2>> = vec![Vec::new(); nc];
+        let mut area = vec![0.0f64; nc];
+        for (i, l) in level.leaves.iter().enumerate() {
+            if !l.contents.is_open() {
+                continue;
+            }
+            let c = l.cluster as usize;
+            assert!(c < nc, "{mode}: open leaf {i} has no cluster");
+            for f in level.leaf_faces(i as u32).iter().filter(|f| f.kind == FaceKind::Floor) {
+                let q: Vec<sightline::glam::DVec2> = level.face_points(f).map(|p| p.truncate()).collect();
+                area[c] += polygon_area(&q).abs();
+                pts[c].extend(q);
+            }
+        }
+        for c in 0..nc {
+            let hull = hull_area(&pts[c]);
+            assert!(
+                hull <= area[c] * (1.0 + 1e-6) + 1e-6,
+                "{mode}: cluster {c} is not convex: hull {hull}, floors {}",
+                area[c]
+            );
+        }
+        let check = sightline::vis::check::check_rays(&level, 20_000, 5);
+        assert_eq!(check.misses, 0, "{mode}: PVS misses");
+        assert!(check.leaves_entered > 20_000, "{mode}: the rays tested nothing");
+        counts.push((mode, open, nc));
+    }
+    let (convex, leaves) = (counts[0], counts[1]);
+    assert_eq!(leaves.2, leaves.1, "leaves: one cluster per open leaf");
+    assert!(convex.2 * 10 < leaves.2 * 7, "convex clusters {} not well under the {} leaves", convex.2, leaves.2);
+    println!("MAP01 clusters: convex {}, leaves {} (open leaves {})", convex.2, leaves.2, leaves.1);
+}
+
+fn polygon_area(p: &[sightline::glam::DVec2]) -> f64 {
+    (0..p.len()).map(|i| p[i].perp_dot(p[(i + 1) % p.len()])).sum::<f64>() * 0.5
+}
+
+/// The area of the convex hull of `pts` (gift wrapping is enough for a test).
+fn hull_area(pts: &[sightline::glam::DVec2]) -> f64 {
+    let mut p: Vec<sightline::glam::DVec2> = pts.to_vec();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return 0.0;
+    }
+    let mut hull = vec![p[0]];
+    loop {
+        let cur = *hull.last().unwrap();
+        let mut next = if p[0] == cur { p[1] } else { p[0] };
+        for &q in &p {
+            let t = (next - cur).perp_dot(q - cur);
+            if t < 0.0 || (t == 0.0 && q.distance(cur) > next.distance(cur)) {
+                next = q;
+            }
+        }
+        if next == hull[0] || hull.len() > p.len() {
+            break;
+        }
+        hull.push(next);
+    }
+    polygon_area(&hull).abs()
+}
+
 /// `mapc build WAD --all` (a README command): every map written and reported in the WAD's
 /// order, two maps compiling at a time, each level byte for byte what `--map` alone writes and
 /// what one thread writes.

@@ -117,7 +117,10 @@ proptest! {
         let camera = Camera { position: sightline::glam::DVec3::new(start.x, start.y, floor + 41.0), yaw: start.angle + 20.0, pitch: -5.0, hfov: 90.0 };
         let (l0, f0, c0, a) = frame(&map, &camera);
         let (l1, f1, c1, b) = frame(&t.map(&map), &t.camera(&camera));
-        prop_assert_eq!((l0, f0, c0), (l1, f1, c1), "{}: leaves, faces, clusters under {:?}", name, t);
+        prop_assert_eq!((l0, f0), (l1, f1), "{}: leaves, faces under {:?}", name, t);
+        // Clusters merge leaves greedily, longest shared edge first: equally long edges are
+        // taken in the tree's order, which a turn may change, so a few more or fewer.
+        prop_assert!(c0.abs_diff(c1) * 50 <= c0, "{}: {} clusters, {} under {:?}", name, c0, c1, t);
         let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
         // Edge pixels only: at most 1 % of the frame.
         prop_assert!(differ * 100 <= a.len(), "{}: {} of {} pixels differ under {:?}", name, differ, a.len(), t);

@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 use serde_json::json;
 use sightline::compile::export_wad::Reject;
 use sightline::compile::light::{LightMode, LightOptions};
-use sightline::compile::{CompileOptions, CompileReport, NodeOptions};
+use sightline::compile::{CompileOptions, CompileReport, NodeOptions, PlanClusters};
 use sightline::source::{self, Source};
 use sightline::vis::VisMode;
 use sightline_tools::cli::{self, ImportArgs, NodeArgs, ThreadArgs};
@@ -59,6 +59,11 @@ enum Command {
         /// and says so. 0 = no limit.
         #[arg(long, default_value_t = sightline::compile::DEFAULT_VIS_BUDGET)]
         vis_budget: u64,
+        /// A Doom map's PVS clusters: `convex` (neighbouring leaves merged while convex in the
+        /// plan: freedoom2's 32 maps in about 7 s on 2 cores) or `leaves` (one a leaf: about 10%
+        /// tighter, 2-8x the vis time). Brush maps' clusters come from their structural brushes.
+        #[arg(long, default_value = "convex", value_parser = cli::named(&PlanClusters::ALL, PlanClusters::name))]
+        vis_clusters: PlanClusters,
         #[command(flatten)]
         threads: ThreadArgs,
         /// Also write the cluster graph as a Quake portal file, OUTPUT with the extension .prt.
@@ -131,6 +136,7 @@ fn main() -> ExitCode {
             import,
             vis,
             vis_budget,
+            vis_clusters,
             threads,
             prt,
             allow_leak,
@@ -153,7 +159,15 @@ fn main() -> ExitCode {
                 },
                 bounce,
             };
-            let options = CompileOptions { nodes: nodes.options(), vis, vis_budget, allow_leak, threads, light };
+            let options = CompileOptions {
+                nodes: nodes.options(),
+                vis,
+                vis_budget,
+                allow_leak,
+                threads,
+                light,
+                clusters: vis_clusters,
+            };
             let import = import.options();
             if all {
                 build_all(&input, output, json, prt, &import, &options)

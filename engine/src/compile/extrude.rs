@@ -14,7 +14,7 @@ use glam::{DVec2, DVec3};
 use super::nodes2d::{PartitionChild, PartitionTree};
 use super::skins2d::{Part, Skins};
 use super::subsectors::{EdgeKind, SubsectorPolygon};
-use super::LevelBuilder;
+use super::{LevelBuilder, PlanClusters};
 use crate::diag::{Location, Warning};
 use crate::geom::{Aabb, Line2, Plane, PLANE_EPSILON};
 use crate::level::{ChildRef, Contents, FaceKind, Family, Leaf, Node, Portal};
@@ -35,6 +35,7 @@ pub(crate) fn extrude(
     map: &Map2D,
     bsp: &PartitionTree,
     polys: &[SubsectorPolygon],
+    clusters: PlanClusters,
     file: &std::path::Path,
     warnings: &mut Vec<Warning>,
 ) -> (LevelBuilder, ExtrudeStats) {
@@ -251,6 +252,9 @@ pub(crate) fn extrude(
         lb.leaf_portals.extend(list);
     }
     stats.portals = lb.portals.len();
+    if clusters == PlanClusters::Convex {
+        plan_clusters(&mut lb, bsp, polys, &leaf_of);
+    }
 
     // The 3D tree: the 2D partitions, then each subsector's chain.
     if let Some(root) = bsp.root {
@@ -287,6 +291,107 @@ pub(crate) fn extrude(
     lb.surfaces = skins.map(Skins::finish);
     stats.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     (lb, stats)
+}
+
+/// The PVS clusters of a floor plan ([`PlanClusters::Convex`]): every open leaf starts as its
+/// own; then, across each portal in order, two clusters become one when their union is convex in
+/// the plan (the hull of both polygons has no more area than the two). The BSP cuts an open room
+/// into many leaves wherever partitions cross it, and the flow's work grows with the square of
+/// the clusters. Two convex clusters meet on one line at most, so the vis graph keeps one
+/// segment per cluster pair; a cluster's PVS is what any of its leaves may see (conservative;
+/// looser than per leaf where a step or a pillar's shadow divides what its parts see).
+/// Leaf `leaf_of[s]` is open subsector `s` (0: closed). Greedy, so the clusters follow the order
+/// of equally long portals, which a turn of the map may change (the invariance test allows it).
+fn plan_clusters(lb: &mut LevelBuilder, bsp: &PartitionTree, polys: &[SubsectorPolygon], leaf_of: &[u32]) {
+    let n = lb.leaves.len();
+    let mut hull: Vec<Vec<DVec2>> = vec![Vec::new(); n];
+    for (s, &leaf) in leaf_of.iter().enumerate() {
+        if leaf != 0 {
+            let pts: Vec<DVec2> = polys[s].vertices.iter().map(|&v| bsp.vertices[v as usize]).collect();
+            hull[leaf as usize] = convex_hull(pts);
+        }
+    }
+    let mut area: Vec<f64> = hull.iter().map(|h| polygon_area(h)).collect();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            parent[i as usize] = parent[parent[i as usize] as usize];
+            i = parent[i as usize];
+        }
+        i
+    }
+    // Longest shared edges first (then in portal order): rooms merge before the slivers along
+    // their walls (freedoom2 MAP01: 277 clusters, 335 in portal order).
+    let mut order: Vec<(f64, u32)> = lb
+        .portals
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let v = &lb.portal_vertices[p.first_vertex as usize..];
+            (lb.vertices[v[0] as usize].truncate().distance(lb.vertices[v[1] as usize].truncate()), k as u32)
+        })
+        .collect();
+    order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    for &(_, k) in &order {
+        let [l0, l1] = lb.portals[k as usize].leaves;
+        let (a, b) = (find(&mut parent, l0), find(&mut parent, l1));
+        if a == b {
+            continue;
+        }
+        let (a, b) = (a.min(b), a.max(b));
+        let joined = convex_hull(hull[a as usize].iter().chain(&hull[b as usize]).copied().collect());
+        let (sum, got) = (area[a as usize] + area[b as usize], polygon_area(&joined));
+        if got <= sum * (1.0 + 1e-9) {
+            parent[b as usize] = a;
+            hull[a as usize] = joined;
+            hull[b as usize] = Vec::new();
+            area[a as usize] = sum;
+        }
+    }
+    // Dense ids in leaf order.
+    let mut id = vec![u32::MAX; n];
+    let mut next = 0u32;
+    for leaf in 1..n as u32 {
+        if !lb.leaves[leaf as usize].contents.is_open() {
+            continue;
+        }
+        let r = find(&mut parent, leaf) as usize;
+        if id[r] == u32::MAX {
+            id[r] = next;
+            next += 1;
+        }
+        lb.leaves[leaf as usize].cluster = id[r];
+    }
+}
+
+/// The convex hull of `pts` (Andrew's monotone chain), counterclockwise, collinear points dropped.
+fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
+    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut h: Vec<DVec2> = Vec::with_capacity(pts.len() + 1);
+    // The lower chain left to right, then the upper one back; each drops its last point (the
+    // other's first).
+    for upper in [false, true] {
+        let start = h.len();
+        for k in 0..pts.len() {
+            let p = pts[if upper { pts.len() - 1 - k } else { k }];
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], p) <= 0.0 {
+                h.pop();
+            }
+            h.push(p);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// The area of a counterclockwise polygon.
+fn polygon_area(p: &[DVec2]) -> f64 {
+    (0..p.len()).map(|i| p[i].perp_dot(p[(i + 1) % p.len()])).sum::<f64>() * 0.5
 }
 
 /// Procedural pictures for a map that brings none, each material in its colour.

@@ -66,6 +66,32 @@ pub struct CompileOptions {
     pub threads: Option<usize>,
     /// The light stage (brush maps only; 2D levels keep their sector light).
     pub light: light::LightOptions,
+    /// How a 2D level's leaves become PVS clusters.
+    pub clusters: PlanClusters,
+}
+
+/// How a 2D level's open leaves are grouped into the clusters its PVS is computed for.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PlanClusters {
+    /// Neighbouring leaves merged while their union stays convex in the plan: the BSP's
+    /// partitions cut rooms into many leaves, and the flow's work grows with the square of the
+    /// clusters (freedoom2 MAP12: 6,504 leaves, 2,906 clusters), at some tightness.
+    #[default]
+    Convex,
+    /// One cluster per open leaf: the tightest PVS, the most work.
+    Leaves,
+}
+
+impl PlanClusters {
+    pub const ALL: [PlanClusters; 2] = [PlanClusters::Convex, PlanClusters::Leaves];
+
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            PlanClusters::Convex => "convex",
+            PlanClusters::Leaves => "leaves",
+        }
+    }
 }
 
 /// The default full-vis budget, in flow steps: a few seconds of flow on a core; a level that
@@ -81,6 +107,7 @@ impl Default for CompileOptions {
             allow_leak: false,
             threads: None,
             light: light::LightOptions::default(),
+            clusters: PlanClusters::default(),
         }
     }
 }

@@ -26,7 +26,8 @@ pub(super) fn compile(
             ),
         });
     }
-    let (mut lb, ext) = report.stage("extrude", || extrude::extrude(map, &tree, &polygons, file, warnings));
+    let (mut lb, ext) =
+        report.stage("extrude", || extrude::extrude(map, &tree, &polygons, options.clusters, file, warnings));
     let tj = report.stage("tjunctions", || tjunc::fix_tjunctions(&mut lb));
     let col = report.stage("collision", || collision::build_2d(&mut lb));
 
