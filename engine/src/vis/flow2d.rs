@@ -49,6 +49,8 @@ impl Line {
     }
 }
 
+const NO_LINE: Line = Line { n: DVec2::ZERO, d: 0.0 };
+
 /// A portal's footprint: the segment `a`–`b` on its line (whose normal faces into the cluster
 /// the portal leads to).
 #[derive(Clone, Copy, Debug)]
@@ -155,6 +157,7 @@ fn separators(s: (DVec2, DVec2), p: (DVec2, DVec2), out: &mut [Line; 2]) -> usiz
 fn step(
     source: (DVec2, DVec2),
     pass: Option<((DVec2, DVec2), Line)>,
+    frame_seps: &[Line],
     source_line: &Line,
     q: &Seg,
 ) -> Option<((DVec2, DVec2), (DVec2, DVec2))> {
@@ -174,12 +177,20 @@ fn step(
     if !partly_front(source.0, source.1, &back) {
         return None;
     }
-    let mut source = cut(source.0, source.1, &back)?;
+    let cut_source = cut(source.0, source.1, &back)?;
     let mut seps = [Line { n: DVec2::ZERO, d: 0.0 }; 2];
-    let n = separators(source, pass, &mut seps);
-    for l in &seps[..n] {
+    // The frame's separators when the target's line left the source whole (the same values in,
+    // the same lines out).
+    let source_seps = if cut_source == source {
+        frame_seps
+    } else {
+        let n = separators(cut_source, pass, &mut seps);
+        &seps[..n]
+    };
+    for l in source_seps {
         target = cut(target.0, target.1, l)?;
     }
+    let mut source = cut_source;
     // Lines run both ways: the source keeps what sees the target through the pass.
     let n = separators(target, pass, &mut seps);
     for l in &seps[..n] {
@@ -286,6 +297,9 @@ struct Frame {
     pass: Option<((DVec2, DVec2), Line)>,
     /// The portal this frame was entered through.
     prev: u32,
+    /// The separating lines of the source and the pass (set by `beam_may_see_new`).
+    seps: [Line; 2],
+    nseps: usize,
 }
 
 #[derive(Default)]
@@ -304,7 +318,14 @@ impl Walker {
         self.capped = false;
         let s = ctx.plan.segs[p as usize];
         let mut vis = BitSet::new(ctx.graph.clusters);
-        let first = Frame { might: ctx.might[p as usize].clone(), source: (s.a, s.b), pass: None, prev: p };
+        let first = Frame {
+            might: ctx.might[p as usize].clone(),
+            source: (s.a, s.b),
+            pass: None,
+            prev: p,
+            seps: [NO_LINE; 2],
+            nseps: 0,
+        };
         if self.frames.is_empty() {
             self.frames.push(first);
         } else {
@@ -346,7 +367,8 @@ impl Walker {
             }
             // Geometry first (a few products in the plan), the sets after (a word per 64
             // clusters).
-            let Some((source, target)) = step(cur.source, cur.pass, &source_line, &ctx.plan.segs[q as usize]) else {
+            let seg = &ctx.plan.segs[q as usize];
+            let Some((source, target)) = step(cur.source, cur.pass, &cur.seps[..cur.nseps], &source_line, seg) else {
                 continue;
             };
             let q_might = done[q as usize].as_ref().unwrap_or(&ctx.might[q as usize]);
@@ -359,8 +381,14 @@ impl Walker {
                 self.put_back(depth, next_might);
                 continue;
             }
-            let next =
-                Frame { might: next_might, source, pass: Some((target, ctx.plan.segs[q as usize].line)), prev: q };
+            let next = Frame {
+                might: next_might,
+                source,
+                pass: Some((target, ctx.plan.segs[q as usize].line)),
+                prev: q,
+                seps: [NO_LINE; 2],
+                nseps: 0,
+            };
             if self.frames.len() > depth + 1 {
                 self.frames[depth + 1] = next;
             } else {
@@ -388,8 +416,9 @@ impl Walker {
         if self.unseen.is_empty() {
             return false;
         }
-        let mut seps = [Line { n: DVec2::ZERO, d: 0.0 }; 2];
+        let mut seps = [NO_LINE; 2];
         let ns = separators(f.source, pass, &mut seps);
+        (f.seps, f.nseps) = (seps, ns);
         let mut any = false;
         for &c in &self.unseen {
             let (lo, hi) = ctx.plan.bounds[c as usize];
