@@ -140,7 +140,8 @@ pub struct Leaf {
     pub first_brush: u32,
     pub brush_count: u32,
     /// The visibility cluster of an open leaf (`u32::MAX` for solid leaves): leaves of one
-    /// cluster share a PVS row. 2D maps: one cluster per open leaf; brush maps: the structural
+    /// cluster share a PVS row. 2D maps: open leaves merged while convex in the plan
+    /// (or one a leaf, [`crate::compile::PlanClusters`]); brush maps: the structural
     /// leaf the detail brushes split it from.
     pub cluster: u32,
 }
