@@ -21,11 +21,9 @@ use crate::geom::Plane;
 /// Full vis of every portal: the clusters visible through it, within `budget`.
 pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: &(dyn Fn(usize) + Sync)) -> FlowResult {
     let passages = if super::passages_affordable(graph, might, budget) {
-        passages(graph, might, &|| tick(1))
+        passages(graph, might, &|p| tick(waves::passage_weight(&might[p], false)))
     } else {
-        for _ in 0..graph.portals.len() {
-            tick(1);
-        }
+        tick(might.iter().map(|m| waves::passage_weight(m, false)).sum());
         Passages::none(graph)
     };
     let ctx = Ctx { graph, might, passages: &passages };
@@ -58,7 +56,7 @@ impl Passages {
     }
 }
 
-fn passages(graph: &Graph, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> Passages {
+fn passages(graph: &Graph, might: &[BitSet], tick: &(dyn Fn(usize) + Sync)) -> Passages {
     let mut start = Vec::with_capacity(graph.portals.len());
     let mut total = 0u32;
     for p in &graph.portals {
@@ -106,7 +104,7 @@ fn passages(graph: &Graph, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> Passag
                         seen
                     })
                     .collect();
-                tick();
+                tick(p);
                 out
             },
         )

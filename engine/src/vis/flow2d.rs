@@ -206,7 +206,7 @@ fn box_behind(lo: DVec2, hi: DVec2, line: &Line) -> bool {
     line.distance(far) < -VIS_EPSILON
 }
 
-fn passages(graph: &Graph, plan: &Plan, might: &[BitSet], tick: &(dyn Fn() + Sync)) -> Passages {
+fn passages(graph: &Graph, plan: &Plan, might: &[BitSet], tick: &(dyn Fn(usize) + Sync)) -> Passages {
     let mut start = Vec::with_capacity(graph.portals.len());
     let mut total = 0u32;
     for p in &graph.portals {
@@ -253,7 +253,7 @@ fn passages(graph: &Graph, plan: &Plan, might: &[BitSet], tick: &(dyn Fn() + Syn
                     seen
                 })
                 .collect();
-            tick();
+            tick(p);
             out
         })
         .collect();
@@ -270,11 +270,9 @@ pub(crate) fn full(
 ) -> Option<FlowResult> {
     let plan = Plan::of(graph)?;
     let passages = if super::passages_affordable(graph, might, budget) {
-        passages(graph, &plan, might, &|| tick(1))
+        passages(graph, &plan, might, &|p| tick(waves::passage_weight(&might[p], true)))
     } else {
-        for _ in 0..graph.portals.len() {
-            tick(1);
-        }
+        tick(might.iter().map(|m| waves::passage_weight(m, true)).sum());
         Passages::none(graph)
     };
     let ctx = Ctx { graph, plan: &plan, might, passages: &passages };

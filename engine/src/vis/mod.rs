@@ -196,8 +196,8 @@ impl VisStats {
 pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
 
 /// Compute the PVS of a level in the current rayon pool, the flow within `budget`. `progress`
-/// sees work done (portals for the flood and the passages, then each portal's flow weighted by
-/// how much it might see).
+/// sees work done (each portal's flood, passages and flow, weighted by how much it might see:
+/// [`waves::weight`]).
 #[must_use]
 pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress) -> (Pvs, VisStats) {
     let t0 = Instant::now();
@@ -213,13 +213,18 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
     let rows: Vec<BitSet> = if mode == VisMode::None {
         (0..nc).map(|_| BitSet::full(nc)).collect()
     } else {
-        let total = AtomicUsize::new(graph.portals.len() * if mode == VisMode::Full { 2 } else { 1 });
+        let plan = PlanFlood::of(&graph);
+        let planar = plan.is_some();
+        // The flood's work is known portal by portal as it is done: until then, half the
+        // clusters each.
+        let mut guess = BitSet::new(nc);
+        (0..nc / 2).for_each(|c| guess.insert(c));
+        let total = AtomicUsize::new(graph.portals.len() * waves::flood_weight(&guess, planar));
         let done = AtomicUsize::new(0);
         let tick = |units: usize| {
             let d = done.fetch_add(units, Ordering::Relaxed) + units;
             progress(d, total.load(Ordering::Relaxed));
         };
-        let plan = PlanFlood::of(&graph);
         let might: Vec<BitSet> = (0..graph.portals.len())
             .into_par_iter()
             .map(|p| {
@@ -227,12 +232,15 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
                     Some(plan) => plan.flood(&graph, p as u32),
                     None => flood(&graph, p as u32),
                 };
-                tick(1);
+                tick(waves::flood_weight(&r, planar));
                 r
             })
             .collect();
+        total.store(done.load(Ordering::Relaxed), Ordering::Relaxed);
         if mode == VisMode::Full {
-            total.fetch_add(might.iter().map(waves::weight).sum(), Ordering::Relaxed);
+            // The passages and the flow, weighted by what each portal might see.
+            let work = might.iter().map(|m| waves::weight(m) + waves::passage_weight(m, planar)).sum();
+            total.fetch_add(work, Ordering::Relaxed);
         }
         let fast_rows = cluster_rows(&graph, &might);
         stats.mean_visible_fast = mean_count(&fast_rows);

@@ -53,12 +53,29 @@ pub(crate) struct FlowResult {
     pub unflowed: usize,
 }
 
-/// The progress weight of a portal's flow: its cost grows with the square of what it might see,
-/// so the estimate of an open map does not promise the last (largest) portals in seconds.
+/// The progress weight of a portal's flow: what it might see. Measured per wave (time done
+/// against weight done, unbudgeted, 2 threads) on freedoom2 MAP12 and MAP28, id e1m1 and e3m5 and
+/// lq_lqdm13, the linear weight strays at most 0.08-0.12 of the whole from the time (the square
+/// it replaced 0.25-0.31: later portals finish sooner than their might promises, as the
+/// earlier waves' exact sets bound them).
 #[must_use]
 pub(crate) fn weight(might: &BitSet) -> usize {
-    let m = might.count() / 32;
-    1 + m * m
+    1 + might.count()
+}
+
+/// The progress weight of a portal's flood: a share of its flow's as measured (`perf`, one
+/// thread): the plan flood of freedoom2 MAP12 took 13 % of the time and the flow 53 %; the 3D
+/// flood of id e1m1 3 % and the flow 85 %.
+#[must_use]
+pub(crate) fn flood_weight(might: &BitSet, planar: bool) -> usize {
+    weight(might) / if planar { 4 } else { 32 }
+}
+
+/// The progress weight of a portal's passages (its floods through each next portal), likewise:
+/// 16 % of MAP12's time, about 6 % of e1m1's.
+#[must_use]
+pub(crate) fn passage_weight(might: &BitSet, planar: bool) -> usize {
+    weight(might) / if planar { 4 } else { 12 }
 }
 
 /// Run `job` for every portal in waves. `job(walker, done, portal, cap)` is the per-portal flow;
