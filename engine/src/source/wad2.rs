@@ -83,20 +83,40 @@ fn miptex(name: &str, d: &[u8]) -> Option<Vec<Texture>> {
     (!mips.is_empty()).then_some(mips)
 }
 
-/// A 64x64 checkerboard of two palette colours, for a texture no WAD holds.
+/// A 64x64 checkerboard of two palette colours with the texture's name across it (two lines of
+/// 8x8 glyphs on a dark band), for a texture no WAD holds: what is missing shows in the level.
 fn checkerboard(name: &str, palette: &[[u8; 3]]) -> Vec<Texture> {
+    const S: usize = 64;
     // The palette's brightest and darkest non-fullbright colours.
     let lum = |c: [u8; 3]| u32::from(c[0]) * 3 + u32::from(c[1]) * 6 + u32::from(c[2]);
     let range = 0..palette.len().min(224);
     let hi = range.clone().max_by_key(|&i| (lum(palette[i]), i)).unwrap_or(15) as u8;
     let lo = range.min_by_key(|&i| (lum(palette[i]), i)).unwrap_or(0) as u8;
+    let mut base: Vec<u8> = (0..S * S).map(|i| if ((i % S) / 8 + (i / S) / 8) % 2 == 0 { hi } else { lo }).collect();
+    let chars: Vec<usize> = name
+        .chars()
+        .take(16)
+        .map(|c| if c.is_ascii() && !c.is_ascii_control() { c as usize } else { '?' as usize })
+        .collect();
+    if !chars.is_empty() {
+        let lines: Vec<&[usize]> = chars.chunks(8).collect();
+        let top = S / 2 - 4 * lines.len();
+        base[(top - 2) * S..(top + 8 * lines.len() + 2) * S].fill(lo);
+        for (li, line) in lines.iter().enumerate() {
+            let x0 = (S - 8 * line.len()) / 2;
+            for (ci, &code) in line.iter().enumerate() {
+                for (row, bits) in font8x8::legacy::BASIC_LEGACY[code].iter().enumerate() {
+                    for col in (0..8).filter(|col| bits >> col & 1 != 0) {
+                        base[(top + 8 * li + row) * S + x0 + 8 * ci + col] = hi;
+                    }
+                }
+            }
+        }
+    }
     (0..4)
         .map(|m| {
-            let s = 64usize >> m;
-            let cell = 8usize >> m;
-            let pixels = (0..s * s)
-                .map(|i| if ((i % s) / cell.max(1) + (i / s) / cell.max(1)) % 2 == 0 { hi } else { lo })
-                .collect();
+            let s = S >> m;
+            let pixels = (0..s * s).map(|i| base[((i / s) << m) * S + ((i % s) << m)]).collect();
             Texture { name: name.to_string(), width: s as u16, height: s as u16, pixels }
         })
         .collect()
@@ -218,4 +238,45 @@ pub fn load(
         textures.insert(n.clone(), checkerboard(n, &palette));
     }
     Ok(Some(QuakeArt { palette, textures, missing }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The glyphs read back from a checkerboard's band: what a viewer reads on the wall.
+    fn read_name(t: &Texture, len: usize) -> String {
+        let s = usize::from(t.width);
+        let lines = len.div_ceil(8);
+        let top = s / 2 - 4 * lines;
+        let hi = t.pixels[0];
+        let mut out = String::new();
+        for k in 0..len {
+            let (li, ci) = (k / 8, k % 8);
+            let n = if li + 1 == lines { len - 8 * li } else { 8 };
+            let x0 = (s - 8 * n) / 2 + 8 * ci;
+            let glyph: [u8; 8] = std::array::from_fn(|row| {
+                (0..8).fold(0u8, |b, col| b | u8::from(t.pixels[(top + 8 * li + row) * s + x0 + col] == hi) << col)
+            });
+            let code = (32..127).find(|&c| font8x8::legacy::BASIC_LEGACY[c] == glyph).unwrap_or('#' as usize);
+            out.push(code as u8 as char);
+        }
+        out
+    }
+
+    #[test]
+    fn a_missing_texture_is_a_checkerboard_that_shows_its_name() {
+        let palette: Vec<[u8; 3]> = (0..256).map(|i| [i as u8; 3]).collect();
+        for name in ["WALL", "CITY2_5", "*WATER0", "SOME_LONG_NAME_X"] {
+            let mips = checkerboard(name, &palette);
+            assert_eq!(mips.len(), 4);
+            assert_eq!((mips[0].width, mips[0].height), (64, 64));
+            assert_eq!(read_name(&mips[0], name.len()), name);
+            let colours: BTreeSet<u8> = mips[0].pixels.iter().copied().collect();
+            assert_eq!(colours.len(), 2, "{name}: two colours");
+            // The corners stay a checkerboard of 8-texel cells.
+            let p = |x: usize, y: usize| mips[0].pixels[y * 64 + x];
+            assert!(p(0, 0) != p(8, 0) && p(0, 0) == p(8, 8) && p(63, 63) == p(0, 0), "{name}: cells");
+        }
+    }
 }
