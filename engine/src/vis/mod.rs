@@ -105,6 +105,14 @@ impl Graph {
                 portals.push(VisPortal { points, plane, from, to, centre, radius });
             }
         }
+        // Each cluster's way out through its largest portals first: the flow's result does not
+        // depend on the order (a path is pruned only when it can add nothing new), but what it
+        // finds early prunes the rest, and wide portals find the most (lq_lqdm13: 54.0 M flow
+        // steps in portal order, 35.8 M largest first; id e1m1 2.22 M, 1.97 M).
+        let area: Vec<f64> = portals.iter().map(|p| winding_area(&p.points)).collect();
+        for l in &mut leaving {
+            l.sort_by(|&x, &y| area[y as usize].total_cmp(&area[x as usize]).then(x.cmp(&y)));
+        }
         let mut bounds = vec![Aabb::EMPTY; clusters];
         for l in &level.leaves {
             if l.cluster != u32::MAX {
@@ -113,6 +121,15 @@ impl Graph {
         }
         Self { clusters, portals, leaving, entering, bounds }
     }
+}
+
+/// The area of a planar convex winding.
+fn winding_area(points: &[DVec3]) -> f64 {
+    let mut a = DVec3::ZERO;
+    for i in 1..points.len().saturating_sub(1) {
+        a += (points[i] - points[0]).cross(points[i + 1] - points[0]);
+    }
+    0.5 * a.length()
 }
 
 /// The convex hull of points lying on `plane`, counterclockwise seen from its front, as a subset
