@@ -218,7 +218,7 @@ pub type Progress<'a> = &'a (dyn Fn(usize, usize) + Sync);
 #[must_use]
 pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress) -> (Pvs, VisStats) {
     let t0 = Instant::now();
-    let graph = Graph::from_level(level);
+    let mut graph = Graph::from_level(level);
     let nc = graph.clusters;
     let mut stats = VisStats {
         mode: mode.name(),
@@ -258,6 +258,14 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
             // The passages and the flow, weighted by what each portal might see.
             let work = might.iter().map(|m| waves::weight(m) + waves::passage_weight(m, planar)).sum();
             total.fetch_add(work, Ordering::Relaxed);
+        }
+        // Each cluster's way out through the portals that may show the most first: largest
+        // `area × might` (see `Graph::from_level`; lq_lqdm13: 35.8 M flow steps by area alone,
+        // 29.8 M with the might; the other shared maps within 1 %).
+        let score: Vec<f64> =
+            graph.portals.iter().zip(&might).map(|(p, m)| winding_area(&p.points) * m.count() as f64).collect();
+        for l in &mut graph.leaving {
+            l.sort_by(|&x, &y| score[y as usize].total_cmp(&score[x as usize]).then(x.cmp(&y)));
         }
         let fast_rows = cluster_rows(&graph, &might);
         stats.mean_visible_fast = mean_count(&fast_rows);
