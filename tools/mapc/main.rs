@@ -50,9 +50,9 @@ enum Command {
         #[command(flatten)]
         import: ImportArgs,
         /// The PVS: `full` (portal flow, tight; within --vis-budget: seconds on every Freedoom
-        /// map (freedoom2's 32 in about 7 s on 2 cores) and on most Quake maps, up to a minute
-        /// on the largest with --vis-budget 0), `fast` (portal flood: loose, well under a second)
-        /// or `none`.
+        /// map (freedoom2's 32 in about 7 s on 2 cores) and on most Quake maps, up to half a
+        /// minute on the largest with --vis-budget 0), `fast` (portal flood: loose, well under a
+        /// second) or `none`.
         #[arg(long, default_value = "full", value_parser = cli::named(&VisMode::ALL, VisMode::name))]
         vis: VisMode,
         /// The full PVS's work budget in flow steps (about 2-15 million a second on a core); a
