@@ -16,7 +16,7 @@ use super::skins2d::{Part, Skins};
 use super::subsectors::{EdgeKind, SubsectorPolygon};
 use super::{LevelBuilder, PlanClusters};
 use crate::diag::{Location, Warning};
-use crate::geom::{Aabb, Line2, Plane, PLANE_EPSILON};
+use crate::geom::{Aabb, Line2, Plane, Polygon2, PLANE_EPSILON};
 use crate::level::{ChildRef, Contents, FaceKind, Family, Leaf, Node, Portal};
 use crate::source::Map2D;
 
@@ -304,14 +304,13 @@ pub(crate) fn extrude(
 /// of equally long portals, which a turn of the map may change (the invariance test allows it).
 fn plan_clusters(lb: &mut LevelBuilder, bsp: &PartitionTree, polys: &[SubsectorPolygon], leaf_of: &[u32]) {
     let n = lb.leaves.len();
-    let mut hull: Vec<Vec<DVec2>> = vec![Vec::new(); n];
+    let mut hull: Vec<Polygon2> = vec![Polygon2 { points: Vec::new() }; n];
     for (s, &leaf) in leaf_of.iter().enumerate() {
         if leaf != 0 {
-            let pts: Vec<DVec2> = polys[s].vertices.iter().map(|&v| bsp.vertices[v as usize]).collect();
-            hull[leaf as usize] = convex_hull(pts);
+            hull[leaf as usize] = Polygon2::hull(polys[s].vertices.iter().map(|&v| bsp.vertices[v as usize]).collect());
         }
     }
-    let mut area: Vec<f64> = hull.iter().map(|h| polygon_area(h)).collect();
+    let mut area: Vec<f64> = hull.iter().map(Polygon2::signed_area).collect();
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn find(parent: &mut [u32], mut i: u32) -> u32 {
         while parent[i as usize] != i {
@@ -339,12 +338,12 @@ fn plan_clusters(lb: &mut LevelBuilder, bsp: &PartitionTree, polys: &[SubsectorP
             continue;
         }
         let (a, b) = (a.min(b), a.max(b));
-        let joined = convex_hull(hull[a as usize].iter().chain(&hull[b as usize]).copied().collect());
-        let (sum, got) = (area[a as usize] + area[b as usize], polygon_area(&joined));
+        let joined = Polygon2::hull(hull[a as usize].points.iter().chain(&hull[b as usize].points).copied().collect());
+        let (sum, got) = (area[a as usize] + area[b as usize], joined.signed_area());
         if got <= sum * (1.0 + 1e-9) {
             parent[b as usize] = a;
             hull[a as usize] = joined;
-            hull[b as usize] = Vec::new();
+            hull[b as usize].points = Vec::new();
             area[a as usize] = sum;
         }
     }
@@ -362,36 +361,6 @@ fn plan_clusters(lb: &mut LevelBuilder, bsp: &PartitionTree, polys: &[SubsectorP
         }
         lb.leaves[leaf as usize].cluster = id[r];
     }
-}
-
-/// The convex hull of `pts` (Andrew's monotone chain), counterclockwise, collinear points dropped.
-fn convex_hull(mut pts: Vec<DVec2>) -> Vec<DVec2> {
-    pts.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    pts.dedup();
-    if pts.len() < 3 {
-        return pts;
-    }
-    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
-    let mut h: Vec<DVec2> = Vec::with_capacity(pts.len() + 1);
-    // The lower chain left to right, then the upper one back; each drops its last point (the
-    // other's first).
-    for upper in [false, true] {
-        let start = h.len();
-        for k in 0..pts.len() {
-            let p = pts[if upper { pts.len() - 1 - k } else { k }];
-            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], p) <= 0.0 {
-                h.pop();
-            }
-            h.push(p);
-        }
-        h.pop();
-    }
-    h
-}
-
-/// The area of a counterclockwise polygon.
-fn polygon_area(p: &[DVec2]) -> f64 {
-    (0..p.len()).map(|i| p[i].perp_dot(p[(i + 1) % p.len()])).sum::<f64>() * 0.5
 }
 
 /// Procedural pictures for a map that brings none, each material in its colour.

@@ -78,6 +78,32 @@ impl Polygon2 {
         Self { points: vec![min, DVec2::new(max.x, min.y), max, DVec2::new(min.x, max.y)] }
     }
 
+    /// The convex hull of `points` (Andrew's monotone chain), counterclockwise, collinear points
+    /// dropped; fewer than three points when they are all on a line.
+    #[must_use]
+    pub fn hull(mut points: Vec<DVec2>) -> Self {
+        points.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        points.dedup();
+        if points.len() < 3 {
+            return Self { points };
+        }
+        let mut h: Vec<DVec2> = Vec::with_capacity(points.len() + 1);
+        // The lower chain left to right, then the upper one back; each drops its last point (the
+        // other's first).
+        for upper in [false, true] {
+            let start = h.len();
+            for k in 0..points.len() {
+                let p = points[if upper { points.len() - 1 - k } else { k }];
+                while h.len() >= start + 2 && cross2(h[h.len() - 1] - h[h.len() - 2], p - h[h.len() - 2]) <= 0.0 {
+                    h.pop();
+                }
+                h.push(p);
+            }
+            h.pop();
+        }
+        Self { points: h }
+    }
+
     /// Signed area (positive when counterclockwise).
     #[must_use]
     pub fn signed_area(&self) -> f64 {

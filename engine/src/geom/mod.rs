@@ -12,7 +12,7 @@ pub(crate) mod grid;
 mod winding;
 
 pub use flat::{cross2, Line2, Polygon2};
-pub use winding::{intersect_canonical, lex_less, Winding};
+pub use winding::{area_vector, intersect_canonical, lex_less, Winding};
 
 pub use epsilon::PLANE_EPSILON;
 
@@ -208,5 +208,23 @@ mod tests {
         assert!((r.signed_area() - 60.0).abs() < 1e-9);
         let lft = sq.clip_back(&l);
         assert!((lft.signed_area() - 40.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_hull_keeps_the_corners_counterclockwise_and_drops_the_rest() {
+        let v = |x: f64, y: f64| DVec2::new(x, y);
+        // A square's corners, a point on an edge, one inside and a duplicate.
+        let h = Polygon2::hull(vec![
+            v(5.0, 5.0),
+            v(10.0, 10.0),
+            v(0.0, 0.0),
+            v(5.0, 0.0),
+            v(10.0, 0.0),
+            v(0.0, 10.0),
+            v(0.0, 0.0),
+        ]);
+        assert_eq!(h.points, vec![v(0.0, 0.0), v(10.0, 0.0), v(10.0, 10.0), v(0.0, 10.0)]);
+        assert!((h.signed_area() - 100.0).abs() < 1e-12);
+        assert!(Polygon2::hull(vec![v(0.0, 0.0), v(1.0, 1.0), v(2.0, 2.0)]).points.len() < 3);
     }
 }

@@ -5,6 +5,20 @@ use glam::DVec3;
 
 use super::{classify, Aabb, Plane, Side, PLANE_EPSILON};
 
+/// Twice the area vector of a planar polygon's points (normal times twice the area).
+#[must_use]
+pub fn area_vector(points: &[DVec3]) -> DVec3 {
+    let mut sum = DVec3::ZERO;
+    if points.len() < 3 {
+        return sum;
+    }
+    let o = points[0];
+    for i in 1..points.len() - 1 {
+        sum += (points[i] - o).cross(points[i + 1] - o);
+    }
+    sum
+}
+
 /// A convex polygon in 3D, vertices in order (counterclockwise seen from the front of its plane).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Winding {
@@ -47,15 +61,7 @@ impl Winding {
     /// Twice the area vector (normal times twice the area).
     #[must_use]
     pub fn area_vector(&self) -> DVec3 {
-        let mut sum = DVec3::ZERO;
-        if self.points.len() < 3 {
-            return sum;
-        }
-        let o = self.points[0];
-        for i in 1..self.points.len() - 1 {
-            sum += (self.points[i] - o).cross(self.points[i + 1] - o);
-        }
-        sum
+        area_vector(&self.points)
     }
 
     #[must_use]

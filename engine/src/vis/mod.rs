@@ -109,7 +109,7 @@ impl Graph {
         // depend on the order (a path is pruned only when it can add nothing new), but what it
         // finds early prunes the rest, and wide portals find the most (lq_lqdm13: 54.0 M flow
         // steps in portal order, 35.8 M largest first; id e1m1 2.22 M, 1.97 M).
-        let area: Vec<f64> = portals.iter().map(|p| winding_area(&p.points)).collect();
+        let area: Vec<f64> = portals.iter().map(|p| 0.5 * crate::geom::area_vector(&p.points).length()).collect();
         for l in &mut leaving {
             l.sort_by(|&x, &y| area[y as usize].total_cmp(&area[x as usize]).then(x.cmp(&y)));
         }
@@ -121,15 +121,6 @@ impl Graph {
         }
         Self { clusters, portals, leaving, entering, bounds }
     }
-}
-
-/// The area of a planar convex winding.
-fn winding_area(points: &[DVec3]) -> f64 {
-    let mut a = DVec3::ZERO;
-    for i in 1..points.len().saturating_sub(1) {
-        a += (points[i] - points[0]).cross(points[i + 1] - points[0]);
-    }
-    0.5 * a.length()
 }
 
 /// The convex hull of points lying on `plane`, counterclockwise seen from its front, as a subset
@@ -262,8 +253,12 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
         // Each cluster's way out through the portals that may show the most first: largest
         // `area × might` (see `Graph::from_level`; lq_lqdm13: 35.8 M flow steps by area alone,
         // 29.8 M with the might; the other shared maps within 1 %).
-        let score: Vec<f64> =
-            graph.portals.iter().zip(&might).map(|(p, m)| winding_area(&p.points) * m.count() as f64).collect();
+        let score: Vec<f64> = graph
+            .portals
+            .iter()
+            .zip(&might)
+            .map(|(p, m)| 0.5 * crate::geom::area_vector(&p.points).length() * m.count() as f64)
+            .collect();
         for l in &mut graph.leaving {
             l.sort_by(|&x, &y| score[y as usize].total_cmp(&score[x as usize]).then(x.cmp(&y)));
         }
