@@ -50,7 +50,7 @@ enum Command {
         #[command(flatten)]
         import: ImportArgs,
         /// The PVS: `full` (portal flow, tight; within --vis-budget: seconds on every Freedoom
-        /// map (freedoom2's 32 in about 7 s on 2 cores) and on most Quake maps, up to half a
+        /// map (freedoom2's 32 in about 5 s on 2 cores) and on most Quake maps, up to half a
         /// minute on the largest with --vis-budget 0), `fast` (portal flood: loose, well under a
         /// second) or `none`.
         #[arg(long, default_value = "full", value_parser = cli::named(&VisMode::ALL, VisMode::name))]
@@ -61,8 +61,8 @@ enum Command {
         #[arg(long, default_value_t = sightline::compile::DEFAULT_VIS_BUDGET)]
         vis_budget: u64,
         /// A Doom map's PVS clusters: `convex` (neighbouring leaves merged while convex in the
-        /// plan: freedoom2's 32 maps in about 7 s on 2 cores) or `leaves` (one a leaf: about 10%
-        /// tighter, 2-8x the vis time). Brush maps' clusters come from their structural brushes.
+        /// plan: freedoom2's 32 maps in about 5 s on 2 cores) or `leaves` (one a leaf: about 10%
+        /// tighter, 2-9x the vis time). Brush maps' clusters come from their structural brushes.
         #[arg(long, default_value = "convex", value_parser = cli::named(&PlanClusters::ALL, PlanClusters::name))]
         vis_clusters: PlanClusters,
         #[command(flatten)]

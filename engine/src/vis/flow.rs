@@ -35,20 +35,20 @@ pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: &(dyn 
 /// the region beyond `q` bounded by their separating planes (Quake 3's "passages"). A line
 /// through `p` and `q` crosses only portals in that region, so the set bounds any flow that
 /// steps through `p` then `q`: the flow intersects its *might* with it at every step.
-/// (The plan flow of [`super::flow2d`] builds the same table from its segments.)
-pub(crate) struct Passages {
+/// (The plan flow of [`super::flow2d`] does without: there they cost more than they save.)
+struct Passages {
     /// Pair `(p, k-th portal leaving p.to)` is `sets[start[p] + k]`.
-    pub(super) start: Vec<u32>,
-    pub(super) sets: Vec<BitSet>,
+    start: Vec<u32>,
+    sets: Vec<BitSet>,
 }
 
 impl Passages {
     /// No passages (too costly for the budget): every lookup answers "no bound".
-    pub(super) fn none(graph: &Graph) -> Passages {
+    fn none(graph: &Graph) -> Passages {
         Passages { start: Vec::new(), sets: vec![BitSet::full(graph.clusters)] }
     }
 
-    pub(super) fn get(&self, p: u32, k: usize) -> &BitSet {
+    fn get(&self, p: u32, k: usize) -> &BitSet {
         match self.start.get(p as usize) {
             Some(&s) => &self.sets[s as usize + k],
             None => &self.sets[0],

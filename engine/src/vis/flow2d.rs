@@ -13,9 +13,7 @@
 //! dropped from the frame's might, and a frame that can reach nothing new is left.
 
 use glam::DVec2;
-use rayon::prelude::*;
 
-use super::flow::Passages;
 use super::waves::{self, Budget, FlowResult, JobResult};
 use super::{BitSet, Graph, FOLLOW_EPSILON, VIS_EPSILON};
 
@@ -206,60 +204,6 @@ fn box_behind(lo: DVec2, hi: DVec2, line: &Line) -> bool {
     line.distance(far) < -VIS_EPSILON
 }
 
-fn passages(graph: &Graph, plan: &Plan, might: &[BitSet], tick: &(dyn Fn(usize) + Sync)) -> Passages {
-    let mut start = Vec::with_capacity(graph.portals.len());
-    let mut total = 0u32;
-    for p in &graph.portals {
-        start.push(total);
-        total += graph.leaving[p.to as usize].len() as u32;
-    }
-    let sets: Vec<Vec<BitSet>> = (0..graph.portals.len())
-        .into_par_iter()
-        .map_init(Vec::new, |stack: &mut Vec<u32>, p| {
-            let pp = &graph.portals[p];
-            let ps = plan.segs[p];
-            let out = graph.leaving[pp.to as usize]
-                .iter()
-                .map(|&q| {
-                    let qp = &graph.portals[q as usize];
-                    let qs = plan.segs[q as usize];
-                    let mut seen = BitSet::new(graph.clusters);
-                    if !super::may_follow(pp, qp) {
-                        return seen;
-                    }
-                    let mut seps = [Line { n: DVec2::ZERO, d: 0.0 }; 2];
-                    let ns = separators((ps.a, ps.b), (qs.a, qs.b), &mut seps);
-                    let allowed = &might[q as usize];
-                    seen.insert(qp.to as usize);
-                    stack.clear();
-                    stack.push(qp.to);
-                    while let Some(c) = stack.pop() {
-                        for &r in &graph.leaving[c as usize] {
-                            let to = graph.portals[r as usize].to as usize;
-                            if seen.contains(to) || !allowed.contains(to) {
-                                continue;
-                            }
-                            let rs = plan.segs[r as usize];
-                            let mut w = Some((rs.a, rs.b));
-                            for l in [&ps.line, &qs.line].into_iter().chain(&seps[..ns]) {
-                                w = w.and_then(|(a, b)| cut(a, b, l));
-                            }
-                            if w.is_some() {
-                                seen.insert(to);
-                                stack.push(to as u32);
-                            }
-                        }
-                    }
-                    seen
-                })
-                .collect();
-            tick(p);
-            out
-        })
-        .collect();
-    Passages { start, sets: sets.into_iter().flatten().collect() }
-}
-
 /// Full vis of every portal of a planar graph within `budget`, or `None` if the graph has a
 /// portal that is not vertical (then the 3D flow runs).
 pub(crate) fn full(
@@ -269,13 +213,11 @@ pub(crate) fn full(
     tick: &(dyn Fn(usize) + Sync),
 ) -> Option<FlowResult> {
     let plan = Plan::of(graph)?;
-    let passages = if super::passages_affordable(graph, might, budget) {
-        passages(graph, &plan, might, &|p| tick(waves::passage_weight(&might[p], true)))
-    } else {
-        tick(might.iter().map(|m| waves::passage_weight(m, true)).sum());
-        Passages::none(graph)
-    };
-    let ctx = Ctx { graph, plan: &plan, might, passages: &passages };
+    // No passages (Quake 3's bound per pair of portals, which the 3D flow builds): in the plan
+    // they cost more than they save (freedoom2 MAP12 unbudgeted: vis 1.70 s with them, 1.39 s
+    // without; 5 % more flow steps; `--all` 6.3 → 5.1 s), and they tightened nothing that
+    // shows (mean visible clusters 260.651 → 260.652 on MAP12).
+    let ctx = Ctx { graph, plan: &plan, might };
     Some(waves::run(might, budget, tick, |w: &mut Walker, done, p, cap| w.portal(&ctx, done, p, cap)))
 }
 
@@ -283,7 +225,6 @@ struct Ctx<'a> {
     graph: &'a Graph,
     plan: &'a Plan,
     might: &'a [BitSet],
-    passages: &'a Passages,
 }
 
 #[derive(Clone)]
@@ -293,8 +234,6 @@ struct Frame {
     /// The pass (the part of the portal this frame was entered through that can be seen) and
     /// its line; `None` in the source's own cluster.
     pass: Option<((DVec2, DVec2), Line)>,
-    /// The portal this frame was entered through.
-    prev: u32,
     /// The separating lines of the source and the pass (set by `beam_may_see_new`).
     seps: [Line; 2],
     nseps: usize,
@@ -320,7 +259,6 @@ impl Walker {
             might: ctx.might[p as usize].clone(),
             source: (s.a, s.b),
             pass: None,
-            prev: p,
             seps: [NO_LINE; 2],
             nseps: 0,
         };
@@ -352,15 +290,11 @@ impl Walker {
         if !self.beam_may_see_new(ctx, &source_line, depth, vis) {
             return;
         }
-        for (k, &q) in graph.leaving[cluster as usize].iter().enumerate() {
+        for &q in &graph.leaving[cluster as usize] {
             let qp = &graph.portals[q as usize];
             let to = qp.to as usize;
             let cur = &self.frames[depth];
             if !cur.might.contains(to) {
-                continue;
-            }
-            let passage = ctx.passages.get(cur.prev, k);
-            if !passage.contains(to) {
                 continue;
             }
             // Geometry first (a few products in the plan), the sets after (a word per 64
@@ -374,7 +308,7 @@ impl Walker {
                 Some(f) if f.might.len() == graph.clusters => std::mem::replace(&mut f.might, BitSet::new(0)),
                 _ => BitSet::new(graph.clusters),
             };
-            next_might.assign_and3(&self.frames[depth].might, q_might, passage);
+            next_might.assign_and(&self.frames[depth].might, q_might);
             if vis.contains(to) && !next_might.has_outside(vis) {
                 self.put_back(depth, next_might);
                 continue;
@@ -383,7 +317,6 @@ impl Walker {
                 might: next_might,
                 source,
                 pass: Some((target, ctx.plan.segs[q as usize].line)),
-                prev: q,
                 seps: [NO_LINE; 2],
                 nseps: 0,
             };

@@ -71,11 +71,15 @@ pub(crate) fn flood_weight(might: &BitSet, planar: bool) -> usize {
     weight(might) / if planar { 4 } else { 32 }
 }
 
-/// The progress weight of a portal's passages (its floods through each next portal), likewise:
-/// 16 % of MAP12's time, about 6 % of e1m1's.
+/// The progress weight of a portal's passages (its floods through each next portal, 3D only),
+/// likewise: about 6 % of e1m1's time.
 #[must_use]
 pub(crate) fn passage_weight(might: &BitSet, planar: bool) -> usize {
-    weight(might) / if planar { 4 } else { 12 }
+    if planar {
+        0
+    } else {
+        weight(might) / 12
+    }
 }
 
 /// Run `job` for every portal in waves. `job(walker, done, portal, cap)` is the per-portal flow;
