@@ -9,7 +9,8 @@
 //! PVS admits, mean over seeded cameras — a figure any PVS can be given); compressed PVS bytes.
 //! ericw-tools is not packaged, so its times are quoted, not re-measured: ratios against them
 //! compare runs on different days, and say so. `--quick` leaves out lqdm13 and lq_e4m4 (about
-//! five minutes of full vis each here).
+//! half a minute of full vis each here) and the Doom rows: freedoom2 MAP12's unbudgeted PVS and
+//! `mapc build freedoom2.wad --all`, timed through the real `mapc` against the issue's targets.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -186,6 +187,7 @@ fn main() {
          misses tiny faces, so it slightly understates). Clusters differ from qbsp's leaves (our rebuilt tree \
          has fewer, larger leaves), so cluster counts do not compare across compilers; tightness does.\n",
     );
+    doc.push_str(&doom_section(a.quick));
     match &a.out {
         Some(p) => {
             std::fs::write(p, &doc).unwrap();
@@ -193,4 +195,52 @@ fn main() {
         }
         None => print!("{doc}"),
     }
+}
+
+/// The Doom targets, through the real `mapc` (the README's commands): freedoom2 MAP12's full PVS
+/// unbudgeted (≤ 2 s) and the whole WAD with the default settings (≤ 15 s), 2 cores.
+fn doom_section(quick: bool) -> String {
+    let dir = std::env::var_os("SIGHTLINE_FREEDOOM_DIR")
+        .map_or_else(|| PathBuf::from("/usr/share/games/doom"), PathBuf::from);
+    let wad = dir.join("freedoom2.wad");
+    let mut out = String::from("\n## Doom (freedoom2, through `mapc`)\n\n");
+    if quick || !wad.is_file() {
+        let why = if quick { "--quick" } else { "freedoom2.wad not found (apt-get install freedoom)" };
+        eprintln!("Doom rows: SKIPPED ({why})");
+        let _ = writeln!(out, "SKIPPED: {why}.");
+        return out;
+    }
+    let mapc = env!("CARGO_BIN_EXE_mapc");
+    let scratch = std::env::temp_dir().join(format!("sightline-vis-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&scratch);
+    std::fs::create_dir_all(&scratch).unwrap();
+    let run = |args: &[&str]| {
+        let t = Instant::now();
+        let o = std::process::Command::new(mapc).args(args).output().expect("run mapc");
+        assert!(o.status.success(), "mapc {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        (t.elapsed().as_secs_f64(), String::from_utf8_lossy(&o.stdout).into_owned())
+    };
+    let w = wad.to_str().unwrap();
+    let m12 = scratch.join("map12.lvl");
+    let (_, json) = run(&["build", w, "--map", "MAP12", "--vis-budget", "0", "--json", "-o", m12.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_str(json.trim()).expect("mapc --json");
+    let vis_s = v["vis"]["time_ms"].as_f64().unwrap_or(f64::NAN) / 1e3;
+    let all = scratch.join("all");
+    let (all_s, _) = run(&["build", w, "--all", "-o", all.to_str().unwrap()]);
+    let _ = std::fs::remove_dir_all(&scratch);
+    let verdict = |x: f64, target: f64| if x <= target { "met" } else { "not met" };
+    let _ = writeln!(out, "| run | command | time | target |");
+    let _ = writeln!(out, "|---|---|---:|---|");
+    let _ = writeln!(
+        out,
+        "| MAP12 full PVS | `mapc build freedoom2.wad --map MAP12 --vis-budget 0` | vis {vis_s:.2} s | ≤ 2 s: {} |",
+        verdict(vis_s, 2.0)
+    );
+    let _ = writeln!(
+        out,
+        "| every map, default settings | `mapc build freedoom2.wad --all -o DIR` | {all_s:.2} s | ≤ 15 s: {} |",
+        verdict(all_s, 15.0)
+    );
+    eprintln!("Doom: MAP12 vis {vis_s:.2} s, --all {all_s:.2} s");
+    out
 }
