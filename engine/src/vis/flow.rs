@@ -21,9 +21,9 @@ use crate::geom::Plane;
 /// Full vis of every portal: the clusters visible through it, within `budget`.
 pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: &(dyn Fn(usize) + Sync)) -> FlowResult {
     let passages = if super::passages_affordable(graph, might, budget) {
-        passages(graph, might, &|p| tick(waves::passage_weight(&might[p], false)))
+        passages(graph, might, &|p| tick(waves::passage_weight(might[p].count(), false)))
     } else {
-        tick(might.iter().map(|m| waves::passage_weight(m, false)).sum());
+        tick(might.iter().map(|m| waves::passage_weight(m.count(), false)).sum());
         Passages::none(graph)
     };
     let ctx = Ctx { graph, might, passages: &passages };

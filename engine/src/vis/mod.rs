@@ -105,14 +105,6 @@ impl Graph {
                 portals.push(VisPortal { points, plane, from, to, centre, radius });
             }
         }
-        // Each cluster's way out through its largest portals first: the flow's result does not
-        // depend on the order (a path is pruned only when it can add nothing new), but what it
-        // finds early prunes the rest, and wide portals find the most (lq_lqdm13: 54.0 M flow
-        // steps in portal order, 35.8 M largest first; id e1m1 2.22 M, 1.97 M).
-        let area: Vec<f64> = portals.iter().map(|p| 0.5 * crate::geom::area_vector(&p.points).length()).collect();
-        for l in &mut leaving {
-            l.sort_by(|&x, &y| area[y as usize].total_cmp(&area[x as usize]).then(x.cmp(&y)));
-        }
         let mut bounds = vec![Aabb::EMPTY; clusters];
         for l in &level.leaves {
             if l.cluster != u32::MAX {
@@ -225,9 +217,7 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
         let planar = plan.is_some();
         // The flood's work is known portal by portal as it is done: until then, half the
         // clusters each.
-        let mut guess = BitSet::new(nc);
-        (0..nc / 2).for_each(|c| guess.insert(c));
-        let total = AtomicUsize::new(graph.portals.len() * waves::flood_weight(&guess, planar));
+        let total = AtomicUsize::new(graph.portals.len() * waves::flood_weight(nc / 2, planar));
         let done = AtomicUsize::new(0);
         let tick = |units: usize| {
             let d = done.fetch_add(units, Ordering::Relaxed) + units;
@@ -240,19 +230,21 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
                     Some(plan) => plan.flood(&graph, p as u32),
                     None => flood(&graph, p as u32),
                 };
-                tick(waves::flood_weight(&r, planar));
+                tick(waves::flood_weight(r.count(), planar));
                 r
             })
             .collect();
         total.store(done.load(Ordering::Relaxed), Ordering::Relaxed);
         if mode == VisMode::Full {
             // The passages and the flow, weighted by what each portal might see.
-            let work = might.iter().map(|m| waves::weight(m) + waves::passage_weight(m, planar)).sum();
+            let work = might.iter().map(|m| waves::weight(m.count()) + waves::passage_weight(m.count(), planar)).sum();
             total.fetch_add(work, Ordering::Relaxed);
         }
         // Each cluster's way out through the portals that may show the most first: largest
-        // `area × might` (see `Graph::from_level`; lq_lqdm13: 35.8 M flow steps by area alone,
-        // 29.8 M with the might; the other shared maps within 1 %).
+        // `area × might`. The flow's result does not depend on the order (a path is pruned only
+        // when it can add nothing new), but what it finds early prunes the rest (lq_lqdm13:
+        // 54.0 M flow steps in portal order, 35.8 M by area alone, 29.8 M with the might; the
+        // other shared maps within 1 % of area alone). Set here, before the passages index it.
         let score: Vec<f64> = graph
             .portals
             .iter()

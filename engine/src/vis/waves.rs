@@ -53,28 +53,28 @@ pub(crate) struct FlowResult {
     pub unflowed: usize,
 }
 
-/// The progress weight of a portal's flow: what it might see. Measured per wave (time done
+/// The progress weight of a portal's flow: how many clusters it might see. Measured per wave (time done
 /// against weight done, unbudgeted, 2 threads) on freedoom2 MAP12 and MAP28, id e1m1 and e3m5 and
 /// lq_lqdm13, the linear weight strays at most 0.08-0.12 of the whole from the time (the square
 /// it replaced 0.25-0.31: later portals finish sooner than their might promises, as the
 /// earlier waves' exact sets bound them).
 #[must_use]
-pub(crate) fn weight(might: &BitSet) -> usize {
-    1 + might.count()
+pub(crate) fn weight(might: usize) -> usize {
+    1 + might
 }
 
 /// The progress weight of a portal's flood: a share of its flow's as measured (`perf`, one
 /// thread): the plan flood of freedoom2 MAP12 took 13 % of the time and the flow 53 %; the 3D
 /// flood of id e1m1 3 % and the flow 85 %.
 #[must_use]
-pub(crate) fn flood_weight(might: &BitSet, planar: bool) -> usize {
+pub(crate) fn flood_weight(might: usize, planar: bool) -> usize {
     weight(might) / if planar { 4 } else { 32 }
 }
 
 /// The progress weight of a portal's passages (its floods through each next portal, 3D only),
 /// likewise: about 6 % of e1m1's time.
 #[must_use]
-pub(crate) fn passage_weight(might: &BitSet, planar: bool) -> usize {
+pub(crate) fn passage_weight(might: usize, planar: bool) -> usize {
     if planar {
         0
     } else {
@@ -101,7 +101,7 @@ pub(crate) fn run<W: Default + Send>(
         if out.steps >= budget.total {
             for &p in chunk {
                 done[p as usize] = Some(might[p as usize].clone());
-                tick(weight(&might[p as usize]));
+                tick(weight(might[p as usize].count()));
             }
             out.unflowed += chunk.len();
             continue;
@@ -112,7 +112,7 @@ pub(crate) fn run<W: Default + Send>(
             .par_iter()
             .map_init(W::default, |w, &p| {
                 let r = job(w, &done, p, cap);
-                tick(weight(&might[p as usize]));
+                tick(weight(might[p as usize].count()));
                 r
             })
             .collect();
