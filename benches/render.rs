@@ -1,6 +1,8 @@
 //! Renderer speed: the issue's targets, measured side by side in one run.
 //!
 //!     cargo bench --bench render -- [--maps N] [--cameras N] [--out FILE.md]
+//!     cargo bench --bench render -- --profile textured|flat [--maps N]   (one configuration
+//!         on the players' views, 20 passes, for `perf record`; prints ms a frame, no table)
 //!
 //! 1. Freedoom at 640x400: `front-to-back` with frustum + back-face + PVS culling, median frame
 //!    time per map over seeded cameras, textured and lit (the default) and flat, same cameras;
@@ -20,8 +22,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use sightline::compile::{compile, CompileOptions};
+use sightline::level::sample::EYE_HEIGHT;
 use sightline::level::Level;
-use sightline::render::cameras::random_cameras;
+use sightline::render::cameras::{player_cameras, random_cameras};
 use sightline::render::{Camera, Cull, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
 use sightline::source::wad::import::import;
 use sightline::source::wad::Wad;
@@ -159,12 +162,14 @@ fn freedoom_levels(max_maps: usize) -> Vec<(String, Level)> {
 
 fn main() {
     let (mut max_maps, mut ncams, mut out) = (usize::MAX, 12usize, None::<PathBuf>);
+    let mut profile = None::<String>;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
             "--maps" => max_maps = it.next().and_then(|s| s.parse().ok()).expect("--maps N"),
             "--cameras" => ncams = it.next().and_then(|s| s.parse().ok()).expect("--cameras N"),
             "--out" => out = it.next().map(PathBuf::from),
+            "--profile" => profile = it.next(),
             "--bench" => {}
             other => panic!("unknown argument {other}"),
         }
@@ -181,6 +186,29 @@ fn main() {
     let zb_none =
         RenderOptions { method: Method::ZBuffer, cull: Cull::NONE, write_ids: false, ..RenderOptions::default() };
     let flat = RenderOptions { shading: Shading::Flat, ..culled };
+    if let Some(what) = profile {
+        // For perf: only one configuration, on the players' views, many times; no table.
+        let opts = match what.as_str() {
+            "textured" => culled,
+            "flat" => flat,
+            other => panic!("--profile textured|flat, not {other}"),
+        };
+        let t = Instant::now();
+        let mut frames = 0usize;
+        for (_, level) in &levels {
+            let scene = Scene::new(level.clone());
+            let eyes = player_cameras(level, ncams, 5);
+            let (mut r, mut fb) = (Renderer::new(), Framebuffer::new(640, 400));
+            for _ in 0..20 {
+                for cam in &eyes {
+                    r.render(&scene, cam, &opts, &mut fb);
+                    frames += 1;
+                }
+            }
+        }
+        eprintln!("{what}: {frames} frames, {:.3} ms a frame", t.elapsed().as_secs_f64() * 1e3 / frames as f64);
+        return;
+    }
     let anchor = crispy_anchor();
     let mut md = String::from("# Renderer speed\n\n");
     let _ = writeln!(md, "`cargo bench --bench render` — {} Freedoom maps, {ncams} seeded cameras each, best of 3 renders per camera, median over cameras; one thread.\n", levels.len());
@@ -196,7 +224,10 @@ fn main() {
         let a = frame_ms(&scene, &cams, &culled, w, h, 3);
         let b = frame_ms(&scene, &cams, &portals, w, h, 3);
         let f = frame_ms(&scene, &cams, &flat, w, h, 3);
-        rows.push((name.clone(), level.faces.len(), a, b, f));
+        let eyes = player_cameras(level, ncams, 5);
+        let pa = frame_ms(&scene, &eyes, &culled, w, h, 3);
+        let pf = frame_ms(&scene, &eyes, &flat, w, h, 3);
+        rows.push((name.clone(), level.faces.len(), a, b, f, pa, pf));
         if largest.is_none_or(|l| level.faces.len() > l.0) {
             largest = Some((level.faces.len(), name, level));
         }
@@ -204,27 +235,35 @@ fn main() {
     let med_all = median(rows.iter().map(|r| r.2).collect());
     let med_portals = median(rows.iter().map(|r| r.3).collect());
     let med_flat = median(rows.iter().map(|r| r.4).collect());
+    let med_eye = median(rows.iter().map(|r| r.5).collect());
+    let med_eye_flat = median(rows.iter().map(|r| r.6).collect());
     let _ = writeln!(md, "## 640x400, front-to-back + frustum + back-face + PVS, textured and lit\n");
     let anchor_text = match anchor {
         Some(ms) => format!(
-            "Anchor, measured in this run: crispy-doom's render-only cost at 640x400 (textured, lit columns), {ms:.3} ms a frame: ours is **{:.2}×** it.",
-            med_all / ms
+            "Anchor, measured in this run: crispy-doom's render-only cost at 640x400 (textured, lit columns), {ms:.3} ms a frame: ours is **{:.2}×** it \
+             on the seeded cameras and **{:.2}×** it on the players' views.",
+            med_all / ms,
+            med_eye / ms
         ),
         None => "Anchor: NOT MEASURED in this run (crispy-doom or the anchor script is missing; see the bench's docs).".to_string(),
     };
     let _ = writeln!(
         md,
         "Median over maps of the per-map median frame time: **{med_all:.3} ms** ({:.0} frames/s); with portal culling as well: {med_portals:.3} ms. \
-         The same cameras flat (one colour per face, `--light flat`): {med_flat:.3} ms, so textures and light cost {:.2}× the flat fill. {anchor_text}\n",
+         The same cameras flat (one colour per face, `--light flat`): {med_flat:.3} ms, so textures and light cost {:.2}× the flat fill.\n\n\
+         The seeded cameras float anywhere in open space with a pitch in ±30°; a Doom engine draws a player's view: {EYE_HEIGHT} units above a floor, level. \
+         The same number of such views per map (`cameras::player_cameras`, the like-for-like comparison with crispy-doom's demo frames): \
+         textured and lit **{med_eye:.3} ms**, flat {med_eye_flat:.3} ms ({:.2}×).\n\n{anchor_text}\n",
         1e3 / med_all,
-        med_all / med_flat
+        med_all / med_flat,
+        med_eye / med_eye_flat
     );
     let _ = writeln!(
         md,
-        "| map | faces | textured F+B+PVS ms | F+B+PVS+portals ms | flat F+B+PVS ms |\n|---|---:|---:|---:|---:|"
+        "| map | faces | textured F+B+PVS ms | F+B+PVS+portals ms | flat F+B+PVS ms | players' views textured ms | players' views flat ms |\n|---|---:|---:|---:|---:|---:|---:|"
     );
-    for (n, f, a, b, fl) in &rows {
-        let _ = writeln!(md, "| {n} | {f} | {a:.3} | {b:.3} | {fl:.3} |");
+    for (n, f, a, b, fl, pa, pf) in &rows {
+        let _ = writeln!(md, "| {n} | {f} | {a:.3} | {b:.3} | {fl:.3} | {pa:.3} | {pf:.3} |");
     }
 
     // 2. 1920x1080 against the span fill kernel.

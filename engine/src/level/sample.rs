@@ -85,6 +85,39 @@ pub fn random_viewpoints(level: &Level, n: usize, seed: u64) -> Vec<Viewpoint> {
     out
 }
 
+/// Doom's eye height above the floor (`VIEWHEIGHT`, 41 map units).
+pub const EYE_HEIGHT: f64 = 41.0;
+
+/// `n` viewpoints as a Doom player sees: at a random point of an open leaf's floor (leaves
+/// chosen by volume), [`EYE_HEIGHT`] above it (at most 4 under the ceiling, as Doom clamps), at
+/// least [`CLEARANCE`] from solid space, random yaw and level (pitch 0). For levels built from a
+/// floor plan, whose open leaves span floor to ceiling; elsewhere "the floor" is the bottom of
+/// the leaf's box and points that land outside it are skipped. The same level and seed always
+/// give the same viewpoints.
+#[must_use]
+pub fn player_viewpoints(level: &Level, n: usize, seed: u64) -> Vec<Viewpoint> {
+    let mut rng = Rng::new(seed);
+    let open = OpenLeaves::new(level);
+    let mut out = Vec::with_capacity(n);
+    if open.is_empty() {
+        return out;
+    }
+    let mut attempts = 0usize;
+    while out.len() < n && attempts < n * 2000 {
+        attempts += 1;
+        let leaf = open.pick(&mut rng);
+        let b = level.leaves[leaf as usize].bounds;
+        let z = (b.min.z + EYE_HEIGHT).min(b.max.z - 4.0);
+        let p = DVec3::new(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y), z);
+        let yaw = rng.range(0.0, 360.0);
+        if z <= b.min.z || level.point_leaf(p) != leaf || !clear_of_solid(level, p, CLEARANCE) {
+            continue;
+        }
+        out.push(Viewpoint { position: p, yaw, pitch: 0.0 });
+    }
+    out
+}
+
 /// True if the 26 points at distance `r` around `p` (box corners, edge and face centres) are all
 /// in open leaves.
 #[must_use]

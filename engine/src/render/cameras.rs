@@ -17,6 +17,16 @@ pub fn random_cameras(level: &Level, n: usize, seed: u64) -> Vec<Camera> {
         .collect()
 }
 
+/// `n` cameras where a Doom player's eyes are (see [`crate::level::sample::player_viewpoints`]):
+/// eye height above a floor, random yaw, level. Like for like with a Doom engine's frames.
+#[must_use]
+pub fn player_cameras(level: &Level, n: usize, seed: u64) -> Vec<Camera> {
+    crate::level::sample::player_viewpoints(level, n, seed)
+        .into_iter()
+        .map(|v| Camera { position: v.position, yaw: v.yaw, pitch: v.pitch, hfov: 90.0 })
+        .collect()
+}
+
 /// One frame of a camera path.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 pub struct PathFrame {
