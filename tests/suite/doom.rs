@@ -6,7 +6,7 @@ use std::process::{Command, Stdio};
 
 use sightline::compile::export_wad::{export_map_with, write_pwad, Reject};
 use sightline::compile::{compile, CompileOptions, NodeOptions};
-use sightline::render::cameras::random_cameras;
+use sightline::render::cameras::{player_cameras, random_cameras};
 use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
 use sightline::source::wad::{import::import, Wad, WadErrorKind};
 use sightline::source::Source;
@@ -17,7 +17,7 @@ use super::walk::Display;
 #[test]
 fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
     let (w, h) = (320, 200);
-    let mut frames = 0;
+    let (mut frames, mut wall_columns) = (0, 0);
     for which in ["freedoom1", "freedoom2"] {
         let path = freedoom(which);
         let wad = Wad::open(&path).unwrap();
@@ -35,8 +35,12 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
             assert_leaves_convex(&level, &tag);
             let start = level.player_start.eye;
             assert!(level.leaves[level.point_leaf(start) as usize].contents.is_open(), "{tag}: start in solid");
-            let cams = random_cameras(&level, 20, 7000 + k as u64);
+            let mut cams = random_cameras(&level, 20, 7000 + k as u64);
             assert_eq!(cams.len(), 20, "{tag}: could not place 20 cameras");
+            // Players' views too: level, so front-to-back draws the walls by columns.
+            let eyes = player_cameras(&level, 4, 9000 + k as u64);
+            assert_eq!(eyes.len(), 4, "{tag}: could not place 4 players' views");
+            cams.extend(eyes);
             let scene = Scene::new(level);
             let mut r = Renderer::new();
             let (mut zb, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
@@ -46,7 +50,7 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
                 r.render(&scene, cam, &reference, &mut zb);
                 // Every culling stage on (the compile's default fast PVS, and portal culling).
                 let opts = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() };
-                r.render(&scene, cam, &opts, &mut fb);
+                wall_columns += r.render(&scene, cam, &opts, &mut fb).wall_columns;
                 let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
                 assert_eq!(diff, 0, "{tag} camera {c} {cam:?}: zbuffer and front-to-back differ in {diff} pixels");
                 // The world alone writes each pixel once (sprites are drawn over it afterwards).
@@ -57,7 +61,9 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
             }
         }
     }
-    println!("checked {frames} frames of Freedoom maps");
+    println!("checked {frames} frames of Freedoom maps; {wall_columns} wall columns drawn by columns");
+    // The players' views are level: their walls must have taken the column path checked here.
+    assert!(wall_columns > 100_000, "only {wall_columns} wall columns drawn by columns");
 }
 
 /// A minimal vanilla WAD around one of our maps' geometry, for the malformed corpus.

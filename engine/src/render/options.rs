@@ -388,6 +388,9 @@ pub struct FrameStats {
     pub spans: u64,
     pub pixels_written: u64,
     pub pixels_covered: u64,
+    /// Front-to-back: screen columns of textured faces drawn by columns (walls seen level: one
+    /// `1/w`, texture column and light row per column, see `texture::ColumnTexel`).
+    pub wall_columns: u64,
     /// Writes per covered pixel.
     pub overdraw: f64,
     /// Lit surfaces (lightmapped faces, see `surfcache`) built this frame, their texels, and

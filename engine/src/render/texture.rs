@@ -1049,26 +1049,145 @@ pub const WRAP_ROWS: u8 = 1;
 pub const WRAP_BOTH: u8 = 2;
 
 impl<const WRAP: u8, const CONST_W: bool> TexRow<'_, WRAP, CONST_W> {
-    /// The texel (palette index) at pixel centre `xc` of the row, given `1/w` there.
+    /// The texture column at pixel centre `xc` of the row, given `1/w` there.
     #[inline(always)]
-    fn texel(&self, xc: f32, inv: f32) -> u8 {
-        let uw = self.urow + self.au * xc;
-        let vw = self.vrow + self.av * xc;
-        let u = uw * inv;
-        let v = vw * inv;
-        let col = if WRAP == WRAP_BOTH {
+    fn column(&self, xc: f32, inv: f32) -> u32 {
+        let u = (self.urow + self.au * xc) * inv;
+        if WRAP == WRAP_BOTH {
             let ur = u - self.wrap * fast_floor(u * self.inv_wrap) as f32;
             fast_floor(ur).clamp(0, self.wmax) as u32
         } else {
             (fast_floor(u) as u32) & self.mask
-        };
-        let row = if WRAP == WRAP_MASKS {
+        }
+    }
+
+    /// The texture row at pixel centre `xc` of the row, given `1/w` there.
+    #[inline(always)]
+    fn texture_row(&self, xc: f32, inv: f32) -> u32 {
+        let v = (self.vrow + self.av * xc) * inv;
+        if WRAP == WRAP_MASKS {
             (fast_floor(v) as u32) & self.vmask
         } else {
             let vr = v - self.height * fast_floor(v * self.inv_height) as f32;
             fast_floor(vr).clamp(0, self.hmax) as u32
-        };
+        }
+    }
+
+    /// The texel (palette index) at pixel centre `xc` of the row, given `1/w` there.
+    #[inline(always)]
+    fn texel(&self, xc: f32, inv: f32) -> u8 {
+        let (col, row) = (self.column(xc, inv), self.texture_row(xc, inv));
         self.pixels[(row * self.width + col) as usize]
+    }
+
+    /// The light row (premultiplied by 256) of a pixel whose `w` and `1/w` are given.
+    #[inline(always)]
+    fn light_row(&self, w: f32, inv: f32) -> u32 {
+        u32::from(self.light[light_index(w * self.kw + inv * self.kz)]) << 8
+    }
+}
+
+/// What the pixels of one screen column of a face share when neither `w` nor `u` changes down
+/// the column — a vertical face seen level, its `u` axis horizontal (the face's `b` and `u·w`'s
+/// row gradient are zero) — as Doom draws its walls: `1/w`, the texture column and the light
+/// row, computed once per column by the per-pixel path's own functions, so the same values.
+#[derive(Clone, Copy, Default)]
+pub struct ColumnTexel {
+    inv: f32,
+    col: u32,
+    lrow: u32,
+}
+
+/// The columns of the face being drawn (see [`ColumnTexel`]), filled as its spans reach them.
+/// A column is valid while its stamp is the current one; a new face or frame takes a new stamp.
+#[derive(Default)]
+pub struct ColumnCache {
+    entries: Vec<ColumnTexel>,
+    stamps: Vec<u32>,
+    stamp: u32,
+    face: u32,
+    /// Columns computed (for the statistics and the tests that the path is taken).
+    pub computed: u64,
+}
+
+impl ColumnCache {
+    /// A new frame `width` pixels wide: nothing is valid.
+    pub fn begin_frame(&mut self, width: usize) {
+        self.entries.resize(width, ColumnTexel::default());
+        self.stamps.resize(width, 0);
+        self.face = 0;
+        self.computed = 0;
+        self.next_stamp();
+    }
+
+    fn next_stamp(&mut self) {
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.stamps.fill(0);
+            self.stamp = 1;
+        }
+    }
+
+    /// Make columns `x0..x1` valid for face `id` (a [`FaceShade::id`]) painted by `row`, one of
+    /// its rows, whose `w` at the row start is `w_row` and gradient along the row `a`.
+    #[inline]
+    pub fn fill<const WRAP: u8>(
+        &mut self,
+        id: u32,
+        row: &TexRow<'_, WRAP, false>,
+        w_row: f32,
+        a: f32,
+        x0: usize,
+        x1: usize,
+    ) {
+        if id != self.face {
+            self.face = id;
+            self.next_stamp();
+        }
+        let stamp = self.stamp;
+        for x in x0..x1 {
+            if self.stamps[x] != stamp {
+                self.stamps[x] = stamp;
+                let xc = x as f32 + 0.5;
+                let w = w_row + a * xc;
+                let inv = 1.0 / w;
+                self.entries[x] = ColumnTexel { inv, col: row.column(xc, inv), lrow: row.light_row(w, inv) };
+                self.computed += 1;
+            }
+        }
+    }
+
+    /// The row colour of `row` reading this cache's columns.
+    #[inline(always)]
+    #[must_use]
+    pub fn row<'a, const WRAP: u8>(&'a self, row: TexRow<'a, WRAP, false>) -> ColumnRow<'a, WRAP> {
+        ColumnRow { row, cols: &self.entries }
+    }
+}
+
+/// One row of a face drawn by columns (see [`ColumnTexel`]): per pixel only `v`.
+#[derive(Clone, Copy)]
+pub struct ColumnRow<'a, const WRAP: u8> {
+    row: TexRow<'a, WRAP, false>,
+    cols: &'a [ColumnTexel],
+}
+
+impl<const WRAP: u8> RowColour for ColumnRow<'_, WRAP> {
+    #[inline(always)]
+    fn colour(&self, x: usize, xc: f32, _w: f32) -> u32 {
+        let e = self.cols[x];
+        let r = &self.row;
+        let texel = r.pixels[(r.texture_row(xc, e.inv) * r.width + e.col) as usize];
+        r.lut[e.lrow as usize | usize::from(texel)]
+    }
+}
+
+impl TexShade<'_> {
+    /// True if `u·w` does not change down the screen (see [`ColumnTexel`]).
+    #[inline(always)]
+    #[must_use]
+    pub fn columns_constant(&self) -> bool {
+        self.u[1] == 0.0
     }
 }
 
@@ -1077,8 +1196,7 @@ impl<const WRAP: u8, const CONST_W: bool> RowColour for TexRow<'_, WRAP, CONST_W
     fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
         let inv = if CONST_W { self.inv } else { 1.0 / w };
         let texel = self.texel(xc, inv);
-        let lrow =
-            if CONST_W { self.lrow } else { usize::from(self.light[light_index(w * self.kw + inv * self.kz)]) << 8 };
+        let lrow = if CONST_W { self.lrow } else { self.light_row(w, inv) as usize };
         self.lut[lrow | usize::from(texel)]
     }
 }

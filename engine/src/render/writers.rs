@@ -7,7 +7,7 @@
 use super::framebuffer::Framebuffer;
 use super::raster::{with_row_colour, Coverage, FaceShade, SpanSink};
 use super::shade::{ramp_index, RAMP_LEN};
-use super::texture::RowColour;
+use super::texture::{ColumnCache, Paint, RowColour, TexShade, WRAP_BOTH, WRAP_MASKS, WRAP_ROWS};
 
 /// Call `$f::<IDS, COUNT>` with the options' id and write-count flags as constants.
 macro_rules! with_sink_flags {
@@ -219,35 +219,87 @@ impl<K: DepthKey, const IDS: bool, const COUNT: bool> KeySink<'_, K, IDS, COUNT>
     }
 }
 
-/// Coverage-tested span writer: writes only pixels nothing has covered yet.
+/// Coverage-tested span writer: writes only pixels nothing has covered yet. A textured face
+/// whose columns share `1/w`, the texture column and the light row (walls seen level, see
+/// [`ColumnTexel`](super::texture::ColumnTexel)) is drawn from a column cache: the same values,
+/// one divide a column instead of one a pixel.
 pub(crate) struct CoverSink<'a, const IDS: bool, const COUNT: bool> {
     color: &'a mut [u32],
     depth: &'a mut [f32],
     ids: &'a mut [u32],
     writes: &'a mut [u16],
     pub coverage: &'a mut Coverage,
+    columns: &'a mut ColumnCache,
     width: usize,
     pub pixels: u64,
 }
 
 impl<'a, const IDS: bool, const COUNT: bool> CoverSink<'a, IDS, COUNT> {
-    pub fn new(fb: &'a mut Framebuffer, coverage: &'a mut Coverage) -> Self {
+    pub fn new(fb: &'a mut Framebuffer, coverage: &'a mut Coverage, columns: &'a mut ColumnCache) -> Self {
+        columns.begin_frame(fb.width);
         Self {
             color: &mut fb.color,
             depth: &mut fb.depth,
             ids: &mut fb.ids,
             writes: &mut fb.writes,
             coverage,
+            columns,
             width: fb.width,
             pixels: 0,
         }
+    }
+
+    /// Columns the column cache computed this frame.
+    pub fn columns_computed(&self) -> u64 {
+        self.columns.computed
     }
 }
 
 impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        if let Paint::Texture(t) = &face.paint {
+            if face.b == 0.0 && face.a != 0.0 && t.columns_constant() {
+                match t.wrap() {
+                    WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
+                    WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
+                    _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
+                }
+                return;
+            }
+        }
         with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
+    }
+}
+
+/// Write pixels `a..b` of a row starting at `base`: `w` from each pixel's own centre (exact in
+/// f32, the same value the incremental form gives), the colour from `paint`; slices drop the
+/// bounds checks.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn write_run<P: RowColour, const IDS: bool, const COUNT: bool>(
+    (color, depth, ids, writes): (&mut [u32], &mut [f32], &mut [u32], &mut [u16]),
+    base: usize,
+    (a, b): (usize, usize),
+    row: f32,
+    face: &FaceShade<'_>,
+    paint: &P,
+) {
+    let mut xc = a as f32 + 0.5;
+    for (k, (d, c)) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]).enumerate() {
+        let w = row + face.a * xc;
+        let xk = xc;
+        xc += 1.0;
+        *d = w;
+        *c = paint.colour(a + k, xk, w);
+    }
+    if IDS {
+        ids[base + a..base + b].fill(face.id);
+    }
+    if COUNT {
+        for v in &mut writes[base + a..base + b] {
+            *v += 1;
+        }
     }
 }
 
@@ -258,28 +310,45 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
         let paint = *paint;
         let row = face.row(y);
         let base = y * self.width;
-        let (color, depth, ids, writes) = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
+        let bufs = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
         let mut pixels = 0u64;
         self.coverage.fill(y, x0 as u32, x1 as u32, |a, b| {
             let (a, b) = (a as usize, b as usize);
-            // w from each pixel's own centre (exact in f32, the same value the incremental
-            // form gives); slices drop the bounds checks.
-            let mut xc = a as f32 + 0.5;
-            for (k, (d, c)) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]).enumerate() {
-                let w = row + face.a * xc;
-                let xk = xc;
-                xc += 1.0;
-                *d = w;
-                *c = paint.colour(a + k, xk, w);
-            }
-            if IDS {
-                ids[base + a..base + b].fill(face.id);
-            }
-            if COUNT {
-                for v in &mut writes[base + a..base + b] {
-                    *v += 1;
-                }
-            }
+            write_run::<_, IDS, COUNT>(
+                (&mut *bufs.0, &mut *bufs.1, &mut *bufs.2, &mut *bufs.3),
+                base,
+                (a, b),
+                row,
+                face,
+                &paint,
+            );
+            pixels += (b - a) as u64;
+        });
+        self.pixels += pixels;
+    }
+
+    /// A span of a face drawn by columns: the columns each uncovered run reaches are computed
+    /// (once for the face), then the run is written reading them.
+    #[inline(always)]
+    fn span_columns<const WRAP: u8>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, t: &TexShade<'_>) {
+        let row = face.row(y);
+        let tex_row = t.row::<WRAP, false>(y, row);
+        let base = y * self.width;
+        let bufs = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
+        let columns = &mut *self.columns;
+        let mut pixels = 0u64;
+        self.coverage.fill(y, x0 as u32, x1 as u32, |a, b| {
+            let (a, b) = (a as usize, b as usize);
+            columns.fill(face.id, &tex_row, row, face.a, a, b);
+            let paint = columns.row(tex_row);
+            write_run::<_, IDS, COUNT>(
+                (&mut *bufs.0, &mut *bufs.1, &mut *bufs.2, &mut *bufs.3),
+                base,
+                (a, b),
+                row,
+                face,
+                &paint,
+            );
             pixels += (b - a) as u64;
         });
         self.pixels += pixels;

@@ -64,9 +64,14 @@ fn covered<const IDS: bool, const COUNT: bool>(
 ) {
     let mut coverage = std::mem::take(&mut scratch.coverage);
     coverage.reset(fb.width, fb.height);
-    let mut cover = Cover::<IDS, COUNT> { frame, raster: &mut scratch.raster, sink: CoverSink::new(fb, &mut coverage) };
+    let mut cover = Cover::<IDS, COUNT> {
+        frame,
+        raster: &mut scratch.raster,
+        sink: CoverSink::new(fb, &mut coverage, &mut scratch.columns),
+    };
     walk(frame, Order::FrontToBack, &mut scratch.walk, stats, &mut cover);
     stats.pixels_written = cover.sink.pixels;
+    stats.wall_columns = cover.sink.columns_computed();
     if !coverage.is_full() {
         let w = fb.width;
         coverage.for_each_gap(|y, x0, x1| {

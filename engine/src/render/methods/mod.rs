@@ -17,6 +17,8 @@ use crate::level::ChildRef;
 pub(crate) struct Scratch {
     pub raster: RasterScratch,
     pub coverage: Coverage,
+    /// Front-to-back's wall columns (see `texture::ColumnCache`).
+    pub columns: crate::render::texture::ColumnCache,
     /// The painter's sort list.
     pub sort: Vec<(f64, u32)>,
     /// The BSP walk's stack.
