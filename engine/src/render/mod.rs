@@ -62,6 +62,8 @@ pub struct Renderer {
     sky_cols: Vec<i32>,
     /// The sprites' drawing order, this frame.
     sprite_order: Vec<(f64, usize)>,
+    /// A sprite's picture column per screen column.
+    sprite_cols: Vec<usize>,
     /// Lit surfaces of lightmapped faces, kept across frames (Quake's surface cache).
     surfaces: surfcache::SurfaceCache,
 }
@@ -149,7 +151,14 @@ impl Renderer {
             }
             if sprites {
                 // Masked middle textures, and the things' sprites unless they are drawn as boxes.
-                sprites::draw(&frame, &mut self.sprite_order, &mut self.props.raster, fb, &mut stats);
+                sprites::draw(
+                    &frame,
+                    &mut self.sprite_order,
+                    &mut self.sprite_cols,
+                    &mut self.props.raster,
+                    fb,
+                    &mut stats,
+                );
             }
             if props {
                 props::draw(&frame, &mut self.props, fb, &mut stats);

@@ -20,6 +20,7 @@ const MASKED: usize = 1 << 63;
 pub(crate) fn draw(
     frame: &Frame,
     order: &mut Vec<(f64, usize)>,
+    cols: &mut Vec<usize>,
     raster: &mut RasterScratch,
     fb: &mut Framebuffer,
     stats: &mut FrameStats,
@@ -55,7 +56,7 @@ pub(crate) fn draw(
         stats.pixels_written += if ti & MASKED != 0 {
             masked(frame, surf, skin, ti & !MASKED, raster, fb)
         } else {
-            one(frame, surf, skin, ti, fb)
+            one(frame, surf, skin, ti, cols, fb)
         };
     }
 }
@@ -172,7 +173,14 @@ fn picked_up_at_start(level: &crate::level::Level, t: &crate::level::Thing) -> b
 }
 
 /// Draw thing `ti`'s sprite; returns the pixels written.
-fn one(frame: &Frame, surf: &Surfaces, skin: &super::texture::Skin, ti: usize, fb: &mut Framebuffer) -> u64 {
+fn one(
+    frame: &Frame,
+    surf: &Surfaces,
+    skin: &super::texture::Skin,
+    ti: usize,
+    cols: &mut Vec<usize>,
+    fb: &mut Framebuffer,
+) -> u64 {
     let view = frame.view;
     let t = &frame.scene.level.things[ti];
     let ts = &surf.thing_sprites[ti];
@@ -204,19 +212,25 @@ fn one(frame: &Frame, surf: &Surfaces, skin: &super::texture::Skin, ti: usize, f
     let wz = (1.0 / v.z) as f32;
     let lut = skin.sprite_colours(ts.light, ts.fullbright, scale * 320.0 / fw as f64);
     let inv = 1.0 / scale;
+    // The picture's column under each screen column, once per sprite.
+    cols.clear();
+    cols.extend((x_begin..x_end).map(|x| {
+        let col = (((x as f64 + 0.5 - sx0) * inv) as usize).min(w - 1);
+        if flip {
+            w - 1 - col
+        } else {
+            col
+        }
+    }));
     let mut written = 0;
     for y in y_begin..y_end {
         let row = (((y as f64 + 0.5 - sy0) * inv) as usize).min(h - 1);
         let base = y * fw;
-        for x in x_begin..x_end {
+        for (x, &col) in (x_begin..x_end).zip(cols.iter()) {
             let i = base + x;
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(wz > fb.depth[i]) {
                 continue;
-            }
-            let mut col = (((x as f64 + 0.5 - sx0) * inv) as usize).min(w - 1);
-            if flip {
-                col = w - 1 - col;
             }
             let k = row * w + col;
             if sp.mask[k] == 0 {

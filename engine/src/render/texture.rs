@@ -1106,6 +1106,8 @@ pub struct ColumnCache {
     stamps: Vec<u32>,
     stamp: u32,
     face: u32,
+    /// Columns `span.0..span.1` are all valid for the current face.
+    span: (usize, usize),
     /// Columns computed (for the statistics and the tests that the path is taken).
     pub computed: u64,
 }
@@ -1116,6 +1118,7 @@ impl ColumnCache {
         self.entries.resize(width, ColumnTexel::default());
         self.stamps.resize(width, 0);
         self.face = 0;
+        self.span = (0, 0);
         self.computed = 0;
         self.next_stamp();
     }
@@ -1143,6 +1146,11 @@ impl ColumnCache {
         if id != self.face {
             self.face = id;
             self.next_stamp();
+            self.span = (0, 0);
+        }
+        let (lo, hi) = self.span;
+        if lo <= x0 && x1 <= hi {
+            return;
         }
         let stamp = self.stamp;
         for x in x0..x1 {
@@ -1155,6 +1163,14 @@ impl ColumnCache {
                 self.computed += 1;
             }
         }
+        // Keep the widest run of valid columns known, so most runs skip the stamp test.
+        self.span = if x0 <= hi && lo <= x1 && lo < hi {
+            (lo.min(x0), hi.max(x1))
+        } else if x1 - x0 > hi - lo {
+            (x0, x1)
+        } else {
+            (lo, hi)
+        };
     }
 
     /// The row colour of `row` reading this cache's columns.
