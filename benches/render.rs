@@ -1,8 +1,8 @@
 //! Renderer speed: the targets, measured side by side in one run.
 //!
 //!     cargo bench --bench render -- [--maps N] [--cameras N] [--out FILE.md]
-//!     cargo bench --bench render -- --profile textured|flat [--maps N]   (one configuration
-//!         on the players' views, 20 passes, for `perf record`; prints ms a frame, no table)
+//!     cargo bench --bench render -- --profile textured|flat [--maps N] [--passes N]   (one
+//!         configuration on the players' views, 20 passes, for `perf record`; ms a frame, no table)
 //!
 //! 1. Freedoom at 640x400: `front-to-back` with frustum + back-face + PVS culling, median frame
 //!    time per map over seeded cameras, textured and lit (the default) and flat, same cameras;
@@ -162,7 +162,7 @@ fn freedoom_levels(max_maps: usize) -> Vec<(String, Level)> {
 
 fn main() {
     let (mut max_maps, mut ncams, mut out) = (usize::MAX, 12usize, None::<PathBuf>);
-    let mut profile = None::<String>;
+    let (mut profile, mut passes) = (None::<String>, 20usize);
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -170,6 +170,7 @@ fn main() {
             "--cameras" => ncams = it.next().and_then(|s| s.parse().ok()).expect("--cameras N"),
             "--out" => out = it.next().map(PathBuf::from),
             "--profile" => profile = it.next(),
+            "--passes" => passes = it.next().and_then(|s| s.parse().ok()).expect("--passes N"),
             "--bench" => {}
             other => panic!("unknown argument {other}"),
         }
@@ -199,7 +200,7 @@ fn main() {
             let scene = Scene::new(level.clone());
             let eyes = player_cameras(level, ncams, 5);
             let (mut r, mut fb) = (Renderer::new(), Framebuffer::new(640, 400));
-            for _ in 0..20 {
+            for _ in 0..passes {
                 for cam in &eyes {
                     r.render(&scene, cam, &opts, &mut fb);
                     frames += 1;
