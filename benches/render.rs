@@ -195,19 +195,26 @@ fn main() {
             other => panic!("--profile textured|flat, not {other}"),
         };
         let t = Instant::now();
-        let mut frames = 0usize;
+        let (mut frames, mut world, mut objects) = (0usize, 0.0, 0.0);
         for (_, level) in &levels {
             let scene = Scene::new(level.clone());
             let eyes = player_cameras(level, ncams, 5);
             let (mut r, mut fb) = (Renderer::new(), Framebuffer::new(640, 400));
             for _ in 0..passes {
                 for cam in &eyes {
-                    r.render(&scene, cam, &opts, &mut fb);
+                    let st = r.render(&scene, cam, &opts, &mut fb);
+                    (world, objects) = (world + st.world_ms, objects + st.objects_ms);
                     frames += 1;
                 }
             }
         }
-        eprintln!("{what}: {frames} frames, {:.3} ms a frame", t.elapsed().as_secs_f64() * 1e3 / frames as f64);
+        let n = frames as f64;
+        eprintln!(
+            "{what}: {frames} frames, {:.3} ms a frame (world {:.3}, sprites and objects {:.3})",
+            t.elapsed().as_secs_f64() * 1e3 / n,
+            world / n,
+            objects / n
+        );
         return;
     }
     let anchor = crispy_anchor();

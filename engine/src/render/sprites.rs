@@ -80,6 +80,15 @@ fn masked(
     if plane.distance(view.origin) <= 0.0 {
         return 0;
     }
+    // Outside the frustum (its planes lie a pixel outside the screen): no pixel to draw.
+    let (z0, z1) = (f64::from(m.z0), f64::from(m.z1));
+    let bounds = crate::geom::Aabb::new(
+        DVec3::new(a.x.min(b.x), a.y.min(b.y), z0.min(z1)),
+        DVec3::new(a.x.max(b.x), a.y.max(b.y), z0.max(z1)),
+    );
+    if view.cull_box(&bounds, 0b1_1111).is_none() {
+        return 0;
+    }
     let Some(g) = view.inverse_depth_gradient(&plane) else { return 0 };
     let sp = &surf.sprites[m.texinfo.texture as usize];
     let wrap = u32::from(sp.width.max(1));
@@ -100,7 +109,6 @@ fn masked(
         kw: (16.0 * view.focal * 320.0 / view.width as f64) as f32,
         written: 0,
     };
-    let (z0, z1) = (f64::from(m.z0), f64::from(m.z1));
     let pts = [DVec3::new(a.x, a.y, z0), DVec3::new(b.x, b.y, z0), DVec3::new(b.x, b.y, z1), DVec3::new(a.x, a.y, z1)];
     let shade = FaceShade {
         a: g.0 as f32,
