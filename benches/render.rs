@@ -1,8 +1,9 @@
 //! Renderer speed: the targets, measured side by side in one run.
 //!
 //!     cargo bench --bench render -- [--maps N] [--cameras N] [--out FILE.md]
-//!     cargo bench --bench render -- --profile textured|flat [--maps N] [--passes N]   (one
-//!         configuration on the players' views, 20 passes, for `perf record`; ms a frame, no table)
+//!     cargo bench --bench render -- --profile textured|flat [--maps N] [--passes N] [--size WxH]
+//!         (one configuration on the players' views, 20 passes at 640x400 unless told, for
+//!         `perf record`; ms a frame, no table)
 //!
 //! 1. Freedoom at 640x400: `front-to-back` with frustum + back-face + PVS culling, median frame
 //!    time per map over seeded cameras, textured and lit (the default) and flat, same cameras;
@@ -162,7 +163,7 @@ fn freedoom_levels(max_maps: usize) -> Vec<(String, Level)> {
 
 fn main() {
     let (mut max_maps, mut ncams, mut out) = (usize::MAX, 12usize, None::<PathBuf>);
-    let (mut profile, mut passes) = (None::<String>, 20usize);
+    let (mut profile, mut passes, mut pw, mut ph) = (None::<String>, 20usize, 640usize, 400usize);
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -171,6 +172,11 @@ fn main() {
             "--out" => out = it.next().map(PathBuf::from),
             "--profile" => profile = it.next(),
             "--passes" => passes = it.next().and_then(|s| s.parse().ok()).expect("--passes N"),
+            "--size" => {
+                let v = it.next().expect("--size WxH");
+                let (a, b) = v.split_once('x').expect("--size WxH");
+                (pw, ph) = (a.parse().expect("--size WxH"), b.parse().expect("--size WxH"));
+            }
             "--bench" => {}
             other => panic!("unknown argument {other}"),
         }
@@ -196,24 +202,29 @@ fn main() {
         };
         let t = Instant::now();
         let (mut frames, mut world, mut objects) = (0usize, 0.0, 0.0);
+        let (mut spans, mut pixels, mut faces) = (0u64, 0u64, 0u64);
         for (_, level) in &levels {
             let scene = Scene::new(level.clone());
             let eyes = player_cameras(level, ncams, 5);
-            let (mut r, mut fb) = (Renderer::new(), Framebuffer::new(640, 400));
+            let (mut r, mut fb) = (Renderer::new(), Framebuffer::new(pw, ph));
             for _ in 0..passes {
                 for cam in &eyes {
                     let st = r.render(&scene, cam, &opts, &mut fb);
                     (world, objects) = (world + st.world_ms, objects + st.objects_ms);
+                    (spans, pixels, faces) = (spans + st.spans, pixels + st.pixels_written, faces + st.faces_drawn);
                     frames += 1;
                 }
             }
         }
         let n = frames as f64;
         eprintln!(
-            "{what}: {frames} frames, {:.3} ms a frame (world {:.3}, sprites and objects {:.3})",
+            "{what}: {frames} frames, {:.3} ms a frame (world {:.3}, sprites and objects {:.3}); a frame: {:.0} faces drawn, {:.0} spans, {:.0} pixels",
             t.elapsed().as_secs_f64() * 1e3 / n,
             world / n,
-            objects / n
+            objects / n,
+            faces as f64 / n,
+            spans as f64 / n,
+            pixels as f64 / n
         );
         return;
     }
