@@ -1244,6 +1244,68 @@ impl RowColour for SkyRow<'_> {
 mod tests {
     use super::*;
 
+    /// A 64x64 texture seen as a wall: `u·w` constant down the screen (`u[1] = 0`), a light
+    /// table by scale, 32 light rows.
+    fn wall_shade<'a>(pixels: &'a [u8], light: &'a [u8; LIGHT_TABLE], lut: &'a [u32]) -> TexShade<'a> {
+        TexShade {
+            u: [0.37, 0.0, 3.1],
+            v: [0.011, 0.29, -1.7],
+            pixels,
+            width: 64,
+            height: 64.0,
+            inv_height: 1.0 / 64.0,
+            hmax: 63,
+            mask: 63,
+            wrap: 64.0,
+            inv_wrap: 1.0 / 64.0,
+            wmax: 63,
+            masked_columns: true,
+            light,
+            kw: 4000.0,
+            kz: 0.0,
+            lut,
+            v_shift: WALL_V_SHIFT,
+        }
+    }
+
+    #[test]
+    fn the_column_cache_gives_the_per_pixel_colours_and_computes_each_column_once() {
+        let pixels: Vec<u8> = (0..64 * 64).map(|i| (i * 7 % 251) as u8).collect();
+        let mut light = [0u8; LIGHT_TABLE];
+        for (i, l) in light.iter_mut().enumerate() {
+            *l = (i / 4) as u8;
+        }
+        let lut: Vec<u32> = (0..32 * 256).map(|i| (i as u32).wrapping_mul(2_654_435_761)).collect();
+        let t = wall_shade(&pixels, &light, &lut);
+        assert!(t.columns_constant());
+        let (a, w_row) = (-0.000_13f32, 0.09f32);
+        let mut cache = ColumnCache::default();
+        cache.begin_frame(320);
+        // Two disjoint runs, then rows that overlap both and the gap between.
+        for (y, x0, x1) in [(10, 20, 60), (11, 200, 260), (12, 40, 230), (15, 255, 262), (13, 10, 300), (14, 10, 300)] {
+            let row = t.row::<WRAP_MASKS, false>(y, w_row);
+            cache.fill(7, &row, w_row, a, x0, x1);
+            let col_row = cache.row(row);
+            for x in x0..x1 {
+                let xc = x as f32 + 0.5;
+                let w = w_row + a * xc;
+                assert_eq!(col_row.colour(x, xc, w), row.colour(x, xc, w), "row {y} column {x}");
+            }
+        }
+        assert_eq!(cache.computed, 290, "each of columns 10..300 computed once");
+        // Another face takes a new stamp; so does a new frame, and a stamp that wraps around.
+        let row = t.row::<WRAP_MASKS, false>(0, w_row);
+        cache.fill(8, &row, w_row, a, 0, 5);
+        assert_eq!(cache.computed, 295);
+        // Columns 10..300 still hold face 7's stamp, 2; after the wrap the next face's stamp is
+        // 2 again, so only clearing the stamps keeps them from passing as valid.
+        cache.stamp = u32::MAX;
+        cache.begin_frame(320);
+        cache.fill(8, &row, w_row, a, 10, 15);
+        cache.fill(8, &row, w_row, a, 10, 15);
+        assert_eq!((cache.computed, cache.stamp), (5, 2));
+    }
+
     #[test]
     fn light_tables_are_vanillas() {
         // Light level 15 (sector light 240+): full light near, a little darker far.
