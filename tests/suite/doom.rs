@@ -66,6 +66,47 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
     assert!(wall_columns > 100_000, "only {wall_columns} wall columns drawn by columns");
 }
 
+/// Level views draw walls by columns in front-to-back (one `1/w`, texture column and light row
+/// a column); the ray cast computes every pixel on its own. Where both see the same face the
+/// colour must be the same bits; where they see different faces (documented edge ties) the
+/// pixels stay within the tie budget.
+#[test]
+fn players_views_drawn_by_columns_match_the_ray_cast_pixel_for_pixel() {
+    let (w, h) = (320, 200);
+    let path = freedoom("freedoom2");
+    let wad = Wad::open(&path).unwrap();
+    let (mut frames, mut compared, mut columns) = (0usize, 0usize, 0u64);
+    for name in ["MAP01", "MAP07", "MAP12", "MAP18", "MAP25", "MAP30"] {
+        let dm = wad.read_map(name).unwrap();
+        let (map, warnings) = import(&wad, &dm).unwrap();
+        let (level, _) = compile(&Source::Map2D(map), &path, &CompileOptions::default(), warnings).unwrap();
+        let eyes = player_cameras(&level, 3, 77);
+        assert_eq!(eyes.len(), 3, "{name}: could not place 3 players' views");
+        let scene = Scene::new(level);
+        let mut r = Renderer::new();
+        let (mut rc, mut fb) = (Framebuffer::new(w, h), Framebuffer::new(w, h));
+        for (c, cam) in eyes.iter().enumerate() {
+            let ray = RenderOptions { method: Method::Raycast, cull: Cull::BACKFACE_ONLY, ..RenderOptions::default() };
+            r.render(&scene, cam, &ray, &mut rc);
+            let f2b = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() };
+            let st = r.render(&scene, cam, &f2b, &mut fb);
+            assert!(st.wall_columns > 0, "{name} view {c}: no wall drawn by columns");
+            columns += st.wall_columns;
+            let ties = rc.ids.iter().zip(&fb.ids).filter(|(a, b)| a != b).count();
+            assert!(
+                ties <= sightline::render::golden::tie_budget(w, h),
+                "{name} view {c}: {ties} pixels see another face"
+            );
+            let same_face = || (0..w * h).filter(|&i| rc.ids[i] == fb.ids[i] && rc.ids[i] != 0);
+            let differ = same_face().filter(|&i| rc.color[i] != fb.color[i]).count();
+            assert_eq!(differ, 0, "{name} view {c} {cam:?}: {differ} pixels of the same face differ in colour");
+            compared += same_face().count();
+            frames += 1;
+        }
+    }
+    println!("{frames} players' views, {compared} pixels compared with the ray cast, {columns} wall columns");
+}
+
 /// A minimal vanilla WAD around one of our maps' geometry, for the malformed corpus.
 fn tiny_wad(lumps: &[(&str, Vec<u8>)]) -> Vec<u8> {
     let mut data = b"PWAD".to_vec();
