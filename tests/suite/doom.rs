@@ -66,8 +66,8 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
     assert!(wall_columns > 100_000, "only {wall_columns} wall columns drawn by columns");
 }
 
-/// Level views draw walls by columns in front-to-back (one `1/w`, texture column and light row
-/// a column); the ray cast computes every pixel on its own. Where both see the same face the
+/// Level views draw walls by columns in front-to-back, the z-buffer and the BSP painter (one
+/// `1/w`, texture column and light row a column); the ray cast computes every pixel on its own. Where both see the same face the
 /// colour must be the same bits; where they see different faces (documented edge ties) the
 /// pixels stay within the tie budget.
 #[test]
@@ -88,19 +88,24 @@ fn players_views_drawn_by_columns_match_the_ray_cast_pixel_for_pixel() {
         for (c, cam) in eyes.iter().enumerate() {
             let ray = RenderOptions { method: Method::Raycast, cull: Cull::BACKFACE_ONLY, ..RenderOptions::default() };
             r.render(&scene, cam, &ray, &mut rc);
-            let f2b = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() };
-            let st = r.render(&scene, cam, &f2b, &mut fb);
-            assert!(st.wall_columns > 0, "{name} view {c}: no wall drawn by columns");
-            columns += st.wall_columns;
-            let ties = rc.ids.iter().zip(&fb.ids).filter(|(a, b)| a != b).count();
-            assert!(
-                ties <= sightline::render::golden::tie_budget(w, h),
-                "{name} view {c}: {ties} pixels see another face"
-            );
-            let same_face = || (0..w * h).filter(|&i| rc.ids[i] == fb.ids[i] && rc.ids[i] != 0);
-            let differ = same_face().filter(|&i| rc.color[i] != fb.color[i]).count();
-            assert_eq!(differ, 0, "{name} view {c} {cam:?}: {differ} pixels of the same face differ in colour");
-            compared += same_face().count();
+            for (m, cull) in [
+                (Method::FrontToBack, Cull::ALL),
+                (Method::ZBuffer, Cull::BACKFACE_ONLY),
+                (Method::BspPainter, Cull::ALL),
+            ] {
+                let o = RenderOptions { method: m, cull, ..RenderOptions::default() };
+                let st = r.render(&scene, cam, &o, &mut fb);
+                let m = m.name();
+                assert!(st.wall_columns > 0, "{name} view {c} {m}: no wall drawn by columns");
+                columns += st.wall_columns;
+                let ties = rc.ids.iter().zip(&fb.ids).filter(|(a, b)| a != b).count();
+                let budget = sightline::render::golden::tie_budget(w, h);
+                assert!(ties <= budget, "{name} view {c} {m}: {ties} pixels see another face");
+                let same_face = || (0..w * h).filter(|&i| rc.ids[i] == fb.ids[i] && rc.ids[i] != 0);
+                let differ = same_face().filter(|&i| rc.color[i] != fb.color[i]).count();
+                assert_eq!(differ, 0, "{name} view {c} {m} {cam:?}: {differ} pixels of the same face differ in colour");
+                compared += same_face().count();
+            }
             frames += 1;
         }
     }

@@ -388,8 +388,9 @@ pub struct FrameStats {
     pub spans: u64,
     pub pixels_written: u64,
     pub pixels_covered: u64,
-    /// Front-to-back: screen columns of textured faces drawn by columns (walls seen level: one
-    /// `1/w`, texture column and light row per column, see `texture::ColumnTexel`).
+    /// Screen columns of textured faces drawn by columns (walls seen level: one `1/w`, texture
+    /// column and light row per column, see `texture::ColumnCache`): front-to-back, the
+    /// z-buffer (its `inverse-w` depth) and the painters.
     pub wall_columns: u64,
     /// Writes per covered pixel.
     pub overdraw: f64,

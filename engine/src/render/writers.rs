@@ -43,6 +43,8 @@ pub(crate) struct PixelSink<'a, const TEST: bool, const IDS: bool, const COUNT: 
     ids: &'a mut [u32],
     writes: &'a mut [u16],
     width: usize,
+    /// Walls seen level, by columns as [`CoverSink`] draws them.
+    columns: ColumnCache,
     /// Pixels written so far.
     pub pixels: u64,
 }
@@ -54,12 +56,15 @@ pub(crate) type OverSink<'a, const IDS: bool, const COUNT: bool> = PixelSink<'a,
 
 impl<'a, const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'a, TEST, IDS, COUNT> {
     pub fn new(fb: &'a mut Framebuffer) -> Self {
+        let mut columns = ColumnCache::default();
+        columns.begin_frame(fb.width);
         Self {
             color: &mut fb.color,
             depth: &mut fb.depth,
             ids: &mut fb.ids,
             writes: &mut fb.writes,
             width: fb.width,
+            columns,
             pixels: 0,
         }
     }
@@ -68,11 +73,39 @@ impl<'a, const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'a, TES
 impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSink<'_, TEST, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
+        // The same choice as front-to-back's, so the methods differ only in what they draw.
+        if let Paint::Texture(t) = &face.paint {
+            if face.b == 0.0 && face.a != 0.0 && t.columns_constant() {
+                match t.wrap() {
+                    WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
+                    WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
+                    _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
+                }
+                return;
+            }
+        }
         with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
     }
 }
 
 impl<const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'_, TEST, IDS, COUNT> {
+    /// A span of a face drawn by columns (see [`CoverSink`]): every column of the span made
+    /// valid, hidden or not (a divide a column at most), then the span written reading them.
+    #[inline(always)]
+    fn span_columns<const WRAP: u8>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, t: &TexShade<'_>) {
+        let row = face.row(y);
+        let tex_row = t.row::<WRAP, false>(y, row);
+        let mut columns = std::mem::take(&mut self.columns);
+        columns.fill(face.id, &tex_row, row, face.a, x0, x1);
+        self.span_with(y, x0, x1, face, &columns.row(tex_row));
+        self.columns = columns;
+    }
+
+    /// Columns the column cache computed this frame.
+    pub fn columns_computed(&self) -> u64 {
+        self.columns.computed
+    }
+
     #[inline(always)]
     fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
         // A local copy: its fields stay in registers rather than being reloaded past the writes.

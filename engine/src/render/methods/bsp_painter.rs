@@ -49,4 +49,5 @@ fn overwrite<const IDS: bool, const COUNT: bool>(
     let mut painter = Painter::<IDS, COUNT> { frame, raster: &mut scratch.raster, sink: OverSink::new(fb) };
     walk(frame, Order::BackToFront, &mut scratch.walk, stats, &mut painter);
     stats.pixels_written = painter.sink.pixels;
+    stats.wall_columns = painter.sink.columns_computed();
 }

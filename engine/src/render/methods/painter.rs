@@ -49,5 +49,6 @@ fn sorted<const IDS: bool, const COUNT: bool>(
         }
     }
     stats.pixels_written = sink.pixels;
+    stats.wall_columns = sink.columns_computed();
     scratch.sort = sort;
 }

@@ -54,6 +54,7 @@ fn inverse_w<const IDS: bool, const COUNT: bool>(
     let mut sink = DepthSink::<IDS, COUNT>::new(fb);
     faces(frame, scratch, &mut sink, stats);
     stats.pixels_written = sink.pixels;
+    stats.wall_columns = sink.columns_computed();
 }
 
 fn keyed<K: DepthKey, const IDS: bool, const COUNT: bool>(
