@@ -65,24 +65,13 @@ impl OpenLeaves {
 /// in ±30°. The same level and seed always give the same cameras.
 #[must_use]
 pub fn random_viewpoints(level: &Level, n: usize, seed: u64) -> Vec<Viewpoint> {
-    let mut rng = Rng::new(seed);
-    let open = OpenLeaves::new(level);
-    let mut out = Vec::with_capacity(n);
-    if open.is_empty() {
-        return out;
-    }
-    let mut attempts = 0usize;
-    while out.len() < n && attempts < n * 2000 {
-        attempts += 1;
-        let leaf = open.pick(&mut rng);
-        let b = level.leaves[leaf as usize].bounds;
+    sample_viewpoints(level, n, seed, |rng, leaf, b| {
         let p = DVec3::new(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y), rng.range(b.min.z, b.max.z));
         if level.point_leaf(p) != leaf || !clear_of_solid(level, p, CLEARANCE) {
-            continue;
+            return None;
         }
-        out.push(Viewpoint { position: p, yaw: rng.range(0.0, 360.0), pitch: rng.range(-30.0, 30.0) });
-    }
-    out
+        Some(Viewpoint { position: p, yaw: rng.range(0.0, 360.0), pitch: rng.range(-30.0, 30.0) })
+    })
 }
 
 /// Doom's eye height above the floor (`VIEWHEIGHT`, 41 map units).
@@ -96,6 +85,25 @@ pub const EYE_HEIGHT: f64 = 41.0;
 /// give the same viewpoints.
 #[must_use]
 pub fn player_viewpoints(level: &Level, n: usize, seed: u64) -> Vec<Viewpoint> {
+    sample_viewpoints(level, n, seed, |rng, leaf, b| {
+        let z = (b.min.z + EYE_HEIGHT).min(b.max.z - 4.0);
+        let p = DVec3::new(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y), z);
+        let yaw = rng.range(0.0, 360.0);
+        if z <= b.min.z || level.point_leaf(p) != leaf || !clear_of_solid(level, p, CLEARANCE) {
+            return None;
+        }
+        Some(Viewpoint { position: p, yaw, pitch: 0.0 })
+    })
+}
+
+/// Up to `n` viewpoints, `place(rng, leaf, bounds)` trying one in an open leaf picked by volume
+/// (`None`: try again), at most 2000 tries a viewpoint.
+fn sample_viewpoints(
+    level: &Level,
+    n: usize,
+    seed: u64,
+    mut place: impl FnMut(&mut Rng, u32, &crate::geom::Aabb) -> Option<Viewpoint>,
+) -> Vec<Viewpoint> {
     let mut rng = Rng::new(seed);
     let open = OpenLeaves::new(level);
     let mut out = Vec::with_capacity(n);
@@ -106,14 +114,9 @@ pub fn player_viewpoints(level: &Level, n: usize, seed: u64) -> Vec<Viewpoint> {
     while out.len() < n && attempts < n * 2000 {
         attempts += 1;
         let leaf = open.pick(&mut rng);
-        let b = level.leaves[leaf as usize].bounds;
-        let z = (b.min.z + EYE_HEIGHT).min(b.max.z - 4.0);
-        let p = DVec3::new(rng.range(b.min.x, b.max.x), rng.range(b.min.y, b.max.y), z);
-        let yaw = rng.range(0.0, 360.0);
-        if z <= b.min.z || level.point_leaf(p) != leaf || !clear_of_solid(level, p, CLEARANCE) {
-            continue;
+        if let Some(v) = place(&mut rng, leaf, &level.leaves[leaf as usize].bounds) {
+            out.push(v);
         }
-        out.push(Viewpoint { position: p, yaw, pitch: 0.0 });
     }
     out
 }

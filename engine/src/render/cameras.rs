@@ -11,20 +11,19 @@ use crate::level::Level;
 /// in ±30°. The same level and seed always give the same cameras.
 #[must_use]
 pub fn random_cameras(level: &Level, n: usize, seed: u64) -> Vec<Camera> {
-    crate::level::sample::random_viewpoints(level, n, seed)
-        .into_iter()
-        .map(|v| Camera { position: v.position, yaw: v.yaw, pitch: v.pitch, hfov: 90.0 })
-        .collect()
+    cameras(crate::level::sample::random_viewpoints(level, n, seed))
+}
+
+/// Cameras at viewpoints, a 90° field of view.
+fn cameras(v: Vec<crate::level::sample::Viewpoint>) -> Vec<Camera> {
+    v.into_iter().map(|v| Camera { position: v.position, yaw: v.yaw, pitch: v.pitch, hfov: 90.0 }).collect()
 }
 
 /// `n` cameras where a Doom player's eyes are (see [`crate::level::sample::player_viewpoints`]):
 /// eye height above a floor, random yaw, level. Like for like with a Doom engine's frames.
 #[must_use]
 pub fn player_cameras(level: &Level, n: usize, seed: u64) -> Vec<Camera> {
-    crate::level::sample::player_viewpoints(level, n, seed)
-        .into_iter()
-        .map(|v| Camera { position: v.position, yaw: v.yaw, pitch: v.pitch, hfov: 90.0 })
-        .collect()
+    cameras(crate::level::sample::player_viewpoints(level, n, seed))
 }
 
 /// One frame of a camera path.
