@@ -119,7 +119,19 @@ macro_rules! with_row_colour {
 }
 pub(crate) use with_row_colour;
 
-impl FaceShade<'_> {
+impl<'a> FaceShade<'a> {
+    /// The texture of a face whose screen columns share `1/w`, the texture column and the light
+    /// row (a wall seen level, see [`ColumnCache`](super::texture::ColumnCache)), which the span
+    /// writers draw by columns; `None` for every other face.
+    #[inline(always)]
+    #[must_use]
+    pub fn column_texture(&self) -> Option<&super::texture::TexShade<'a>> {
+        match &self.paint {
+            Paint::Texture(t) if self.b == 0.0 && self.a != 0.0 && t.columns_constant() => Some(t),
+            _ => None,
+        }
+    }
+
     /// `w` at the start of row `y` (before adding `a·xc`).
     #[inline(always)]
     #[must_use]

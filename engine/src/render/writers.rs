@@ -7,7 +7,7 @@
 use super::framebuffer::Framebuffer;
 use super::raster::{with_row_colour, Coverage, FaceShade, SpanSink};
 use super::shade::{ramp_index, RAMP_LEN};
-use super::texture::{ColumnCache, Paint, RowColour, TexShade, WRAP_BOTH, WRAP_MASKS, WRAP_ROWS};
+use super::texture::{ColumnCache, RowColour, TexShade, WRAP_BOTH, WRAP_MASKS, WRAP_ROWS};
 
 /// Call `$f::<IDS, COUNT>` with the options' id and write-count flags as constants.
 macro_rules! with_sink_flags {
@@ -74,15 +74,13 @@ impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSin
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
         // The same choice as front-to-back's, so the methods differ only in what they draw.
-        if let Paint::Texture(t) = &face.paint {
-            if face.b == 0.0 && face.a != 0.0 && t.columns_constant() {
-                match t.wrap() {
-                    WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
-                    WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
-                    _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
-                }
-                return;
+        if let Some(t) = face.column_texture() {
+            match t.wrap() {
+                WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
+                WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
+                _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
             }
+            return;
         }
         with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
     }
@@ -254,7 +252,7 @@ impl<K: DepthKey, const IDS: bool, const COUNT: bool> KeySink<'_, K, IDS, COUNT>
 
 /// Coverage-tested span writer: writes only pixels nothing has covered yet. A textured face
 /// whose columns share `1/w`, the texture column and the light row (walls seen level, see
-/// [`ColumnTexel`](super::texture::ColumnTexel)) is drawn from a column cache: the same values,
+/// [`FaceShade::column_texture`]) is drawn from a column cache: the same values,
 /// one divide a column instead of one a pixel.
 pub(crate) struct CoverSink<'a, const IDS: bool, const COUNT: bool> {
     color: &'a mut [u32],
@@ -291,15 +289,13 @@ impl<'a, const IDS: bool, const COUNT: bool> CoverSink<'a, IDS, COUNT> {
 impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
-        if let Paint::Texture(t) = &face.paint {
-            if face.b == 0.0 && face.a != 0.0 && t.columns_constant() {
-                match t.wrap() {
-                    WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
-                    WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
-                    _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
-                }
-                return;
+        if let Some(t) = face.column_texture() {
+            match t.wrap() {
+                WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
+                WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
+                _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
             }
+            return;
         }
         with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
     }
