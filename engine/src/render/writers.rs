@@ -307,7 +307,7 @@ impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn write_run<P: RowColour, const IDS: bool, const COUNT: bool>(
-    (color, depth, ids, writes): (&mut [u32], &mut [f32], &mut [u32], &mut [u16]),
+    (color, depth, ids, writes): Buffers<'_>,
     base: usize,
     (a, b): (usize, usize),
     row: f32,
@@ -338,22 +338,9 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
         // A local copy: its fields stay in registers rather than being reloaded past the writes.
         let paint = *paint;
         let row = face.row(y);
-        let base = y * self.width;
-        let bufs = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
-        let mut pixels = 0u64;
-        self.coverage.fill(y, x0 as u32, x1 as u32, |a, b| {
-            let (a, b) = (a as usize, b as usize);
-            write_run::<_, IDS, COUNT>(
-                (&mut *bufs.0, &mut *bufs.1, &mut *bufs.2, &mut *bufs.3),
-                base,
-                (a, b),
-                row,
-                face,
-                &paint,
-            );
-            pixels += (b - a) as u64;
+        self.uncovered_runs(y, x0, x1, |bufs, base, run, _| {
+            write_run::<_, IDS, COUNT>(bufs, base, run, row, face, &paint)
         });
-        self.pixels += pixels;
     }
 
     /// A span of a face drawn by columns: the columns each uncovered run reaches are computed
@@ -362,27 +349,37 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
     fn span_columns<const WRAP: u8>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, t: &TexShade<'_>) {
         let row = face.row(y);
         let tex_row = t.row::<WRAP, false>(y, row);
+        self.uncovered_runs(y, x0, x1, |bufs, base, (a, b), columns| {
+            columns.fill(face.id, &tex_row, row, face.a, a, b);
+            write_run::<_, IDS, COUNT>(bufs, base, (a, b), row, face, &columns.row(tex_row));
+        });
+    }
+
+    /// Mark `x0..x1` of row `y` covered and call `run(buffers, row start, (a, b), columns)` for
+    /// each part of it nothing covered before; count the pixels.
+    #[inline(always)]
+    fn uncovered_runs(
+        &mut self,
+        y: usize,
+        x0: usize,
+        x1: usize,
+        mut run: impl FnMut(Buffers<'_>, usize, (usize, usize), &mut ColumnCache),
+    ) {
         let base = y * self.width;
         let bufs = (&mut *self.color, &mut *self.depth, &mut *self.ids, &mut *self.writes);
         let columns = &mut *self.columns;
         let mut pixels = 0u64;
         self.coverage.fill(y, x0 as u32, x1 as u32, |a, b| {
             let (a, b) = (a as usize, b as usize);
-            columns.fill(face.id, &tex_row, row, face.a, a, b);
-            let paint = columns.row(tex_row);
-            write_run::<_, IDS, COUNT>(
-                (&mut *bufs.0, &mut *bufs.1, &mut *bufs.2, &mut *bufs.3),
-                base,
-                (a, b),
-                row,
-                face,
-                &paint,
-            );
+            run((&mut *bufs.0, &mut *bufs.1, &mut *bufs.2, &mut *bufs.3), base, (a, b), &mut *columns);
             pixels += (b - a) as u64;
         });
         self.pixels += pixels;
     }
 }
+
+/// A writer's colour, depth, id and write-count buffers.
+type Buffers<'b> = (&'b mut [u32], &'b mut [f32], &'b mut [u32], &'b mut [u16]);
 
 /// The props' span writer: depth-tested like the objects' (no ids), its colour from the light
 /// band the interpolated vertex light falls in (the `light` gradient of the triangle being
