@@ -39,29 +39,41 @@ macro_rules! with_row_colour {
             }
             $crate::render::texture::Paint::Texture(t) => {
                 let w_row = $face.row($y);
-                match (t.wrap(), $face.a == 0.0) {
-                    ($crate::render::texture::WRAP_MASKS, true) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, true>($y, w_row);
+                match (t.wrap(), $face.a == 0.0, $face.column_texture().is_some()) {
+                    ($crate::render::texture::WRAP_MASKS, true, _) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, true, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_MASKS, false) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false>($y, w_row);
+                    ($crate::render::texture::WRAP_MASKS, false, true) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false, true>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_ROWS, true) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, true>($y, w_row);
+                    ($crate::render::texture::WRAP_MASKS, false, false) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_ROWS, false) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false>($y, w_row);
+                    ($crate::render::texture::WRAP_ROWS, true, _) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, true, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_BOTH, true) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, true>($y, w_row);
+                    ($crate::render::texture::WRAP_ROWS, false, true) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false, true>($y, w_row);
+                        $body
+                    }
+                    ($crate::render::texture::WRAP_ROWS, false, false) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false, false>($y, w_row);
+                        $body
+                    }
+                    ($crate::render::texture::WRAP_BOTH, true, _) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, true, false>($y, w_row);
+                        $body
+                    }
+                    ($crate::render::texture::WRAP_BOTH, false, true) => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false, true>($y, w_row);
                         $body
                     }
                     _ => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false>($y, w_row);
+                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false, false>($y, w_row);
                         $body
                     }
                 }

@@ -325,6 +325,7 @@ impl Skin {
         light: u16,
         (kw, kz): (f32, f32),
         v_shift: f32,
+        centre: (i32, i32),
     ) -> TexShade<'_> {
         let (off, w, h, mask, wrap) = self.textures[texture as usize];
         TexShade {
@@ -335,6 +336,7 @@ impl Skin {
             height: h as f32,
             inv_height: 1.0 / h as f32,
             hmax: h as i32 - 1,
+            hmod: fastmod_multiplier(h),
             mask,
             wrap: wrap as f32,
             inv_wrap: 1.0 / wrap as f32,
@@ -345,6 +347,7 @@ impl Skin {
             kz,
             lut: &self.lut,
             v_shift,
+            centre,
         }
     }
 
@@ -399,6 +402,7 @@ impl Skin {
                     0,
                     (0.0, 0.0),
                     (time as f32).rem_euclid(std::f32::consts::TAU * 8.0),
+                    (view.cx.floor() as i32, view.cy.floor() as i32),
                 ))
             }
             FacePaint::Sky => {
@@ -447,13 +451,14 @@ impl Skin {
                 // Walls: vanilla's scale index `(centrex·16)/z` for a 320-wide screen; flats: z/16.
                 let shading = frame.options.shading;
                 let v_shift = if wall { WALL_V_SHIFT } else { 0.0 };
+                let centre = (view.cx.floor() as i32, view.cy.floor() as i32);
                 if let (true, Some(lm)) = (lightmap && shading != Shading::Fullbright, &self.lightmaps[fi]) {
                     let (grey, cap) = (shading == Shading::Lightmap, if frame.options.overbright { 255 } else { 128 });
                     if let Some(p) = self.surface_paint(frame, fi, lm, (texture, mip), v_shift, (a, b, c), (grey, cap))
                     {
                         return p;
                     }
-                    let tex = self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift);
+                    let tex = self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift, centre);
                     return Paint::Lit(LitShade {
                         tex,
                         lu: screen_axis_unreduced(view, &lm.s, (a, b, c)),
@@ -466,14 +471,14 @@ impl Skin {
                     });
                 }
                 if shading == Shading::Fullbright {
-                    return Paint::Texture(self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift));
+                    return Paint::Texture(self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift, centre));
                 }
                 let (kw, kz) = if wall {
                     ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0)
                 } else {
                     (0.0, 1.0 / 16.0)
                 };
-                Paint::Texture(self.tex_shade(texture, u, v, light, (kw, kz), v_shift))
+                Paint::Texture(self.tex_shade(texture, u, v, light, (kw, kz), v_shift, centre))
             }
         }
     }
@@ -676,6 +681,7 @@ impl<'a> SurfShade<'a> {
 }
 
 impl<const CONST_W: bool> RowColour for SurfRow<'_, CONST_W> {
+    const CONST_W: bool = CONST_W;
     #[inline(always)]
     fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
         let inv = if CONST_W { self.inv } else { 1.0 / w };
@@ -736,7 +742,7 @@ impl<'a> LitShade<'a> {
     pub fn row<const WRAP: u8, const GREY: bool>(&'a self, y: usize) -> LitRow<'a, WRAP, GREY> {
         let yc = y as f32 + 0.5;
         LitRow {
-            tex: self.tex.row::<WRAP, false>(y, 0.0),
+            tex: self.tex.row::<WRAP, false, false>(y, 0.0),
             lurow: (self.lu[2] + self.lu[1] * yc) * 256.0,
             lvrow: (self.lv[2] + self.lv[1] * yc) * 256.0,
             lua: self.lu[0] * 256.0,
@@ -907,6 +913,8 @@ pub struct TexShade<'a> {
     height: f32,
     inv_height: f32,
     hmax: i32,
+    /// [`fastmod`]'s multiplier for the height.
+    hmod: u64,
     mask: u32,
     /// The column wrap (see `Skin::textures`), its inverse and less one; `masked_columns`: it
     /// is `mask + 1` (columns by mask).
@@ -921,6 +929,10 @@ pub struct TexShade<'a> {
     /// Rows at which `v` is sampled, relative to the pixel centre: walls at the pixel's top
     /// edge (−0.5), as vanilla steps its columns from `(y − centre)`; flats at the centre.
     v_shift: f32,
+    /// The screen's centre column and row (the view's `cx` and `cy`, rounded down), where a
+    /// floor row's fixed point `u` and `v` and a wall column's `v` are anchored (see
+    /// [`TexRow::floor_uv`] and [`TexRow::column_v`]).
+    centre: (i32, i32),
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -937,6 +949,8 @@ pub struct SkyShade<'a> {
 
 /// A colour per pixel of one row, for a span writer's inner loop.
 pub trait RowColour: Copy {
+    /// The face's `w` is the same at every pixel of the row (its `a` is zero).
+    const CONST_W: bool = false;
     /// The colour of pixel `x` (centre `xc = x + 0.5`) whose inverse depth is `w`.
     fn colour(&self, x: usize, xc: f32, w: f32) -> u32;
 }
@@ -961,13 +975,18 @@ fn fast_floor(x: f32) -> i32 {
 }
 
 /// One row of a textured face. `WRAP`: [`WRAP_MASKS`] (columns and rows by mask),
-/// [`WRAP_ROWS`] (columns by mask, rows by a float remainder: a height that is not a power of
-/// two) or [`WRAP_BOTH`] (both by remainders: a Quake width that is not a power of two);
-/// `CONST_W`: the face's `w` does not change along the row (its `a`
-/// is zero — floors and ceilings seen level — so `1/w` and the light row are computed once;
-/// the same values as per pixel, since every pixel's `w` is then the row's).
+/// [`WRAP_ROWS`] (columns by mask, rows by a remainder: a height that is not a power of two)
+/// or [`WRAP_BOTH`] (both by remainders: a Quake width that is not a power of two). `CONST_W`:
+/// the face's `w` does not change along the row (its `a` is zero — floors and ceilings seen
+/// level — so `1/w` and the light row are computed once; the same values as per pixel, since
+/// every pixel's `w` is then the row's); with [`WRAP_MASKS`], `u` and `v` are then fixed point
+/// and linear in `x` ([`TexRow::floor_uv`]), as Doom draws its flats. `COLS`: a wall seen level
+/// ([`FaceShade::column_texture`](super::raster::FaceShade::column_texture)), whose `v` is fixed
+/// point and linear in `y` down each column ([`TexRow::column_v`]), as Doom draws its walls.
+/// Either way the value of a pixel is a pure function of (face, pixel), the same in every
+/// method; the fixed point is what lets a span writer step it.
 #[derive(Clone, Copy)]
-pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool> {
+pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool, const COLS: bool = false> {
     au: f32,
     av: f32,
     urow: f32,
@@ -977,6 +996,7 @@ pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool> {
     height: f32,
     inv_height: f32,
     hmax: i32,
+    hmod: u64,
     wrap: f32,
     inv_wrap: f32,
     wmax: i32,
@@ -989,6 +1009,16 @@ pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool> {
     /// With `CONST_W`: `1/w` of the row and its light row (premultiplied by 256).
     inv: f32,
     lrow: usize,
+    /// With `CONST_W` and [`WRAP_MASKS`]: `u` and `v` at `x = 0` and their steps, 16.16 fixed
+    /// point modulo 2³² (the masks keep at most 16 integer bits).
+    fu: (u32, u32),
+    fv: (u32, u32),
+    /// With `COLS`: `v·w` at the centre row less its `x` term, its gradient down the screen
+    /// (f64: the column setup is once a column), the centre row and this row.
+    vmid: f64,
+    vdown: f64,
+    centre: i64,
+    y: u64,
 }
 
 impl<'a> TexShade<'a> {
@@ -1004,24 +1034,53 @@ impl<'a> TexShade<'a> {
     }
 
     #[inline(always)]
-    pub fn row<const WRAP: u8, const CONST_W: bool>(&'a self, y: usize, w_row: f32) -> TexRow<'a, WRAP, CONST_W> {
+    pub fn row<const WRAP: u8, const CONST_W: bool, const COLS: bool>(
+        &'a self,
+        y: usize,
+        w_row: f32,
+    ) -> TexRow<'a, WRAP, CONST_W, COLS> {
         let yc = y as f32 + 0.5;
+        let urow = self.u[2] + self.u[1] * yc + self.u[0] * U_SHIFT;
+        let vrow = self.v[2] + self.v[1] * (yc + self.v_shift) + self.v[0] * U_SHIFT;
         let (inv, lrow) = if CONST_W {
             let inv = 1.0 / w_row;
             (inv, usize::from(self.light[light_index(w_row * self.kw + inv * self.kz)]) << 8)
         } else {
             (0.0, 0)
         };
+        let (fu, fv) = if CONST_W && WRAP == WRAP_MASKS {
+            let inv = f64::from(inv);
+            // The value at the centre column and the step, both rounded down, so that the
+            // error grows from the middle of the screen; `x = 0` is `centre` steps before it.
+            let cx = i64::from(self.centre.0);
+            let line = |row: f32, step: f32| {
+                let (row, step) = (f64::from(row), f64::from(step));
+                let mid = fixed((row + step * (cx as f64 + 0.5)) * inv);
+                let step = fixed(step * inv);
+                ((mid - cx * step) as u32, step as u32)
+            };
+            (line(urow, self.u[0]), line(vrow, self.v[0]))
+        } else {
+            ((0, 0), (0, 0))
+        };
+        let (vmid, vdown) = if COLS {
+            let v1 = f64::from(self.v[1]);
+            let yc = f64::from(self.centre.1) + 0.5 + f64::from(self.v_shift);
+            (f64::from(self.v[2]) + v1 * yc + f64::from(self.v[0] * U_SHIFT), v1)
+        } else {
+            (0.0, 0.0)
+        };
         TexRow {
             au: self.u[0],
             av: self.v[0],
-            urow: self.u[2] + self.u[1] * yc + self.u[0] * U_SHIFT,
-            vrow: self.v[2] + self.v[1] * (yc + self.v_shift) + self.v[0] * U_SHIFT,
+            urow,
+            vrow,
             mask: self.mask,
             vmask: self.hmax as u32,
             height: self.height,
             inv_height: self.inv_height,
             hmax: self.hmax,
+            hmod: self.hmod,
             wrap: self.wrap,
             inv_wrap: self.inv_wrap,
             wmax: self.wmax,
@@ -1033,6 +1092,12 @@ impl<'a> TexShade<'a> {
             lut: self.lut,
             inv,
             lrow,
+            fu,
+            fv,
+            vmid,
+            vdown,
+            centre: i64::from(self.centre.1),
+            y: y as u64,
         }
     }
 }
@@ -1048,7 +1113,39 @@ pub const WRAP_MASKS: u8 = 0;
 pub const WRAP_ROWS: u8 = 1;
 pub const WRAP_BOTH: u8 = 2;
 
-impl<const WRAP: u8, const CONST_W: bool> TexRow<'_, WRAP, CONST_W> {
+/// `x` in 16.16 fixed point, rounded down (saturating far outside any texture).
+#[inline(always)]
+fn fixed(x: f64) -> i64 {
+    let t = x * 65536.0;
+    let i = t as i64;
+    i - i64::from(i as f64 > t)
+}
+
+/// [`fastmod`]'s multiplier for divisor `h` (`h ≥ 1`).
+#[must_use]
+fn fastmod_multiplier(h: u32) -> u64 {
+    (u64::MAX / u64::from(h.max(1))).wrapping_add(1)
+}
+
+/// `n mod h` for every 32-bit `n`, given `m = fastmod_multiplier(h)` (Lemire, Kaser and Kurz,
+/// "Faster remainder by direct computation", 2019): two multiplies instead of a divide.
+#[inline(always)]
+fn fastmod(n: u32, m: u64, h: u32) -> u32 {
+    ((u128::from(m.wrapping_mul(u64::from(n))) * u128::from(h)) >> 64) as u32
+}
+
+/// Rows a frame may have for [`TexRow::column_v`]'s bias to keep `v` non-negative.
+const MAX_ROWS: i64 = 1 << 13;
+
+/// A wall column's `v` (see [`TexRow::column_v`]): `v` in 16.16 fixed point at row `y` is
+/// `top + y·down`, `top` biased by whole texture heights so that it stays non-negative.
+#[derive(Clone, Copy, Default)]
+pub struct ColumnV {
+    top: u64,
+    down: i64,
+}
+
+impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CONST_W, COLS> {
     /// The texture column at pixel centre `xc` of the row, given `1/w` there.
     #[inline(always)]
     fn column(&self, xc: f32, inv: f32) -> u32 {
@@ -1085,15 +1182,54 @@ impl<const WRAP: u8, const CONST_W: bool> TexRow<'_, WRAP, CONST_W> {
     fn light_row(&self, w: f32, inv: f32) -> u32 {
         u32::from(self.light[light_index(w * self.kw + inv * self.kz)]) << 8
     }
+
+    /// A floor's texel at pixel `x` of the row (`CONST_W`, [`WRAP_MASKS`]): Doom's span, `u`
+    /// and `v` fixed point and linear in `x`, so a writer may step them.
+    #[inline(always)]
+    fn floor_uv(&self, x: usize) -> u8 {
+        let x = x as u32;
+        let u = self.fu.0.wrapping_add(x.wrapping_mul(self.fu.1)) >> 16;
+        let v = self.fv.0.wrapping_add(x.wrapping_mul(self.fv.1)) >> 16;
+        self.pixels[((v & self.vmask) * self.width + (u & self.mask)) as usize]
+    }
+
+    /// A wall column's `v` (`COLS`): Doom's `texturemid + (y − centre)·iscale` — `v` at the
+    /// column's pixel centres is linear in `y` with the slope `v[1]/w`; the value at the
+    /// centre row (rounded) and the slope (truncated, as vanilla's `iscale`) in fixed point,
+    /// so the value at a pixel is `top + y·down`, `top = mid − centre·down` exactly in integers,
+    /// the same whichever way a method walks, and off vanilla's by the same amount.
+    #[inline(always)]
+    fn column_v(&self, xc: f32, inv: f32) -> ColumnV {
+        let inv = f64::from(inv);
+        let mid = fixed((self.vmid + f64::from(self.av) * f64::from(xc)) * inv + 0.5 / 65536.0);
+        let down = fixed(self.vdown * inv).clamp(-(1 << 40), 1 << 40);
+        let top = mid - self.centre * down;
+        let period = i64::from(self.hmax + 1) << 16;
+        // Whole periods so that `top + y·down` stays ≥ 0 for the rows a frame has.
+        let bias = if down < 0 { (-down * MAX_ROWS + period - 1) / period * period } else { 0 };
+        ColumnV { top: (top.rem_euclid(period) + bias) as u64, down }
+    }
+
+    /// The texture row of column value `c` at this row.
+    #[inline(always)]
+    fn column_row(&self, c: ColumnV) -> u32 {
+        let n = (c.top.wrapping_add((self.y as i64).wrapping_mul(c.down) as u64) >> 16) as u32;
+        if WRAP == WRAP_MASKS {
+            n & self.vmask
+        } else {
+            fastmod(n, self.hmod, self.hmax as u32 + 1)
+        }
+    }
 }
 
 /// What the pixels of one screen column of a face share when neither `w` nor `u` changes down
 /// the column — a vertical face seen level, its `u` axis horizontal (the face's `b` and `u·w`'s
-/// row gradient are zero) — as Doom draws its walls: `1/w`, the texture column and the light
-/// row, computed once per column by the per-pixel path's own functions, so the same values.
+/// row gradient are zero) — as Doom draws its walls: the texture column, the light row and
+/// `v`'s line down the column, computed once per column by the per-pixel path's own functions,
+/// so the same values.
 #[derive(Clone, Copy, Default)]
 pub struct ColumnTexel {
-    inv: f32,
+    v: ColumnV,
     col: u32,
     lrow: u32,
 }
@@ -1137,7 +1273,7 @@ impl ColumnCache {
     pub fn fill<const WRAP: u8>(
         &mut self,
         id: u32,
-        row: &TexRow<'_, WRAP, false>,
+        row: &TexRow<'_, WRAP, false, true>,
         w_row: f32,
         a: f32,
         x0: usize,
@@ -1159,7 +1295,8 @@ impl ColumnCache {
                 let xc = x as f32 + 0.5;
                 let w = w_row + a * xc;
                 let inv = 1.0 / w;
-                self.entries[x] = ColumnTexel { inv, col: row.column(xc, inv), lrow: row.light_row(w, inv) };
+                self.entries[x] =
+                    ColumnTexel { v: row.column_v(xc, inv), col: row.column(xc, inv), lrow: row.light_row(w, inv) };
                 self.computed += 1;
             }
         }
@@ -1176,24 +1313,24 @@ impl ColumnCache {
     /// The row colour of `row` reading this cache's columns.
     #[inline(always)]
     #[must_use]
-    pub fn row<'a, const WRAP: u8>(&'a self, row: TexRow<'a, WRAP, false>) -> ColumnRow<'a, WRAP> {
+    pub fn row<'a, const WRAP: u8>(&'a self, row: TexRow<'a, WRAP, false, true>) -> ColumnRow<'a, WRAP> {
         ColumnRow { row, cols: &self.entries }
     }
 }
 
-/// One row of a face drawn by columns (see [`ColumnTexel`]): per pixel only `v`.
+/// One row of a face drawn by columns (see [`ColumnTexel`]): per pixel only `v`'s row.
 #[derive(Clone, Copy)]
 pub struct ColumnRow<'a, const WRAP: u8> {
-    row: TexRow<'a, WRAP, false>,
+    row: TexRow<'a, WRAP, false, true>,
     cols: &'a [ColumnTexel],
 }
 
 impl<const WRAP: u8> RowColour for ColumnRow<'_, WRAP> {
     #[inline(always)]
-    fn colour(&self, x: usize, xc: f32, _w: f32) -> u32 {
+    fn colour(&self, x: usize, _xc: f32, _w: f32) -> u32 {
         let e = self.cols[x];
         let r = &self.row;
-        let texel = r.pixels[(r.texture_row(xc, e.inv) * r.width + e.col) as usize];
+        let texel = r.pixels[(r.column_row(e.v) * r.width + e.col) as usize];
         r.lut[e.lrow as usize | usize::from(texel)]
     }
 }
@@ -1207,11 +1344,19 @@ impl TexShade<'_> {
     }
 }
 
-impl<const WRAP: u8, const CONST_W: bool> RowColour for TexRow<'_, WRAP, CONST_W> {
+impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> RowColour for TexRow<'_, WRAP, CONST_W, COLS> {
+    const CONST_W: bool = CONST_W;
     #[inline(always)]
-    fn colour(&self, _x: usize, xc: f32, w: f32) -> u32 {
+    fn colour(&self, x: usize, xc: f32, w: f32) -> u32 {
         let inv = if CONST_W { self.inv } else { 1.0 / w };
-        let texel = self.texel(xc, inv);
+        let texel = if COLS {
+            let col = self.column(xc, inv);
+            self.pixels[(self.column_row(self.column_v(xc, inv)) * self.width + col) as usize]
+        } else if CONST_W && WRAP == WRAP_MASKS {
+            self.floor_uv(x)
+        } else {
+            self.texel(xc, inv)
+        };
         let lrow = if CONST_W { self.lrow } else { self.light_row(w, inv) as usize };
         self.lut[lrow | usize::from(texel)]
     }
@@ -1255,6 +1400,7 @@ mod tests {
             height: 64.0,
             inv_height: 1.0 / 64.0,
             hmax: 63,
+            hmod: fastmod_multiplier(64),
             mask: 63,
             wrap: 64.0,
             inv_wrap: 1.0 / 64.0,
@@ -1265,6 +1411,7 @@ mod tests {
             kz: 0.0,
             lut,
             v_shift: WALL_V_SHIFT,
+            centre: (160, 100),
         }
     }
 
@@ -1283,7 +1430,7 @@ mod tests {
         cache.begin_frame(320);
         // Two disjoint runs, then rows that overlap both and the gap between.
         for (y, x0, x1) in [(10, 20, 60), (11, 200, 260), (12, 40, 230), (15, 255, 262), (13, 10, 300), (14, 10, 300)] {
-            let row = t.row::<WRAP_MASKS, false>(y, w_row);
+            let row = t.row::<WRAP_MASKS, false, true>(y, w_row);
             cache.fill(7, &row, w_row, a, x0, x1);
             let col_row = cache.row(row);
             for x in x0..x1 {
@@ -1294,7 +1441,7 @@ mod tests {
         }
         assert_eq!(cache.computed, 290, "each of columns 10..300 computed once");
         // Another face takes a new stamp; so does a new frame, and a stamp that wraps around.
-        let row = t.row::<WRAP_MASKS, false>(0, w_row);
+        let row = t.row::<WRAP_MASKS, false, true>(0, w_row);
         cache.fill(8, &row, w_row, a, 0, 5);
         assert_eq!(cache.computed, 295);
         // Columns 10..300 still hold face 7's stamp, 2; after the wrap the next face's stamp is
@@ -1324,6 +1471,77 @@ mod tests {
                 assert!(flat_row(l, j) >= flat_row(l, j - 1), "farther is never brighter");
             }
         }
+    }
+
+    #[test]
+    fn fastmod_is_the_remainder_and_fixed_rounds_down() {
+        for h in (1..=300u32).chain([1 << 15, 65_535, 65_536]) {
+            let m = fastmod_multiplier(h);
+            for n in (0..2000u32).chain([u32::MAX, u32::MAX - 1, 1 << 31, 123_456_789]) {
+                assert_eq!(fastmod(n, m, h), n % h, "{n} mod {h}");
+            }
+        }
+        for (x, f) in [(1.0, 65_536), (-1.0, -65_536), (-1e-9, -1), (0.5 / 65_536.0, 0), (-2.75, -180_224)] {
+            assert_eq!(fixed(x), f, "{x}");
+        }
+    }
+
+    /// The fixed point `u` and `v` of floors and of wall columns are within a small, bounded
+    /// distance of the exact (f64) value: they pick the exact texel except where that value lies
+    /// within the bound of a texel edge.
+    #[test]
+    fn fixed_point_texels_are_the_exact_ones_away_from_texel_edges() {
+        // Texels numbered by (row, column), so a texel read back names its row and column.
+        let pixels: Vec<u8> = (0..64 * 64).map(|i| ((i / 64) * 4 % 64 + (i % 64) / 16) as u8).collect();
+        let light = [0u8; LIGHT_TABLE];
+        let lut: Vec<u32> = (0..256).collect();
+        let mut t = wall_shade(&pixels, &light, &lut);
+        let near_edge = |x: f64, tol: f64| (x - x.round()).abs() < tol;
+        let (mut checked, mut near) = (0, 0);
+        // A wall column: v down the column against (vrow(y) + av·xc)/w in f64.
+        let (a, w_row) = (-0.000_13f32, 0.09f32);
+        for y in [0usize, 37, 99, 100, 101, 160, 199, 399] {
+            let row = t.row::<WRAP_MASKS, false, true>(y, w_row);
+            for x in (0..320).step_by(7) {
+                let xc = x as f32 + 0.5;
+                let w = w_row + a * xc;
+                let inv = 1.0 / w;
+                let vrow = f64::from(t.v[2]) + f64::from(t.v[1]) * (y as f64 + 0.5 + f64::from(t.v_shift));
+                let v = (vrow + f64::from(t.v[0]) * (f64::from(xc) + f64::from(U_SHIFT))) * f64::from(inv);
+                let got = row.column_row(row.column_v(xc, inv));
+                checked += 1;
+                // |error| ≤ ½ + |y − centre| units of 2⁻¹⁶ (the rounded mid, the floored slope).
+                if near_edge(v, (1.0 + (y as f64 - 100.0).abs()) / 65_536.0) {
+                    near += 1;
+                    continue;
+                }
+                assert_eq!(got, (v.floor() as i64).rem_euclid(64) as u32, "wall row {y} column {x}: v = {v}");
+            }
+        }
+        // A floor row: u and v along the row against (urow + au·xc)/w in f64.
+        t.u = [0.0031, 0.0007, -0.9];
+        t.v = [-0.0017, 0.0011, 2.3];
+        t.v_shift = 0.0;
+        for y in [120usize, 150, 199] {
+            let w_row = 0.002 + 0.0001 * y as f32;
+            let row = t.row::<WRAP_MASKS, true, false>(y, w_row);
+            let inv = f64::from(1.0 / w_row);
+            let yc = y as f64 + 0.5;
+            for x in 0..320 {
+                let xc = x as f64 + 0.5 + f64::from(U_SHIFT);
+                let u = (f64::from(t.u[2]) + f64::from(t.u[1]) * yc + f64::from(t.u[0]) * xc) * inv;
+                let v = (f64::from(t.v[2]) + f64::from(t.v[1]) * yc + f64::from(t.v[0]) * xc) * inv;
+                checked += 1;
+                let tol = (2.0 + (x as f64 - 160.0).abs()) / 65_536.0;
+                if near_edge(u, tol) || near_edge(v, tol) {
+                    near += 1;
+                    continue;
+                }
+                let (col, r) = ((u.floor() as i64).rem_euclid(64), (v.floor() as i64).rem_euclid(64));
+                assert_eq!(i64::from(row.floor_uv(x)), r * 4 % 64 + col / 16, "floor row {y} pixel {x}");
+            }
+        }
+        assert!(near * 50 < checked, "{near} of {checked} pixels near a texel edge: the test checks too little");
     }
 
     #[test]

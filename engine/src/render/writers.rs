@@ -92,7 +92,7 @@ impl<const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'_, TEST, I
     #[inline(always)]
     fn span_columns<const WRAP: u8>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, t: &TexShade<'_>) {
         let row = face.row(y);
-        let tex_row = t.row::<WRAP, false>(y, row);
+        let tex_row = t.row::<WRAP, false, true>(y, row);
         let mut columns = std::mem::take(&mut self.columns);
         columns.fill(face.id, &tex_row, row, face.a, x0, x1);
         self.span_with(y, x0, x1, face, &columns.row(tex_row));
@@ -314,9 +314,12 @@ fn write_run<P: RowColour, const IDS: bool, const COUNT: bool>(
     face: &FaceShade<'_>,
     paint: &P,
 ) {
+    // A local copy: its fields stay in registers rather than being reloaded past the writes.
+    let paint = *paint;
     let mut xc = a as f32 + 0.5;
     for (k, (d, c)) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]).enumerate() {
-        let w = row + face.a * xc;
+        // `row + 0·xc` is `row`: a face whose `w` is constant along the row stores the row's.
+        let w = if P::CONST_W { row } else { row + face.a * xc };
         let xk = xc;
         xc += 1.0;
         *d = w;
@@ -348,7 +351,7 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
     #[inline(always)]
     fn span_columns<const WRAP: u8>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, t: &TexShade<'_>) {
         let row = face.row(y);
-        let tex_row = t.row::<WRAP, false>(y, row);
+        let tex_row = t.row::<WRAP, false, true>(y, row);
         self.uncovered_runs(y, x0, x1, |bufs, base, (a, b), columns| {
             columns.fill(face.id, &tex_row, row, face.a, a, b);
             write_run::<_, IDS, COUNT>(bufs, base, (a, b), row, face, &columns.row(tex_row));
