@@ -155,11 +155,11 @@ impl SpanSink for MaskedSink<'_> {
                 continue;
             }
             let inv = 1.0 / w;
-            let r = (vw * inv).floor() as i32;
+            let r = super::texture::floor_i(vw * inv);
             if r < 0 || r >= ph {
                 continue;
             }
-            let col = ((uw * inv).floor() as i32 as u32 & self.mask_w) as usize;
+            let col = (super::texture::floor_i(uw * inv) as u32 & self.mask_w) as usize;
             let k = r as usize * pw + col.min(pw - 1);
             if self.pic.mask[k] == 0 {
                 continue;

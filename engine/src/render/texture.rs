@@ -898,7 +898,7 @@ impl RowColour for WarpRow<'_> {
 
 /// `floor(x)` as an integer without a libm call (baseline x86-64 has no `roundss`).
 #[inline(always)]
-fn floor_i(x: f32) -> i32 {
+pub(crate) fn floor_i(x: f32) -> i32 {
     let t = x as i32;
     t - i32::from(x < t as f32)
 }
