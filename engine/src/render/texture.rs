@@ -951,6 +951,18 @@ pub struct SkyShade<'a> {
 pub trait RowColour: Copy {
     /// The face's `w` is the same at every pixel of the row (its `a` is zero).
     const CONST_W: bool = false;
+
+    /// The inverse depth of pixel `x` (centre `xc`) of a row whose `w` is `row + a·xc`: that,
+    /// unless the paint holds the value already (`row + 0·xc` is `row`; a column cache holds
+    /// its columns' `w`, the same bits).
+    #[inline(always)]
+    fn w(&self, _x: usize, xc: f32, row: f32, a: f32) -> f32 {
+        if Self::CONST_W {
+            row
+        } else {
+            row + a * xc
+        }
+    }
     /// The colour of pixel `x` (centre `xc = x + 0.5`) whose inverse depth is `w`.
     fn colour(&self, x: usize, xc: f32, w: f32) -> u32;
 }
@@ -1232,6 +1244,8 @@ pub struct ColumnTexel {
     v: ColumnV,
     col: u32,
     lrow: u32,
+    /// The column's `w` (the face's `b` is zero, so every row's `row + a·xc` is this).
+    w: f32,
 }
 
 /// The columns of the face being drawn (see [`ColumnTexel`]), filled as its spans reach them.
@@ -1296,7 +1310,7 @@ impl ColumnCache {
                 let w = w_row + a * xc;
                 let inv = 1.0 / w;
                 self.entries[x] =
-                    ColumnTexel { v: row.column_v(xc, inv), col: row.column(xc, inv), lrow: row.light_row(w, inv) };
+                    ColumnTexel { v: row.column_v(xc, inv), col: row.column(xc, inv), lrow: row.light_row(w, inv), w };
                 self.computed += 1;
             }
         }
@@ -1326,6 +1340,11 @@ pub struct ColumnRow<'a, const WRAP: u8> {
 }
 
 impl<const WRAP: u8> RowColour for ColumnRow<'_, WRAP> {
+    #[inline(always)]
+    fn w(&self, x: usize, _xc: f32, _row: f32, _a: f32) -> f32 {
+        self.cols[x].w
+    }
+
     #[inline(always)]
     fn colour(&self, x: usize, _xc: f32, _w: f32) -> u32 {
         let e = self.cols[x];

@@ -115,7 +115,7 @@ impl<const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'_, TEST, I
         let mut xc = x0 as f32 + 0.5;
         let mut written = 0u64;
         for (k, (c, d)) in color.iter_mut().zip(depth.iter_mut()).enumerate() {
-            let w = row + face.a * xc;
+            let w = paint.w(x0 + k, xc, row, face.a);
             let xk = xc;
             xc += 1.0;
             // TEST is a constant: the overwriting writer has no test in its loop. (Written as
@@ -318,8 +318,7 @@ fn write_run<P: RowColour, const IDS: bool, const COUNT: bool>(
     let paint = *paint;
     let mut xc = a as f32 + 0.5;
     for (k, (d, c)) in depth[base + a..base + b].iter_mut().zip(&mut color[base + a..base + b]).enumerate() {
-        // `row + 0·xc` is `row`: a face whose `w` is constant along the row stores the row's.
-        let w = if P::CONST_W { row } else { row + face.a * xc };
+        let w = paint.w(a + k, xc, row, face.a);
         let xk = xc;
         xc += 1.0;
         *d = w;
