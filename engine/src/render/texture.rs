@@ -1222,6 +1222,13 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
         ColumnV { top: (top.rem_euclid(period) + bias) as u64, down }
     }
 
+    /// The colour at this row of a column the cache holds.
+    #[inline(always)]
+    fn column_colour(&self, e: &ColumnTexel) -> u32 {
+        let texel = self.pixels[(self.column_row(e.v) * self.width + e.col) as usize];
+        self.lut[e.lrow as usize | usize::from(texel)]
+    }
+
     /// The texture row of column value `c` at this row.
     #[inline(always)]
     fn column_row(&self, c: ColumnV) -> u32 {
@@ -1324,6 +1331,24 @@ impl ColumnCache {
         };
     }
 
+    /// Write pixels `a..b` of `row` from this cache's columns, valid there: `color` and `depth`
+    /// are those pixels' slices (`b − a` long) and get what [`ColumnRow`] gives and the columns'
+    /// `w`. The slices and the columns are zipped, so the loop carries no index to check.
+    #[inline(always)]
+    pub fn write<const WRAP: u8>(
+        &self,
+        row: &TexRow<'_, WRAP, false, true>,
+        (a, b): (usize, usize),
+        color: &mut [u32],
+        depth: &mut [f32],
+    ) {
+        let row = *row;
+        for ((c, d), e) in color.iter_mut().zip(depth.iter_mut()).zip(&self.entries[a..b]) {
+            *d = e.w;
+            *c = row.column_colour(e);
+        }
+    }
+
     /// The row colour of `row` reading this cache's columns.
     #[inline(always)]
     #[must_use]
@@ -1347,10 +1372,7 @@ impl<const WRAP: u8> RowColour for ColumnRow<'_, WRAP> {
 
     #[inline(always)]
     fn colour(&self, x: usize, _xc: f32, _w: f32) -> u32 {
-        let e = self.cols[x];
-        let r = &self.row;
-        let texel = r.pixels[(r.column_row(e.v) * r.width + e.col) as usize];
-        r.lut[e.lrow as usize | usize::from(texel)]
+        self.row.column_colour(&self.cols[x])
     }
 }
 
@@ -1452,10 +1474,13 @@ mod tests {
             let row = t.row::<WRAP_MASKS, false, true>(y, w_row);
             cache.fill(7, &row, w_row, a, x0, x1);
             let col_row = cache.row(row);
+            let (mut colours, mut depths) = (vec![0u32; x1 - x0], vec![0f32; x1 - x0]);
+            cache.write(&row, (x0, x1), &mut colours, &mut depths);
             for x in x0..x1 {
                 let xc = x as f32 + 0.5;
                 let w = w_row + a * xc;
                 assert_eq!(col_row.colour(x, xc, w), row.colour(x, xc, w), "row {y} column {x}");
+                assert_eq!((colours[x - x0], depths[x - x0]), (row.colour(x, xc, w), w), "written, row {y} column {x}");
             }
         }
         assert_eq!(cache.computed, 290, "each of columns 10..300 computed once");

@@ -324,11 +324,22 @@ fn write_run<P: RowColour, const IDS: bool, const COUNT: bool>(
         *d = w;
         *c = paint.colour(a + k, xk, w);
     }
+    mark_run::<IDS, COUNT>(ids, writes, base + a..base + b, face.id);
+}
+
+/// Give pixels `run` face `id` (`IDS`) and count a write to each (`COUNT`).
+#[inline(always)]
+fn mark_run<const IDS: bool, const COUNT: bool>(
+    ids: &mut [u32],
+    writes: &mut [u16],
+    run: std::ops::Range<usize>,
+    id: u32,
+) {
     if IDS {
-        ids[base + a..base + b].fill(face.id);
+        ids[run.clone()].fill(id);
     }
     if COUNT {
-        for v in &mut writes[base + a..base + b] {
+        for v in &mut writes[run] {
             *v += 1;
         }
     }
@@ -351,9 +362,11 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
     fn span_columns<const WRAP: u8>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, t: &TexShade<'_>) {
         let row = face.row(y);
         let tex_row = t.row::<WRAP, false, true>(y, row);
-        self.uncovered_runs(y, x0, x1, |bufs, base, (a, b), columns| {
+        self.uncovered_runs(y, x0, x1, |(color, depth, ids, writes), base, (a, b), columns| {
             columns.fill(face.id, &tex_row, row, face.a, a, b);
-            write_run::<_, IDS, COUNT>(bufs, base, (a, b), row, face, &columns.row(tex_row));
+            let run = base + a..base + b;
+            columns.write(&tex_row, (a, b), &mut color[run.clone()], &mut depth[run.clone()]);
+            mark_run::<IDS, COUNT>(ids, writes, run, face.id);
         });
     }
 
