@@ -316,12 +316,11 @@ impl Skin {
     }
 
     /// The shade of `texture` with screen gradients `u`, `v`, light table `light`, light scales
-    /// `(kw, kz)` and row shift `v_shift` (see [`TexShade`]).
+    /// `(kw, kz)`, row shift `v_shift` and the screen's centre pixel `centre` (see [`TexShade`]).
     fn tex_shade(
         &self,
         texture: u32,
-        u: [f32; 3],
-        v: [f32; 3],
+        (u, v): ([f32; 3], [f32; 3]),
         light: u16,
         (kw, kz): (f32, f32),
         v_shift: f32,
@@ -397,8 +396,7 @@ impl Skin {
                 let v = screen_axis(view, &ti.t, 1.0, f64::from(h), (a, b, c));
                 Paint::Warp(self.tex_shade(
                     texture,
-                    u,
-                    v,
+                    (u, v),
                     0,
                     (0.0, 0.0),
                     (time as f32).rem_euclid(std::f32::consts::TAU * 8.0),
@@ -458,7 +456,7 @@ impl Skin {
                     {
                         return p;
                     }
-                    let tex = self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift, centre);
+                    let tex = self.tex_shade(texture, (u, v), FULLBRIGHT, (0.0, 0.0), v_shift, centre);
                     return Paint::Lit(LitShade {
                         tex,
                         lu: screen_axis_unreduced(view, &lm.s, (a, b, c)),
@@ -471,14 +469,14 @@ impl Skin {
                     });
                 }
                 if shading == Shading::Fullbright {
-                    return Paint::Texture(self.tex_shade(texture, u, v, FULLBRIGHT, (0.0, 0.0), v_shift, centre));
+                    return Paint::Texture(self.tex_shade(texture, (u, v), FULLBRIGHT, (0.0, 0.0), v_shift, centre));
                 }
                 let (kw, kz) = if wall {
                     ((16.0 * view.focal * 320.0 / view.width as f64) as f32, 0.0)
                 } else {
                     (0.0, 1.0 / 16.0)
                 };
-                Paint::Texture(self.tex_shade(texture, u, v, light, (kw, kz), v_shift, centre))
+                Paint::Texture(self.tex_shade(texture, (u, v), light, (kw, kz), v_shift, centre))
             }
         }
     }
