@@ -145,13 +145,13 @@ impl SpanSink for MaskedSink<'_> {
         let (urow, vrow) = (self.u[2] + self.u[1] * yc, self.v[2] + self.v[1] * yc);
         let (pw, ph) = (usize::from(self.pic.width), i32::from(self.pic.height));
         let mut xc = x0 as f32 + 0.5;
-        for x in x0..x1 {
-            let i = y * self.width + x;
+        let run = y * self.width + x0..y * self.width + x1;
+        for (d, c) in self.depth[run.clone()].iter_mut().zip(&mut self.color[run]) {
             let w = row + face.a * xc;
             let (uw, vw) = (urow + self.u[0] * xc, vrow + self.v[0] * xc);
             xc += 1.0;
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            if !(w > self.depth[i]) {
+            if !(w > *d) {
                 continue;
             }
             let inv = 1.0 / w;
@@ -165,8 +165,8 @@ impl SpanSink for MaskedSink<'_> {
                 continue;
             }
             let li = ((w * self.kw) as i32).clamp(0, 127) as usize;
-            self.color[i] = self.lut[(usize::from(self.light[li]) << 8) | usize::from(self.pic.pixels[k])];
-            self.depth[i] = w;
+            *c = self.lut[(usize::from(self.light[li]) << 8) | usize::from(self.pic.pixels[k])];
+            *d = w;
             self.written += 1;
         }
     }
@@ -230,24 +230,23 @@ fn one(
             col
         }
     }));
+    let count = frame.options.count_writes;
     let mut written = 0;
     for y in y_begin..y_end {
         let row = (((y as f64 + 0.5 - sy0) * inv) as usize).min(h - 1);
-        let base = y * fw;
-        for (x, &col) in (x_begin..x_end).zip(cols.iter()) {
-            let i = base + x;
+        let (mask, pixels) = (&sp.mask[row * w..][..w], &sp.pixels[row * w..][..w]);
+        let run = y * fw + x_begin..y * fw + x_end;
+        // The row's depth, colour and picture columns zipped: no pixel index to compute or check.
+        let pixels_out = fb.depth[run.clone()].iter_mut().zip(&mut fb.color[run.clone()]).zip(cols.iter());
+        for (k, ((d, c), &col)) in pixels_out.enumerate() {
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
-            if !(wz > fb.depth[i]) {
+            if !(wz > *d) || mask[col] == 0 {
                 continue;
             }
-            let k = row * w + col;
-            if sp.mask[k] == 0 {
-                continue;
-            }
-            fb.color[i] = lut[usize::from(sp.pixels[k])];
-            fb.depth[i] = wz;
-            if frame.options.count_writes {
-                fb.writes[i] += 1;
+            *c = lut[usize::from(pixels[col])];
+            *d = wz;
+            if count {
+                fb.writes[run.start + k] += 1;
             }
             written += 1;
         }
