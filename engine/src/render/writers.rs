@@ -70,19 +70,28 @@ impl<'a, const TEST: bool, const IDS: bool, const COUNT: bool> PixelSink<'a, TES
     }
 }
 
+/// A span writer's `span`: a face drawn by columns (see [`FaceShade::column_texture`]) through
+/// the writer's `span_columns` for the texture's wrap, every other face through `span_with` and
+/// its row colour. One choice for every writer that has both, so they draw the same faces alike.
+macro_rules! span_columns_or_rows {
+    ($sink:ident, $y:ident, $x0:ident, $x1:ident, $face:ident) => {{
+        if let Some(t) = $face.column_texture() {
+            match t.wrap() {
+                WRAP_MASKS => $sink.span_columns::<WRAP_MASKS>($y, $x0, $x1, $face, t),
+                WRAP_ROWS => $sink.span_columns::<WRAP_ROWS>($y, $x0, $x1, $face, t),
+                _ => $sink.span_columns::<WRAP_BOTH>($y, $x0, $x1, $face, t),
+            }
+            return;
+        }
+        with_row_colour!($face, $y, |paint| $sink.span_with($y, $x0, $x1, $face, &paint));
+    }};
+}
+
 impl<const TEST: bool, const IDS: bool, const COUNT: bool> SpanSink for PixelSink<'_, TEST, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
         // The same choice as front-to-back's, so the methods differ only in what they draw.
-        if let Some(t) = face.column_texture() {
-            match t.wrap() {
-                WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
-                WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
-                _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
-            }
-            return;
-        }
-        with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
+        span_columns_or_rows!(self, y, x0, x1, face);
     }
 }
 
@@ -289,15 +298,7 @@ impl<'a, const IDS: bool, const COUNT: bool> CoverSink<'a, IDS, COUNT> {
 impl<const IDS: bool, const COUNT: bool> SpanSink for CoverSink<'_, IDS, COUNT> {
     #[inline]
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
-        if let Some(t) = face.column_texture() {
-            match t.wrap() {
-                WRAP_MASKS => self.span_columns::<WRAP_MASKS>(y, x0, x1, face, t),
-                WRAP_ROWS => self.span_columns::<WRAP_ROWS>(y, x0, x1, face, t),
-                _ => self.span_columns::<WRAP_BOTH>(y, x0, x1, face, t),
-            }
-            return;
-        }
-        with_row_colour!(face, y, |paint| self.span_with(y, x0, x1, face, &paint));
+        span_columns_or_rows!(self, y, x0, x1, face);
     }
 }
 
