@@ -150,6 +150,8 @@ struct Walker {
     tmp: Vec<DVec3>,
     target: Vec<DVec3>,
     steps: u64,
+    /// The cluster the source portal leaves.
+    origin: u32,
 }
 
 impl Walker {
@@ -162,6 +164,7 @@ impl Walker {
         if self.frames.is_empty() {
             self.frames.push(Frame::default());
         }
+        self.origin = src.from;
         let f = &mut self.frames[0];
         f.might = Some(ctx.might[p as usize].clone());
         f.source.clear();
@@ -201,7 +204,7 @@ impl Walker {
             let (cur, next) = self.frames.split_at_mut(depth + 1);
             let cur = &mut cur[depth];
             let cur_might = cur.might.as_ref().expect("frame might");
-            if !cur_might.contains(qp.to as usize) {
+            if !cur_might.contains(qp.to as usize) || !super::reverse_sees(done, q, self.origin) {
                 continue;
             }
             // Cheap rejections first: the target wholly behind the source.

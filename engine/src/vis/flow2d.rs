@@ -246,6 +246,8 @@ struct Walker {
     steps: u64,
     cap: u64,
     capped: bool,
+    /// The cluster the source portal leaves.
+    origin: u32,
 }
 
 impl Walker {
@@ -255,6 +257,8 @@ impl Walker {
         self.capped = false;
         let s = ctx.plan.segs[p as usize];
         let mut vis = BitSet::new(ctx.graph.clusters);
+        let src = &ctx.graph.portals[p as usize];
+        self.origin = src.from;
         let first = Frame {
             might: ctx.might[p as usize].clone(),
             source: (s.a, s.b),
@@ -294,7 +298,7 @@ impl Walker {
             let qp = &graph.portals[q as usize];
             let to = qp.to as usize;
             let cur = &self.frames[depth];
-            if !cur.might.contains(to) {
+            if !cur.might.contains(to) || !super::reverse_sees(done, q, self.origin) {
                 continue;
             }
             // Geometry first (a few products in the plan), the sets after (a word per 64

@@ -65,6 +65,14 @@ pub struct Graph {
 }
 
 impl Graph {
+    /// The same portal in the other direction (portals are stored in pairs, see
+    /// [`Graph::from_level`]).
+    #[inline]
+    #[must_use]
+    pub fn reverse(q: u32) -> u32 {
+        q ^ 1
+    }
+
     /// The cluster graph of a level: every level portal between two clusters, in both directions.
     /// Portals inside a cluster are ignored (a cluster is convex: it sees all of itself).
     #[must_use]
@@ -96,7 +104,8 @@ impl Graph {
             }
             let centre = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
             let radius = pts.iter().map(|q| q.distance(centre)).fold(0.0, f64::max);
-            // `plane` faces into `a`: that direction goes from b into a.
+            // `plane` faces into `a`: that direction goes from b into a. The two directions are
+            // stored side by side, at 2k and 2k + 1 (`Graph::reverse`).
             let mut rev = pts.clone();
             rev.reverse();
             for (points, plane, from, to) in [(pts, plane, b, a), (rev, plane.flipped(), a, b)] {
@@ -113,6 +122,16 @@ impl Graph {
         }
         Self { clusters, portals, leaving, entering, bounds }
     }
+}
+
+/// Whether a line from cluster `origin` may pass portal `q`, as far as `q`'s reverse knows.
+/// Lines run both ways: a line from `origin` through `q` is, reversed, a line through `q`'s
+/// reverse that reaches `origin`. A finished reverse's set (its flow, or its might if it was
+/// capped) is conservative, so when it lacks `origin` no such line exists and a flow from
+/// `origin` need not step through `q`; a reverse not finished yet answers yes.
+#[inline]
+pub(crate) fn reverse_sees(done: &[Option<BitSet>], q: u32, origin: u32) -> bool {
+    done[Graph::reverse(q) as usize].as_ref().is_none_or(|back| back.contains(origin as usize))
 }
 
 /// The convex hull of points lying on `plane`, counterclockwise seen from its front, as a subset
