@@ -82,9 +82,20 @@ pub(crate) fn passage_weight(might: usize, planar: bool) -> usize {
     }
 }
 
+/// A job that takes more steps than this in its wave is put off to the end (see [`run`]).
+pub(crate) const DEFER_STEPS: u64 = 250_000;
+
 /// Run `job` for every portal in waves. `job(walker, done, portal, cap)` is the per-portal flow;
 /// `done` holds the results of earlier waves. `tick(units)` reports progress ([`weight`] per
 /// portal).
+///
+/// A job that runs past [`DEFER_STEPS`] in its wave stops there and is put off: until the end it
+/// counts as done with its might (conservative), and after the last wave the put-off jobs run
+/// again, now with every other portal's result to prune with. Open maps have a few such portals
+/// whose paths fan out through clusters a tighter might would exclude; at the end their
+/// neighbours (and the reverses of the portals they pass) are all finished, which bounds them
+/// far better than the waves before theirs did. Whether a job is put off depends only on its
+/// step count, so the bytes still do not depend on the thread count.
 pub(crate) fn run<W: Default + Send>(
     might: &[BitSet],
     budget: Budget,
@@ -97,35 +108,67 @@ pub(crate) fn run<W: Default + Send>(
     let mut done: Vec<Option<BitSet>> = vec![None; n];
     let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0 };
     let wave = n.div_ceil(WAVES).max(1);
-    for chunk in order.chunks(wave) {
-        if out.steps >= budget.total {
-            for &p in chunk {
-                done[p as usize] = Some(might[p as usize].clone());
-                tick(weight(might[p as usize].count()));
-            }
-            out.unflowed += chunk.len();
-            continue;
-        }
-        // Every job of the wave may use its share of what is left, so the total holds.
-        let cap = budget.per_portal.min(((budget.total - out.steps) / chunk.len() as u64).max(1));
-        let results: Vec<JobResult> = chunk
-            .par_iter()
-            .map_init(W::default, |w, &p| {
-                let r = job(w, &done, p, cap);
-                tick(weight(might[p as usize].count()));
-                r
-            })
-            .collect();
-        for (&p, r) in chunk.iter().zip(results) {
-            out.steps += r.steps;
-            if r.capped {
-                out.capped += 1;
-                done[p as usize] = Some(might[p as usize].clone());
-            } else {
-                done[p as usize] = Some(r.vis);
-            }
-        }
+    let mut deferred: Vec<u32> = Vec::new();
+    let waves: Vec<&[u32]> = order.chunks(wave).collect();
+    for chunk in waves {
+        run_wave(chunk, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut out, &mut deferred);
+    }
+    if !deferred.is_empty() {
+        let again = std::mem::take(&mut deferred);
+        run_wave(&again, might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
     }
     out.vis = done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(0))).collect();
     out
+}
+
+/// One wave: every portal of `chunk` flowed against `done`, at most `defer` steps each before it
+/// is put off into `deferred` (its might stands in meanwhile).
+#[allow(clippy::too_many_arguments)]
+fn run_wave<W: Default + Send>(
+    chunk: &[u32],
+    might: &[BitSet],
+    budget: Budget,
+    defer: u64,
+    tick: &(dyn Fn(usize) + Sync),
+    job: &(impl Fn(&mut W, &[Option<BitSet>], u32, u64) -> JobResult + Sync),
+    done: &mut [Option<BitSet>],
+    out: &mut FlowResult,
+    deferred: &mut Vec<u32>,
+) {
+    if out.steps >= budget.total {
+        for &p in chunk {
+            done[p as usize] = Some(might[p as usize].clone());
+            tick(weight(might[p as usize].count()));
+        }
+        out.unflowed += chunk.len();
+        return;
+    }
+    // Every job of the wave may use its share of what is left, so the total holds.
+    let cap = budget.per_portal.min(((budget.total - out.steps) / chunk.len() as u64).max(1));
+    let first = cap.min(defer);
+    let results: Vec<JobResult> = {
+        let done = &*done;
+        chunk
+            .par_iter()
+            .map_init(W::default, |w, &p| {
+                let r = job(w, done, p, first);
+                if !(r.capped && first < cap) {
+                    tick(weight(might[p as usize].count()));
+                }
+                r
+            })
+            .collect()
+    };
+    for (&p, r) in chunk.iter().zip(results) {
+        out.steps += r.steps;
+        if r.capped && first < cap {
+            deferred.push(p);
+            done[p as usize] = Some(might[p as usize].clone());
+        } else if r.capped {
+            out.capped += 1;
+            done[p as usize] = Some(might[p as usize].clone());
+        } else {
+            done[p as usize] = Some(r.vis);
+        }
+    }
 }
