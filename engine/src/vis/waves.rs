@@ -83,7 +83,10 @@ pub(crate) fn passage_weight(might: usize, planar: bool) -> usize {
 }
 
 /// A job that takes more steps than this in its wave is put off to the end (see [`run`]).
-pub(crate) const DEFER_STEPS: u64 = 250_000;
+/// Measured on lq_lqdm13 unbudgeted, 2 threads: 250 k 15.3-16.2 s, 100 k 14.3-14.6 s, 40 k
+/// 13.1-13.8 s, 15 k 14.2-16.3 s (more jobs put off, each started again from nothing), 5 k 24 s;
+/// ew_retrojam1 loses: 3.2 s at 250 k, 3.8 s at 40 k.
+pub(crate) const DEFER_STEPS: u64 = 40_000;
 
 /// Run `job` for every portal in waves. `job(walker, done, portal, cap)` is the per-portal flow;
 /// `done` holds the results of earlier waves. `tick(units)` reports progress ([`weight`] per
@@ -91,7 +94,8 @@ pub(crate) const DEFER_STEPS: u64 = 250_000;
 ///
 /// A job that runs past [`DEFER_STEPS`] in its wave stops there and is put off: until the end it
 /// counts as done with its might (conservative), and after the last wave the put-off jobs run
-/// again, now with every other portal's result to prune with. Open maps have a few such portals
+/// again, in waves of their own (in the same order), now with every other portal's result to
+/// prune with. Open maps have a few such portals
 /// whose paths fan out through clusters a tighter might would exclude; at the end their
 /// neighbours (and the reverses of the portals they pass) are all finished, which bounds them
 /// far better than the waves before theirs did. Whether a job is put off depends only on its
@@ -113,9 +117,9 @@ pub(crate) fn run<W: Default + Send>(
     for chunk in waves {
         run_wave(chunk, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut out, &mut deferred);
     }
-    if !deferred.is_empty() {
-        let again = std::mem::take(&mut deferred);
-        run_wave(&again, might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
+    let again = std::mem::take(&mut deferred);
+    for chunk in again.chunks(wave) {
+        run_wave(chunk, might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
     }
     out.vis = done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(0))).collect();
     out
