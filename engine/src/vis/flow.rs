@@ -318,9 +318,15 @@ impl Walker {
         }
         let mut any = false;
         let graph = ctx.graph;
-        let out_of_beam = |centre: DVec3, radius: f64| {
-            let behind_sphere = |pl: &Plane| pl.distance(centre) < -radius - VIS_EPSILON;
-            behind_sphere(source_plane) || behind_sphere(&pass_plane) || f.seps.iter().any(behind_sphere)
+        // A portal is out of the beam when it lies wholly behind one of the beam's planes: its
+        // bounding sphere, or where the sphere straddles the plane, its points.
+        let out_of_beam = |ep: &super::VisPortal| {
+            let behind_portal = |pl: &Plane| {
+                let d = pl.distance(ep.centre);
+                d < -ep.radius - VIS_EPSILON
+                    || (d < ep.radius && ep.points.iter().all(|&p| pl.distance(p) < -VIS_EPSILON))
+            };
+            behind_portal(source_plane) || behind_portal(&pass_plane) || f.seps.iter().any(behind_portal)
         };
         for &c in &self.unseen {
             let b = &graph.bounds[c as usize];
@@ -332,7 +338,7 @@ impl Walker {
                 || f.seps.iter().any(|pl| behind(b, pl))
                 || graph.entering[c as usize].iter().all(|&e| {
                     let ep = &graph.portals[e as usize];
-                    out_of_beam(ep.centre, ep.radius)
+                    out_of_beam(ep)
                 });
             if outside {
                 might.remove(c as usize);
