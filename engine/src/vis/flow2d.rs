@@ -257,8 +257,7 @@ impl Walker {
         self.capped = false;
         let s = ctx.plan.segs[p as usize];
         let mut vis = BitSet::new(ctx.graph.clusters);
-        let src = &ctx.graph.portals[p as usize];
-        self.origin = src.from;
+        self.origin = ctx.graph.portals[p as usize].from;
         let first = Frame {
             might: ctx.might[p as usize].clone(),
             source: (s.a, s.b),

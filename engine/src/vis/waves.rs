@@ -95,11 +95,11 @@ pub(crate) const DEFER_STEPS: u64 = 40_000;
 /// A job that runs past [`DEFER_STEPS`] in its wave stops there and is put off: until the end it
 /// counts as done with its might (conservative), and after the last wave the put-off jobs run
 /// again, in waves of their own (in the same order), now with every other portal's result to
-/// prune with. Open maps have a few such portals
-/// whose paths fan out through clusters a tighter might would exclude; at the end their
-/// neighbours (and the reverses of the portals they pass) are all finished, which bounds them
-/// far better than the waves before theirs did. Whether a job is put off depends only on its
-/// step count, so the bytes still do not depend on the thread count.
+/// prune with. Open maps have a few such portals whose paths fan out through clusters a tighter
+/// might would exclude; at the end their neighbours (and the reverses of the portals they pass)
+/// are all finished, which bounds them far better than the waves before theirs did. Whether a
+/// job is put off depends only on its step count, so the bytes still do not depend on the
+/// thread count.
 pub(crate) fn run<W: Default + Send>(
     might: &[BitSet],
     budget: Budget,
@@ -113,10 +113,10 @@ pub(crate) fn run<W: Default + Send>(
     let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0 };
     let wave = n.div_ceil(WAVES).max(1);
     let mut deferred: Vec<u32> = Vec::new();
-    let waves: Vec<&[u32]> = order.chunks(wave).collect();
-    for chunk in waves {
+    for chunk in order.chunks(wave) {
         run_wave(chunk, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut out, &mut deferred);
     }
+    // The second runs: with no limit short of the cap, none is put off again.
     let again = std::mem::take(&mut deferred);
     for chunk in again.chunks(wave) {
         run_wave(chunk, might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
