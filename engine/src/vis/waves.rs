@@ -116,8 +116,9 @@ pub(crate) fn run<W: Default + Send>(
     for chunk in order.chunks(wave) {
         run_wave(chunk, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut out, &mut deferred);
     }
-    // The second runs: with no limit short of the cap, none is put off again.
-    let again = std::mem::take(&mut deferred);
+    // The second runs: with no limit short of the cap, none is put off again. Largest might
+    // first, so the longest tend to start first rather than last.
+    let again: Vec<u32> = std::mem::take(&mut deferred).into_iter().rev().collect();
     for chunk in again.chunks(wave) {
         run_wave(chunk, might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
     }
