@@ -500,6 +500,31 @@ fn full_vis_is_conservative_tighter_than_fast_and_deterministic() {
     println!("checked {} maps (shared maps {})", paths.len(), if shared.is_some() { "included" } else { "SKIPPED" });
 }
 
+/// The put-off jobs' second runs are split into tasks that run in parallel and, within a step
+/// budget, share one step count. lq_lqdm13 within 8 million steps (the default 5 million are spent
+/// before the second runs; the whole flow takes about 13 million) puts jobs off, runs them again
+/// and caps some: its PVS must be the same on one thread as on two (the split, its batches and the
+/// capping do not depend on the schedule), and conservative.
+#[test]
+fn split_second_runs_are_deterministic_and_conservative_within_a_budget() {
+    let Some(maps) = shared_maps() else { return };
+    let path = maps.iter().find(|p| p.ends_with("lq_lqdm13.map")).expect("lq_lqdm13.map among the shared maps");
+    let opts = CompileOptions { vis_budget: sightline::vis::Budget::steps(8_000_000), ..opts(VisMode::Full) };
+    let (two, r) = compile_file(path, &opts).unwrap();
+    let v = r.vis.expect("vis ran");
+    assert!(v.portals_put_off > 0, "no job was put off: the split is not tested");
+    assert!(
+        v.portals_capped > 0 && v.portals_unflowed == 0,
+        "no second run was capped: the shared count is not tested"
+    );
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let (again, r1) = one.install(|| compile_file(path, &opts)).unwrap();
+    assert_eq!(two.pvs, again.pvs, "lqdm13: the PVS depends on the thread count");
+    assert_eq!(v.flow_steps, r1.vis.unwrap().flow_steps, "lqdm13: the step count depends on the thread count");
+    let check = sightline::vis::check::check_rays(&two, 20_000, 13);
+    assert_eq!(check.misses, 0, "lqdm13: the PVS is not conservative: {:?}", check.examples);
+}
+
 #[test]
 fn a_brush_takes_its_first_sides_contents_so_one_trigger_side_does_not_open_the_sky() {
     // The ceiling as sky with one side textured `trigger` (as on original Quake maps): id's qbsp

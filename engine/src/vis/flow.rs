@@ -11,6 +11,8 @@
 //! The walk is pruned by *might*: the clusters the base-vis flood allows from every portal on
 //! the path (or, for portals finished in an earlier wave, their full result).
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -27,7 +29,10 @@ pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: &(dyn 
         Passages::none(graph)
     };
     let ctx = Ctx { graph, might, passages: &passages };
-    waves::run(might, budget, tick, |w: &mut Walker, done, p, cap| w.portal(&ctx, done, p, cap))
+    waves::run(might, budget, tick, |w: &mut Walker, done, p, cap, seed| match seed {
+        Some(seed) => w.portal_split(&ctx, done, p, cap, seed),
+        None => w.portal(&ctx, done, p, cap),
+    })
 }
 
 /// For every pair of consecutive portals `p` (into a cluster) and `q` (out of it): the clusters
@@ -138,9 +143,41 @@ struct Frame {
 /// e1m1 it saves 3 % of the steps at 1.8× the time (lqdm13: a third of the steps, 0.8× the time).
 const SHRINK_SOURCE: bool = false;
 
+/// A branch of a split flow: the frame it starts from and the cluster it enters.
+struct Task {
+    frame: Frame,
+    cluster: u32,
+}
+
+impl Task {
+    /// The whole flow from portal `p`: its source's frame, entering the cluster `p` leads to.
+    fn root(ctx: &Ctx, p: u32) -> Task {
+        let src = &ctx.graph.portals[p as usize];
+        let frame = Frame {
+            might: Some(ctx.might[p as usize].clone()),
+            source: src.points.clone(),
+            prev: p,
+            ..Frame::default()
+        };
+        Task { frame, cluster: src.to }
+    }
+}
+
+/// How deep below its frame a split flow's first walk goes before it records tasks.
+const SPLIT_DEPTH: usize = 3;
+
+/// Steps a task of a split flow takes between looks at the shared count.
+const FLUSH_STEPS: u64 = 1024;
+
 /// One thread's scratch: a frame per recursion depth, reused.
 #[derive(Default)]
-struct Walker {
+struct Walker<'s> {
+    /// The depth at which a split flow's first walk records its frames as tasks (`None`: not
+    /// splitting), and the tasks recorded.
+    split_at: Option<usize>,
+    tasks: Vec<Task>,
+    /// A split flow's tasks' steps, summed, and the cap on the sum.
+    shared: Option<(&'s AtomicU64, u64)>,
     frames: Vec<Frame>,
     /// Steps this portal may take, and whether it ran out.
     cap: u64,
@@ -154,27 +191,102 @@ struct Walker {
     origin: u32,
 }
 
-impl Walker {
-    fn portal(&mut self, ctx: &Ctx, done: &[Option<BitSet>], p: u32, cap: u64) -> JobResult {
+impl Walker<'_> {
+    /// [`Walker::portal`] on both threads, for the put-off jobs' second runs (`seed`: what the
+    /// first run reached before it was put off; those clusters are seen, so the flow is pruned by
+    /// them from the start). See [`Walker::split`].
+    fn portal_split(&mut self, ctx: &Ctx, done: &[Option<BitSet>], p: u32, cap: u64, seed: &BitSet) -> JobResult {
+        let src = &ctx.graph.portals[p as usize];
+        let root = Task::root(ctx, p);
+        let spent = AtomicU64::new(0);
+        let mut w = Walker { shared: (cap != u64::MAX).then_some((&spent, cap)), ..Walker::default() };
+        let mut out = w.split(ctx, done, src, &root, seed);
+        if out.steps > cap {
+            // Capped (exactly when the whole split flow would take more than `cap`): it counts as
+            // `cap` steps, as a capped walk does, however far its tasks got before they stopped.
+            out.capped = true;
+        }
+        if out.capped {
+            out.steps = cap;
+        }
+        out
+    }
+
+    /// The flow from task `t` (`seed` seen already) as tasks run in parallel. A first walk to
+    /// [`SPLIT_DEPTH`] records the frames it would go on from; those tasks run in batches of 1,
+    /// 2, 4, ... in their walk order, each batch pruned by everything seen before it (a flow is
+    /// pruned by what it has seen, so splitting one is worth it only so). Each task is a flow of its
+    /// own and the batches are fixed, so the union is conservative and the same whatever the
+    /// schedule or thread count; the steps are summed, and with a cap (the shared count) the job
+    /// is capped exactly when the sum would pass it.
+    fn split(
+        &mut self,
+        ctx: &Ctx,
+        done: &[Option<BitSet>],
+        src: &super::VisPortal,
+        t: &Task,
+        seed: &BitSet,
+    ) -> JobResult {
+        self.split_at = Some(SPLIT_DEPTH);
+        self.tasks.clear();
+        let mut out = self.task(ctx, done, src, t, seed, u64::MAX);
+        self.split_at = None;
+        let tasks = std::mem::take(&mut self.tasks);
+        let shared = self.shared;
+        let (mut start, mut batch) = (0, 1);
+        while start < tasks.len() && !out.capped {
+            let end = (start + batch).min(tasks.len());
+            let seen = out.vis.clone();
+            let results: Vec<JobResult> = tasks[start..end]
+                .par_iter()
+                .map_init(|| Walker { shared, ..Walker::default() }, |w, t| w.task(ctx, done, src, t, &seen, u64::MAX))
+                .collect();
+            for r in results {
+                out.steps = out.steps.saturating_add(r.steps);
+                out.capped |= r.capped;
+                out.vis.union_with(&r.vis);
+            }
+            start = end;
+            batch *= 2;
+        }
+        out
+    }
+
+    /// A flow from portal `src` that starts at task `t`'s frame, `seed` seen already, at most `cap` steps.
+    fn task(
+        &mut self,
+        ctx: &Ctx,
+        done: &[Option<BitSet>],
+        src: &super::VisPortal,
+        t: &Task,
+        seed: &BitSet,
+        cap: u64,
+    ) -> JobResult {
         self.steps = 0;
         self.cap = cap;
         self.capped = false;
-        let src = &ctx.graph.portals[p as usize];
-        let mut vis = BitSet::new(ctx.graph.clusters);
+        self.origin = src.from;
         if self.frames.is_empty() {
             self.frames.push(Frame::default());
         }
-        self.origin = src.from;
         let f = &mut self.frames[0];
-        f.might = Some(ctx.might[p as usize].clone());
+        f.might = t.frame.might.clone();
         f.source.clear();
-        f.source.extend_from_slice(&src.points);
+        f.source.extend_from_slice(&t.frame.source);
         f.pass.clear();
-        f.pass_plane = None;
-        f.prev = p;
+        f.pass.extend_from_slice(&t.frame.pass);
+        f.pass_plane = t.frame.pass_plane;
+        f.prev = t.frame.prev;
         f.seps_ready = false;
-        self.flow(ctx, done, src.plane, src.to, 0, &mut vis);
+        let mut vis = seed.clone();
+        self.flow(ctx, done, src.plane, t.cluster, 0, &mut vis);
         JobResult { vis, steps: self.steps, capped: self.capped }
+    }
+
+    /// The flow from portal `p`, at most `cap` steps.
+    fn portal(&mut self, ctx: &Ctx, done: &[Option<BitSet>], p: u32, cap: u64) -> JobResult {
+        let src = &ctx.graph.portals[p as usize];
+        self.task(ctx, done, src, &Task::root(ctx, p), &BitSet::new(ctx.graph.clusters), cap)
     }
 
     fn flow(
@@ -187,11 +299,32 @@ impl Walker {
         vis: &mut BitSet,
     ) {
         let graph = ctx.graph;
+        if Some(depth) == self.split_at {
+            let f = &self.frames[depth];
+            let frame = Frame {
+                might: f.might.clone(),
+                source: f.source.clone(),
+                pass: f.pass.clone(),
+                pass_plane: f.pass_plane,
+                prev: f.prev,
+                ..Frame::default()
+            };
+            self.tasks.push(Task { frame, cluster });
+            return;
+        }
         if self.steps >= self.cap {
             self.capped = true;
             return;
         }
         self.steps += 1;
+        if self.steps % FLUSH_STEPS == 0 {
+            if let Some((spent, cap)) = self.shared {
+                // The other tasks' steps count too: stop once the sum passes the cap.
+                if spent.fetch_add(FLUSH_STEPS, Ordering::Relaxed) + FLUSH_STEPS > cap {
+                    self.cap = self.steps;
+                }
+            }
+        }
         vis.insert(cluster as usize);
         if self.frames.len() <= depth + 1 {
             self.frames.push(Frame::default());
@@ -290,7 +423,7 @@ impl Walker {
     }
 }
 
-impl Walker {
+impl Walker<'_> {
     /// Whether the beam of frame `depth` (the lines through its source and pass) can still reach
     /// a cluster the flow has not seen. Clusters its might holds but whose bounds lie wholly
     /// behind the source's plane, the pass's plane or a separating plane of the two are out of

@@ -218,7 +218,7 @@ pub(crate) fn full(
     // without; 5 % more flow steps; `--all` 6.3 → 5.1 s), and they tightened nothing that
     // shows (mean visible clusters 260.651 → 260.652 on MAP12).
     let ctx = Ctx { graph, plan: &plan, might };
-    Some(waves::run(might, budget, tick, |w: &mut Walker, done, p, cap| w.portal(&ctx, done, p, cap)))
+    Some(waves::run(might, budget, tick, |w: &mut Walker, done, p, cap, seed| w.portal(&ctx, done, p, cap, seed)))
 }
 
 struct Ctx<'a> {
@@ -251,12 +251,13 @@ struct Walker {
 }
 
 impl Walker {
-    fn portal(&mut self, ctx: &Ctx, done: &[Option<BitSet>], p: u32, cap: u64) -> JobResult {
+    /// The flow from portal `p`, `seed` (if any) seen already.
+    fn portal(&mut self, ctx: &Ctx, done: &[Option<BitSet>], p: u32, cap: u64, seed: Option<&BitSet>) -> JobResult {
         self.steps = 0;
         self.cap = cap;
         self.capped = false;
         let s = ctx.plan.segs[p as usize];
-        let mut vis = BitSet::new(ctx.graph.clusters);
+        let mut vis = seed.cloned().unwrap_or_else(|| BitSet::new(ctx.graph.clusters));
         self.origin = ctx.graph.portals[p as usize].from;
         let first = Frame {
             might: ctx.might[p as usize].clone(),

@@ -184,6 +184,9 @@ pub struct VisStats {
     pub budget_steps: u64,
     pub portals_capped: usize,
     pub portals_unflowed: usize,
+    /// Portals whose flow was put off to the end (over `waves::DEFER_STEPS` in its wave) and run
+    /// again there, split in parallel tasks (3D).
+    pub portals_put_off: usize,
     /// Whether the flow ran in the plan (2D levels) or in 3D.
     pub planar: bool,
     pub compressed_bytes: usize,
@@ -290,6 +293,7 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
             stats.budget_steps = budget.total;
             stats.portals_capped = flow.capped;
             stats.portals_unflowed = flow.unflowed;
+            stats.portals_put_off = flow.put_off;
             cluster_rows(&graph, &flow.vis)
         }
     };

@@ -51,6 +51,8 @@ pub(crate) struct FlowResult {
     pub capped: usize,
     /// Portals not flowed because the total budget was spent first.
     pub unflowed: usize,
+    /// Portals put off to the end.
+    pub put_off: usize,
 }
 
 /// The progress weight of a portal's flow: how many clusters it might see. Measured per wave (time done
@@ -88,9 +90,10 @@ pub(crate) fn passage_weight(might: usize, planar: bool) -> usize {
 /// ew_retrojam1 loses: 3.2 s at 250 k, 3.8 s at 40 k.
 pub(crate) const DEFER_STEPS: u64 = 40_000;
 
-/// Run `job` for every portal in waves. `job(walker, done, portal, cap)` is the per-portal flow;
-/// `done` holds the results of earlier waves. `tick(units)` reports progress ([`weight`] per
-/// portal).
+/// Run `job` for every portal in waves. `job(walker, done, portal, cap, seed)` is the per-portal
+/// flow; `done` holds the results of earlier waves; `seed` is `None` in the waves, and for a
+/// put-off job's second run what its first run reached (clusters it sees: the flow may start
+/// from them). `tick(units)` reports progress ([`weight`] per portal).
 ///
 /// A job that runs past [`DEFER_STEPS`] in its wave stops there and is put off: until the end it
 /// counts as done with its might (conservative), and after the last wave the put-off jobs run
@@ -104,23 +107,24 @@ pub(crate) fn run<W: Default + Send>(
     might: &[BitSet],
     budget: Budget,
     tick: &(dyn Fn(usize) + Sync),
-    job: impl Fn(&mut W, &[Option<BitSet>], u32, u64) -> JobResult + Sync,
+    job: impl Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync,
 ) -> FlowResult {
     let n = might.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
     order.sort_by_key(|&p| (might[p as usize].count(), p));
     let mut done: Vec<Option<BitSet>> = vec![None; n];
-    let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0 };
+    let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0, put_off: 0 };
     let wave = n.div_ceil(WAVES).max(1);
-    let mut deferred: Vec<u32> = Vec::new();
+    let mut deferred: Vec<(u32, BitSet)> = Vec::new();
     for chunk in order.chunks(wave) {
-        run_wave(chunk, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut out, &mut deferred);
+        run_wave(chunk, None, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut out, &mut deferred);
     }
     // The second runs: with no limit short of the cap, none is put off again. Largest might
     // first, so the longest tend to start first rather than last.
-    let again: Vec<u32> = std::mem::take(&mut deferred).into_iter().rev().collect();
-    for chunk in again.chunks(wave) {
-        run_wave(chunk, might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
+    let (again, seeds): (Vec<u32>, Vec<BitSet>) = std::mem::take(&mut deferred).into_iter().rev().unzip();
+    out.put_off = again.len();
+    for (chunk, seeds) in again.chunks(wave).zip(seeds.chunks(wave)) {
+        run_wave(chunk, Some(seeds), might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
     }
     out.vis = done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(0))).collect();
     out
@@ -131,14 +135,15 @@ pub(crate) fn run<W: Default + Send>(
 #[allow(clippy::too_many_arguments)]
 fn run_wave<W: Default + Send>(
     chunk: &[u32],
+    seeds: Option<&[BitSet]>,
     might: &[BitSet],
     budget: Budget,
     defer: u64,
     tick: &(dyn Fn(usize) + Sync),
-    job: &(impl Fn(&mut W, &[Option<BitSet>], u32, u64) -> JobResult + Sync),
+    job: &(impl Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync),
     done: &mut [Option<BitSet>],
     out: &mut FlowResult,
-    deferred: &mut Vec<u32>,
+    deferred: &mut Vec<(u32, BitSet)>,
 ) {
     if out.steps >= budget.total {
         for &p in chunk {
@@ -155,8 +160,9 @@ fn run_wave<W: Default + Send>(
         let done = &*done;
         chunk
             .par_iter()
-            .map_init(W::default, |w, &p| {
-                let r = job(w, done, p, first);
+            .enumerate()
+            .map_init(W::default, |w, (i, &p)| {
+                let r = job(w, done, p, first, seeds.map(|s| &s[i]));
                 if !(r.capped && first < cap) {
                     tick(weight(might[p as usize].count()));
                 }
@@ -167,7 +173,7 @@ fn run_wave<W: Default + Send>(
     for (&p, r) in chunk.iter().zip(results) {
         out.steps += r.steps;
         if r.capped && first < cap {
-            deferred.push(p);
+            deferred.push((p, r.vis));
             done[p as usize] = Some(might[p as usize].clone());
         } else if r.capped {
             out.capped += 1;
