@@ -362,10 +362,15 @@ impl Walker<'_> {
                 // Wholly in front: nothing to clip.
                 self.target.clear();
                 self.target.extend_from_slice(&qp.points);
-            } else if !qp.points.iter().any(|&x| source_plane.distance(x) > FOLLOW_EPSILON)
-                || !clip_front(&qp.points, &source_plane, &mut self.target)
-            {
-                continue;
+            } else {
+                match clip(&qp.points, &source_plane, true, &mut self.target) {
+                    Clipped::Gone => continue,
+                    Clipped::Whole => {
+                        self.target.clear();
+                        self.target.extend_from_slice(&qp.points);
+                    }
+                    Clipped::Cut => {}
+                }
             }
             let Some(pass_plane) = cur.pass_plane else {
                 // Leaving the source's own cluster: the target is the first pass.
@@ -379,19 +384,22 @@ impl Walker<'_> {
                 self.flow(ctx, done, source_plane, qp.to, depth + 1, vis);
                 continue;
             };
-            if pass_plane.distance(qp.centre) <= qp.radius
-                && (!self.target.iter().any(|&x| pass_plane.distance(x) > FOLLOW_EPSILON)
-                    || !clip_in_place(&mut self.target, &pass_plane, &mut self.tmp))
-            {
-                continue;
+            if pass_plane.distance(qp.centre) <= qp.radius {
+                match clip(&self.target, &pass_plane, true, &mut self.tmp) {
+                    Clipped::Gone => continue,
+                    Clipped::Whole => {}
+                    Clipped::Cut => std::mem::swap(&mut self.target, &mut self.tmp),
+                }
             }
             // The source must be partly behind the target.
             let back = qp.plane.flipped();
-            if !cur.source.iter().any(|&x| back.distance(x) > FOLLOW_EPSILON) {
-                continue;
-            }
-            if !clip_front(&cur.source, &back, &mut nf.source) {
-                continue;
+            match clip(&cur.source, &back, true, &mut nf.source) {
+                Clipped::Gone => continue,
+                Clipped::Whole => {
+                    nf.source.clear();
+                    nf.source.extend_from_slice(&cur.source);
+                }
+                Clipped::Cut => {}
             }
             if !cur.seps_ready {
                 cur.seps.clear();
@@ -495,40 +503,77 @@ fn behind(b: &crate::geom::Aabb, plane: &Plane) -> bool {
     plane.distance(far) < -VIS_EPSILON
 }
 
-/// `out` = the part of `input` in front of `plane`, keeping points up to [`VIS_EPSILON`] behind.
-/// False if less than a polygon is left.
-fn clip_front(input: &[DVec3], plane: &Plane, out: &mut Vec<DVec3>) -> bool {
-    out.clear();
+/// What [`clip`] left of a polygon.
+enum Clipped {
+    /// Less than a polygon (or, when asked, nothing more than [`FOLLOW_EPSILON`] in front).
+    Gone,
+    /// All of it (`out` untouched).
+    Whole,
+    /// A part, in `out`.
+    Cut,
+}
+
+/// Polygons up to this many points keep their distances on the stack.
+const STACK_POINTS: usize = 32;
+
+/// The part of `input` in front of `plane`, keeping points up to [`VIS_EPSILON`] behind; with
+/// `ahead`, [`Clipped::Gone`] unless some point lies more than [`FOLLOW_EPSILON`] in front. Each
+/// point's distance is computed once, and a polygon wholly kept is not copied.
+#[inline]
+fn clip(input: &[DVec3], plane: &Plane, ahead: bool, out: &mut Vec<DVec3>) -> Clipped {
     let n = input.len();
-    let dist = |i: usize| plane.distance(input[i]) + VIS_EPSILON;
-    let mut prev = dist(n - 1);
-    let mut all_in = true;
+    let mut stack = [0.0f64; STACK_POINTS];
+    let mut heap = Vec::new();
+    let d: &mut [f64] = if n <= STACK_POINTS {
+        &mut stack[..n]
+    } else {
+        heap.resize(n, 0.0);
+        &mut heap
+    };
+    let (mut any_ahead, mut all_in) = (false, true);
+    for (dk, &x) in d.iter_mut().zip(input) {
+        let raw = plane.distance(x);
+        any_ahead |= raw > FOLLOW_EPSILON;
+        *dk = raw + VIS_EPSILON;
+        all_in &= *dk >= 0.0;
+    }
+    if (ahead && !any_ahead) || n < 3 {
+        return Clipped::Gone;
+    }
+    if all_in {
+        return Clipped::Whole;
+    }
+    out.clear();
+    let mut prev = d[n - 1];
     for i in 0..n {
         let j = if i == 0 { n - 1 } else { i - 1 };
-        let di = dist(i);
+        let di = d[i];
         if (prev >= 0.0) != (di >= 0.0) {
             let t = prev / (prev - di);
             out.push(input[j] + (input[i] - input[j]) * t);
         }
         if di >= 0.0 {
             out.push(input[i]);
-        } else {
-            all_in = false;
         }
         prev = di;
     }
-    if all_in {
-        out.clear();
-        out.extend_from_slice(input);
+    if out.len() >= 3 {
+        Clipped::Cut
+    } else {
+        Clipped::Gone
     }
-    out.len() >= 3
 }
 
-/// Clip `w` in place (through `tmp`).
+/// Clip `w` in place (through `tmp`): false if less than a polygon is left.
 fn clip_in_place(w: &mut Vec<DVec3>, plane: &Plane, tmp: &mut Vec<DVec3>) -> bool {
-    let ok = clip_front(w, plane, tmp);
-    std::mem::swap(w, tmp);
-    ok
+    match clip(w, plane, false, tmp) {
+        Clipped::Gone => false,
+        Clipped::Whole => true,
+        Clipped::Cut => {
+            std::mem::swap(w, tmp);
+            true
+        }
+    }
 }
 
 /// Clip `w` (inside the sphere `centre`, `radius`) to the front of every plane.
