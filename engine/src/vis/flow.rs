@@ -16,16 +16,16 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::waves::{self, Budget, FlowResult, JobResult};
+use super::waves::{self, Budget, FlowResult, JobResult, Ticks};
 use super::{BitSet, Graph, FOLLOW_EPSILON, VIS_EPSILON};
 use crate::geom::Plane;
 
 /// Full vis of every portal: the clusters visible through it, within `budget`.
-pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: &(dyn Fn(usize) + Sync)) -> FlowResult {
+pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: Ticks) -> FlowResult {
     let passages = if super::passages_affordable(graph, might, budget) {
-        passages(graph, might, &|p| tick(waves::passage_weight(might[p].count(), false)))
+        passages(graph, might, &|p| (tick.done)(waves::passage_weight(might[p].count(), false)))
     } else {
-        tick(might.iter().map(|m| waves::passage_weight(m.count(), false)).sum());
+        (tick.done)(might.iter().map(|m| waves::passage_weight(m.count(), false)).sum());
         Passages::none(graph)
     };
     let ctx = Ctx { graph, might, passages: &passages };

@@ -14,7 +14,7 @@
 
 use glam::DVec2;
 
-use super::waves::{self, Budget, FlowResult, JobResult};
+use super::waves::{self, Budget, FlowResult, JobResult, Ticks};
 use super::{BitSet, Graph, FOLLOW_EPSILON, VIS_EPSILON};
 
 /// A line `n · p = d` in the plan; front is where `n` points.
@@ -206,12 +206,7 @@ fn box_behind(lo: DVec2, hi: DVec2, line: &Line) -> bool {
 
 /// Full vis of every portal of a planar graph within `budget`, or `None` if the graph has a
 /// portal that is not vertical (then the 3D flow runs).
-pub(crate) fn full(
-    graph: &Graph,
-    might: &[BitSet],
-    budget: Budget,
-    tick: &(dyn Fn(usize) + Sync),
-) -> Option<FlowResult> {
+pub(crate) fn full(graph: &Graph, might: &[BitSet], budget: Budget, tick: Ticks) -> Option<FlowResult> {
     let plan = Plan::of(graph)?;
     // No passages (Quake 3's bound per pair of portals, which the 3D flow builds): in the plan
     // they cost more than they save (freedoom2 MAP12 unbudgeted: vis 1.70 s with them, 1.39 s

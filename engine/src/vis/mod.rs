@@ -282,12 +282,16 @@ pub fn compute(level: &Level, mode: VisMode, budget: Budget, progress: Progress)
             fast_rows
         } else {
             // 2D levels (every portal vertical) run the flow in the plan.
-            let flow = match flow2d::full(&graph, &might, budget, &tick) {
+            let more = |units: usize| {
+                total.fetch_add(units, Ordering::Relaxed);
+            };
+            let ticks = waves::Ticks { done: &tick, more: &more };
+            let flow = match flow2d::full(&graph, &might, budget, ticks) {
                 Some(f) => {
                     stats.planar = true;
                     f
                 }
-                None => flow::full(&graph, &might, budget, &tick),
+                None => flow::full(&graph, &might, budget, ticks),
             };
             stats.flow_steps = flow.steps;
             stats.budget_steps = budget.total;

@@ -9,6 +9,21 @@ use rayon::prelude::*;
 
 use super::BitSet;
 
+/// How the flow reports progress, in [`weight`] units: `done(units)` as work finishes, and
+/// `more(units)` when the work turns out larger than first counted (a put-off job).
+#[derive(Clone, Copy)]
+pub(crate) struct Ticks<'a> {
+    pub done: &'a (dyn Fn(usize) + Sync),
+    pub more: &'a (dyn Fn(usize) + Sync),
+}
+
+/// A put-off job's second run is counted, when it is put off, as this many times
+/// [`DEFER_STEPS`] (at the rate the waves have done weight per step so far), besides its weight.
+/// Measured: lq_lqdm13's 28 second runs took 5.99 M steps (5.3× each on average, the largest
+/// alone 95×); at 4 its bar reads 91 % and "about 1 s left" at 6.7 s of 9.3 s (before: 99 % and
+/// "about 0 s left" at 6.1 s of 10.4 s).
+const SECOND_RUN_GUESS: u64 = 4;
+
 /// Number of waves the portals are cut into.
 const WAVES: usize = 64;
 
@@ -53,6 +68,8 @@ pub(crate) struct FlowResult {
     pub unflowed: usize,
     /// Portals put off to the end.
     pub put_off: usize,
+    /// The progress weight of the jobs finished so far (for the put-off jobs' guess).
+    weight: usize,
 }
 
 /// The progress weight of a portal's flow: how many clusters it might see. Measured per wave (time done
@@ -93,7 +110,9 @@ pub(crate) const DEFER_STEPS: u64 = 40_000;
 /// Run `job` for every portal in waves. `job(walker, done, portal, cap, seed)` is the per-portal
 /// flow; `done` holds the results of earlier waves; `seed` is `None` in the waves, and for a
 /// put-off job's second run what its first run reached (clusters it sees: the flow may start
-/// from them). `tick(units)` reports progress ([`weight`] per portal).
+/// from them). `tick.done(units)` reports progress ([`weight`] per portal); a job put off adds
+/// its first run's steps and a guess at its second's ([`SECOND_RUN_GUESS`]) to both the work
+/// done and the work to do, so the estimate does not read "done" while the second runs go on.
 ///
 /// A job that runs past [`DEFER_STEPS`] in its wave stops there and is put off: until the end it
 /// counts as done with its might (conservative), and after the last wave the put-off jobs run
@@ -106,25 +125,38 @@ pub(crate) const DEFER_STEPS: u64 = 40_000;
 pub(crate) fn run<W: Default + Send>(
     might: &[BitSet],
     budget: Budget,
-    tick: &(dyn Fn(usize) + Sync),
+    tick: Ticks,
     job: impl Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync,
 ) -> FlowResult {
     let n = might.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
     order.sort_by_key(|&p| (might[p as usize].count(), p));
     let mut done: Vec<Option<BitSet>> = vec![None; n];
-    let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0, put_off: 0 };
+    let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0, put_off: 0, weight: 0 };
+    let mut guess = vec![0usize; n];
     let wave = n.div_ceil(WAVES).max(1);
     let mut deferred: Vec<(u32, BitSet)> = Vec::new();
     for chunk in order.chunks(wave) {
-        run_wave(chunk, None, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut out, &mut deferred);
+        run_wave(chunk, None, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut guess, &mut out, &mut deferred);
     }
     // The second runs: with no limit short of the cap, none is put off again. Largest might
     // first, so the longest tend to start first rather than last.
     let (again, seeds): (Vec<u32>, Vec<BitSet>) = std::mem::take(&mut deferred).into_iter().rev().unzip();
     out.put_off = again.len();
     for (chunk, seeds) in again.chunks(wave).zip(seeds.chunks(wave)) {
-        run_wave(chunk, Some(seeds), might, budget, u64::MAX, tick, &job, &mut done, &mut out, &mut deferred);
+        run_wave(
+            chunk,
+            Some(seeds),
+            might,
+            budget,
+            u64::MAX,
+            tick,
+            &job,
+            &mut done,
+            &mut guess,
+            &mut out,
+            &mut deferred,
+        );
     }
     out.vis = done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(0))).collect();
     out
@@ -139,16 +171,17 @@ fn run_wave<W: Default + Send>(
     might: &[BitSet],
     budget: Budget,
     defer: u64,
-    tick: &(dyn Fn(usize) + Sync),
+    tick: Ticks,
     job: &(impl Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync),
     done: &mut [Option<BitSet>],
+    guess: &mut [usize],
     out: &mut FlowResult,
     deferred: &mut Vec<(u32, BitSet)>,
 ) {
     if out.steps >= budget.total {
         for &p in chunk {
             done[p as usize] = Some(might[p as usize].clone());
-            tick(weight(might[p as usize].count()));
+            (tick.done)(weight(might[p as usize].count()) + guess[p as usize]);
         }
         out.unflowed += chunk.len();
         return;
@@ -157,14 +190,14 @@ fn run_wave<W: Default + Send>(
     let cap = budget.per_portal.min(((budget.total - out.steps) / chunk.len() as u64).max(1));
     let first = cap.min(defer);
     let results: Vec<JobResult> = {
-        let done = &*done;
+        let (done, guess) = (&*done, &*guess);
         chunk
             .par_iter()
             .enumerate()
             .map_init(W::default, |w, (i, &p)| {
                 let r = job(w, done, p, first, seeds.map(|s| &s[i]));
                 if !(r.capped && first < cap) {
-                    tick(weight(might[p as usize].count()));
+                    (tick.done)(weight(might[p as usize].count()) + guess[p as usize]);
                 }
                 r
             })
@@ -173,13 +206,69 @@ fn run_wave<W: Default + Send>(
     for (&p, r) in chunk.iter().zip(results) {
         out.steps += r.steps;
         if r.capped && first < cap {
+            // Its first run, and a guess at its second, in weight units at the waves' rate.
+            let rate = out.weight as f64 / out.steps.max(1) as f64;
+            let spent = (r.steps as f64 * rate) as usize;
+            let second = ((SECOND_RUN_GUESS * DEFER_STEPS) as f64 * rate) as usize;
+            (tick.more)(spent + second);
+            (tick.done)(spent);
+            guess[p as usize] = second;
+            out.weight += spent;
             deferred.push((p, r.vis));
             done[p as usize] = Some(might[p as usize].clone());
         } else if r.capped {
             out.capped += 1;
             done[p as usize] = Some(might[p as usize].clone());
         } else {
+            out.weight += weight(might[p as usize].count());
             done[p as usize] = Some(r.vis);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// The progress of a flow with put-off jobs ends exactly at its total: what a put-off job adds
+    /// to the work to do (its first run, a guess at its second) is all done by the end.
+    #[test]
+    fn progress_with_put_off_jobs_ends_at_its_total() {
+        let n = 200;
+        let might: Vec<BitSet> = (0..n)
+            .map(|p| {
+                let mut b = BitSet::new(64);
+                (0..(p % 64)).for_each(|c| b.insert(c));
+                b
+            })
+            .collect();
+        let total = AtomicUsize::new(might.iter().map(|m| weight(m.count())).sum());
+        let first = total.load(Ordering::Relaxed);
+        let done = AtomicUsize::new(0);
+        let over = AtomicUsize::new(0);
+        let tick_done = |u: usize| {
+            let d = done.fetch_add(u, Ordering::Relaxed) + u;
+            if d > total.load(Ordering::Relaxed) {
+                over.fetch_add(1, Ordering::Relaxed);
+            }
+        };
+        let tick_more = |u: usize| {
+            total.fetch_add(u, Ordering::Relaxed);
+        };
+        let ticks = Ticks { done: &tick_done, more: &tick_more };
+        // Every seventh portal runs long in its wave; in its second run it finishes.
+        let r = run(&might, Budget::UNLIMITED, ticks, |_: &mut (), _, p, cap, seed| {
+            if p % 7 == 0 && seed.is_none() {
+                JobResult { vis: BitSet::new(64), steps: cap, capped: true }
+            } else {
+                JobResult { vis: might[p as usize].clone(), steps: 100, capped: false }
+            }
+        });
+        assert_eq!(r.put_off, n.div_ceil(7));
+        assert!(total.load(Ordering::Relaxed) > first, "the put-off jobs added nothing to the work");
+        assert_eq!(done.load(Ordering::Relaxed), total.load(Ordering::Relaxed));
+        assert_eq!(over.load(Ordering::Relaxed), 0, "the work done passed the total");
+        assert!(r.vis.iter().zip(&might).all(|(v, m)| v == m));
     }
 }
