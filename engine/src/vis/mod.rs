@@ -19,6 +19,7 @@
 //! fixed waves), so the bytes are the same whatever the thread count. Entry point: [`compute`].
 
 pub mod check;
+mod clip;
 mod flow;
 mod flow2d;
 mod waves;
