@@ -172,20 +172,7 @@ pub(super) fn clip_separators(
     target: &mut Vec<DVec3>,
     tmp: &mut Vec<DVec3>,
 ) -> bool {
-    let n = edges.len();
-    for i in 0..n {
-        let a = edges[i];
-        let e = edges[(i + 1) % n] - a;
-        for &v in verts {
-            if let Some(pl) = separator(edges, verts, a, e, v) {
-                let pl = if keep_verts_side { pl } else { pl.flipped() };
-                if !clip_in_place(target, &pl, tmp) {
-                    return false;
-                }
-                // One separating plane per edge of a convex polygon (as in `separators`).
-                break;
-            }
-        }
-    }
-    true
+    let mut planes = Vec::new();
+    separators(edges, verts, keep_verts_side, &mut planes);
+    planes.iter().all(|pl| clip_in_place(target, pl, tmp))
 }
