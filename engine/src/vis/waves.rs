@@ -122,106 +122,111 @@ pub(crate) const DEFER_STEPS: u64 = 40_000;
 /// are all finished, which bounds them far better than the waves before theirs did. Whether a
 /// job is put off depends only on its step count, so the bytes still do not depend on the
 /// thread count.
-pub(crate) fn run<W: Default + Send>(
-    might: &[BitSet],
-    budget: Budget,
-    tick: Ticks,
-    job: impl Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync,
-) -> FlowResult {
+pub(crate) fn run<W: Default + Send, J>(might: &[BitSet], budget: Budget, tick: Ticks, job: J) -> FlowResult
+where
+    J: Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync,
+{
     let n = might.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
     order.sort_by_key(|&p| (might[p as usize].count(), p));
-    let mut done: Vec<Option<BitSet>> = vec![None; n];
-    let mut out = FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0, put_off: 0, weight: 0 };
-    let mut guess = vec![0usize; n];
+    let mut s = Schedule {
+        might,
+        budget,
+        tick,
+        job,
+        done: vec![None; n],
+        guess: vec![0; n],
+        out: FlowResult { vis: Vec::new(), steps: 0, capped: 0, unflowed: 0, put_off: 0, weight: 0 },
+        deferred: Vec::new(),
+        walker: std::marker::PhantomData::<W>,
+    };
     let wave = n.div_ceil(WAVES).max(1);
-    let mut deferred: Vec<(u32, BitSet)> = Vec::new();
     for chunk in order.chunks(wave) {
-        run_wave(chunk, None, might, budget, DEFER_STEPS, tick, &job, &mut done, &mut guess, &mut out, &mut deferred);
+        s.wave(chunk, None, DEFER_STEPS);
     }
     // The second runs: with no limit short of the cap, none is put off again. Largest might
     // first, so the longest tend to start first rather than last.
-    let (again, seeds): (Vec<u32>, Vec<BitSet>) = std::mem::take(&mut deferred).into_iter().rev().unzip();
-    out.put_off = again.len();
+    let (again, seeds): (Vec<u32>, Vec<BitSet>) = std::mem::take(&mut s.deferred).into_iter().rev().unzip();
+    s.out.put_off = again.len();
     for (chunk, seeds) in again.chunks(wave).zip(seeds.chunks(wave)) {
-        run_wave(
-            chunk,
-            Some(seeds),
-            might,
-            budget,
-            u64::MAX,
-            tick,
-            &job,
-            &mut done,
-            &mut guess,
-            &mut out,
-            &mut deferred,
-        );
+        s.wave(chunk, Some(seeds), u64::MAX);
     }
-    out.vis = done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(0))).collect();
+    let mut out = s.out;
+    out.vis = s.done.into_iter().map(|v| v.unwrap_or_else(|| BitSet::new(0))).collect();
     out
 }
 
-/// One wave: every portal of `chunk` flowed against `done`, at most `defer` steps each before it
-/// is put off into `deferred` (its might stands in meanwhile).
-#[allow(clippy::too_many_arguments)]
-fn run_wave<W: Default + Send>(
-    chunk: &[u32],
-    seeds: Option<&[BitSet]>,
-    might: &[BitSet],
+/// What [`run`] keeps from wave to wave.
+struct Schedule<'a, W, J> {
+    might: &'a [BitSet],
     budget: Budget,
-    defer: u64,
-    tick: Ticks,
-    job: &(impl Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync),
-    done: &mut [Option<BitSet>],
-    guess: &mut [usize],
-    out: &mut FlowResult,
-    deferred: &mut Vec<(u32, BitSet)>,
-) {
-    if out.steps >= budget.total {
-        for &p in chunk {
-            done[p as usize] = Some(might[p as usize].clone());
-            (tick.done)(weight(might[p as usize].count()) + guess[p as usize]);
+    tick: Ticks<'a>,
+    job: J,
+    /// The finished portals' sets (a put-off portal's might until its second run).
+    done: Vec<Option<BitSet>>,
+    /// The progress weight guessed for each put-off portal's second run.
+    guess: Vec<usize>,
+    out: FlowResult,
+    /// The put-off portals and what their first runs reached.
+    deferred: Vec<(u32, BitSet)>,
+    walker: std::marker::PhantomData<W>,
+}
+
+impl<W: Default + Send, J> Schedule<'_, W, J>
+where
+    J: Fn(&mut W, &[Option<BitSet>], u32, u64, Option<&BitSet>) -> JobResult + Sync,
+{
+    /// One wave: every portal of `chunk` flowed against `done` (from `seeds`, in a second run), at
+    /// most `defer` steps each before it is put off into `deferred` (its might stands in
+    /// meanwhile).
+    fn wave(&mut self, chunk: &[u32], seeds: Option<&[BitSet]>, defer: u64) {
+        let (might, budget, tick) = (self.might, self.budget, self.tick);
+        let out = &mut self.out;
+        if out.steps >= budget.total {
+            for &p in chunk {
+                self.done[p as usize] = Some(might[p as usize].clone());
+                (tick.done)(weight(might[p as usize].count()) + self.guess[p as usize]);
+            }
+            out.unflowed += chunk.len();
+            return;
         }
-        out.unflowed += chunk.len();
-        return;
-    }
-    // Every job of the wave may use its share of what is left, so the total holds.
-    let cap = budget.per_portal.min(((budget.total - out.steps) / chunk.len() as u64).max(1));
-    let first = cap.min(defer);
-    let results: Vec<JobResult> = {
-        let (done, guess) = (&*done, &*guess);
-        chunk
-            .par_iter()
-            .enumerate()
-            .map_init(W::default, |w, (i, &p)| {
-                let r = job(w, done, p, first, seeds.map(|s| &s[i]));
-                if !(r.capped && first < cap) {
-                    (tick.done)(weight(might[p as usize].count()) + guess[p as usize]);
-                }
-                r
-            })
-            .collect()
-    };
-    for (&p, r) in chunk.iter().zip(results) {
-        out.steps += r.steps;
-        if r.capped && first < cap {
-            // Its first run, and a guess at its second, in weight units at the waves' rate.
-            let rate = out.weight as f64 / out.steps.max(1) as f64;
-            let spent = (r.steps as f64 * rate) as usize;
-            let second = ((SECOND_RUN_GUESS * DEFER_STEPS) as f64 * rate) as usize;
-            (tick.more)(spent + second);
-            (tick.done)(spent);
-            guess[p as usize] = second;
-            out.weight += spent;
-            deferred.push((p, r.vis));
-            done[p as usize] = Some(might[p as usize].clone());
-        } else if r.capped {
-            out.capped += 1;
-            done[p as usize] = Some(might[p as usize].clone());
-        } else {
-            out.weight += weight(might[p as usize].count());
-            done[p as usize] = Some(r.vis);
+        // Every job of the wave may use its share of what is left, so the total holds.
+        let cap = budget.per_portal.min(((budget.total - out.steps) / chunk.len() as u64).max(1));
+        let first = cap.min(defer);
+        let results: Vec<JobResult> = {
+            let (done, guess, job) = (&self.done[..], &self.guess[..], &self.job);
+            chunk
+                .par_iter()
+                .enumerate()
+                .map_init(W::default, |w, (i, &p)| {
+                    let r = job(w, done, p, first, seeds.map(|s| &s[i]));
+                    if !(r.capped && first < cap) {
+                        (tick.done)(weight(might[p as usize].count()) + guess[p as usize]);
+                    }
+                    r
+                })
+                .collect()
+        };
+        for (&p, r) in chunk.iter().zip(results) {
+            out.steps += r.steps;
+            if r.capped && first < cap {
+                // Its first run, and a guess at its second, in weight units at the waves' rate.
+                let rate = out.weight as f64 / out.steps.max(1) as f64;
+                let spent = (r.steps as f64 * rate) as usize;
+                let second = ((SECOND_RUN_GUESS * DEFER_STEPS) as f64 * rate) as usize;
+                (tick.more)(spent + second);
+                (tick.done)(spent);
+                self.guess[p as usize] = second;
+                out.weight += spent;
+                self.deferred.push((p, r.vis));
+                self.done[p as usize] = Some(might[p as usize].clone());
+            } else if r.capped {
+                out.capped += 1;
+                self.done[p as usize] = Some(might[p as usize].clone());
+            } else {
+                out.weight += weight(might[p as usize].count());
+                self.done[p as usize] = Some(r.vis);
+            }
         }
     }
 }
