@@ -284,6 +284,17 @@ fn fast_ceil(x: f64) -> f64 {
     }
 }
 
+/// `x.ceil().clamp(0.0, w)` as an index, for `x` not NaN and `w` a whole number of pixels
+/// below 2³¹: clamped first (the same, as 0 and `w` are whole and the ceiling is monotone),
+/// so the truncation is of a small non-negative number — one 32-bit conversion each way,
+/// not the 64-bit saturating ones `as usize` makes on baseline x86-64.
+#[inline(always)]
+fn ceil_on_screen(x: f64, w: f64) -> usize {
+    let v = x.max(0.0).min(w);
+    let t = v as i32;
+    (t + i32::from(f64::from(t) < v)) as usize
+}
+
 /// Scan-convert a convex screen polygon (either winding) with the top-left rule, calling
 /// `emit(y, x0, x1)` for each non-empty row span clipped to the screen. Returns the span count.
 pub fn scan_convex(
@@ -338,9 +349,10 @@ pub fn scan_convex(
         }
         let slope = (bot.0 - top.0) / (bot.1 - top.1);
         let target = if going_down == down_is_right { &mut *right } else { &mut *left };
-        for j in j0..j1 {
-            let yc = j as f64 + 0.5;
-            target[j - row0] = top.0 + (yc - top.1) * slope;
+        for (k, x) in target[j0 - row0..j1 - row0].iter_mut().enumerate() {
+            // Row centres from a 32-bit integer (rows fit): one conversion, the same value.
+            let yc = f64::from((j0 + k) as i32) + 0.5;
+            *x = top.0 + (yc - top.1) * slope;
         }
     }
     let mut spans = 0;
@@ -353,8 +365,8 @@ pub fn scan_convex(
         if !(xl < xr) {
             continue;
         }
-        let x0 = fast_ceil(xl - 0.5).clamp(0.0, w) as usize;
-        let x1 = fast_ceil(xr - 0.5).clamp(0.0, w) as usize;
+        let x0 = ceil_on_screen(xl - 0.5, w);
+        let x1 = ceil_on_screen(xr - 0.5, w);
         if x0 < x1 {
             emit(row0 + r, x0, x1);
             spans += 1;
