@@ -180,6 +180,7 @@ pub struct RasterScratch {
     screen: Vec<(f64, f64)>,
     left: Vec<f64>,
     right: Vec<f64>,
+    spans: Vec<(u32, u32)>,
 }
 
 /// A clip plane in view space: keep `n·v + k >= 0`.
@@ -264,7 +265,8 @@ impl RasterScratch {
             return 0;
         }
         let screen = std::mem::take(&mut self.screen);
-        let n = scan_convex(&screen, view.width, view.height, &mut self.left, &mut self.right, |y, x0, x1| {
+        let edges = (&mut self.left, &mut self.right, &mut self.spans);
+        let n = scan_convex(&screen, view.width, view.height, edges, |y, x0, x1| {
             sink.span(y, x0, x1, face);
         });
         self.screen = screen;
@@ -297,12 +299,12 @@ fn ceil_on_screen(x: f64, w: f64) -> usize {
 
 /// Scan-convert a convex screen polygon (either winding) with the top-left rule, calling
 /// `emit(y, x0, x1)` for each non-empty row span clipped to the screen. Returns the span count.
+/// `scratch`: buffers for the edges' crossings of each row and the rows' spans.
 pub fn scan_convex(
     pts: &[(f64, f64)],
     width: usize,
     height: usize,
-    left: &mut Vec<f64>,
-    right: &mut Vec<f64>,
+    (left, right, spans): (&mut Vec<f64>, &mut Vec<f64>, &mut Vec<(u32, u32)>),
     mut emit: impl FnMut(usize, usize, usize),
 ) -> usize {
     let n = pts.len();
@@ -355,24 +357,26 @@ pub fn scan_convex(
             *x = top.0 + (yc - top.1) * slope;
         }
     }
-    let mut spans = 0;
+    // Every row's pixel span first, in a loop of its own (the conversions of many rows
+    // overlap), then the spans to `emit`.
     let w = width as f64;
-    for r in 0..rows {
-        let xl = left[r];
-        let xr = right[r];
+    spans.clear();
+    spans.extend(left.iter().zip(right.iter()).map(|(&xl, &xr)| {
         // Rows no edge reached hold infinities; a NaN edge must not emit a span either.
         #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(xl < xr) {
-            continue;
+            return (0, 0);
         }
-        let x0 = ceil_on_screen(xl - 0.5, w);
-        let x1 = ceil_on_screen(xr - 0.5, w);
+        (ceil_on_screen(xl - 0.5, w) as u32, ceil_on_screen(xr - 0.5, w) as u32)
+    }));
+    let mut n = 0;
+    for (r, &(x0, x1)) in spans.iter().enumerate() {
         if x0 < x1 {
-            emit(row0 + r, x0, x1);
-            spans += 1;
+            emit(row0 + r, x0 as usize, x1 as usize);
+            n += 1;
         }
     }
-    spans
+    n
 }
 
 /// Per-row sorted lists of covered pixel intervals, for the front-to-back method: a span writes
@@ -471,7 +475,7 @@ mod tests {
 
     fn coverage_of(pts: &[(f64, f64)], w: usize, h: usize, grid: &mut [u8]) {
         let (mut l, mut r) = (Vec::new(), Vec::new());
-        scan_convex(pts, w, h, &mut l, &mut r, |y, x0, x1| {
+        scan_convex(pts, w, h, (&mut l, &mut r, &mut Vec::new()), |y, x0, x1| {
             for x in x0..x1 {
                 grid[y * w + x] += 1;
             }

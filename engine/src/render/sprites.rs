@@ -29,6 +29,12 @@ pub(crate) fn draw(
     let (Some(skin), Some(surf)) = (scene.skin(), scene.level.surfaces.as_ref()) else { return };
     order.clear();
     for (mi, m) in surf.masked.iter().enumerate() {
+        // Seen from behind, or outside the frustum (its planes lie a pixel outside the
+        // screen): no pixel to draw, nothing to sort.
+        let (plane, bounds) = masked_wall(m);
+        if plane.distance(view.origin) <= 0.0 || view.cull_box(&bounds, 0b1_1111).is_none() {
+            continue;
+        }
         let mid = DVec3::new(
             f64::from(m.a[0] + m.b[0]) * 0.5,
             f64::from(m.a[1] + m.b[1]) * 0.5,
@@ -46,12 +52,17 @@ pub(crate) fn draw(
             continue;
         }
         let z = view.to_view(t.position).z;
-        if z > options.near.max(1.0) {
+        if z > options.near.max(1.0) && beside_the_view(view, skin, ti, t.position) != Some(true) {
             order.push((z, ti));
         }
     }
-    // Far to near; ties by thing index, so the order is a function of the view alone.
-    order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    // Far to near; ties by thing index, so the order is a function of the view alone. The
+    // keys are unique, so an unstable sort gives the same order; by integer keys (the bits
+    // of `total_cmp`'s order), it compares without branches to mispredict.
+    order.sort_unstable_by_key(|&(z, i)| {
+        let k = z.to_bits() as i64;
+        (std::cmp::Reverse(k ^ (((k >> 63) as u64) >> 1) as i64), i)
+    });
     for &(_, ti) in order.iter() {
         stats.pixels_written += if ti & MASKED != 0 {
             masked(frame, surf, skin, ti & !MASKED, raster, fb)
@@ -61,7 +72,21 @@ pub(crate) fn draw(
     }
 }
 
-/// Draw masked wall `mi` (seen from its front only) through the depth buffer.
+/// A masked wall's plane (facing its front) and bounds.
+fn masked_wall(m: &crate::level::surfaces::MaskedWall) -> (crate::geom::Plane, crate::geom::Aabb) {
+    let (a, b) = (
+        glam::DVec2::new(f64::from(m.a[0]), f64::from(m.a[1])),
+        glam::DVec2::new(f64::from(m.b[0]), f64::from(m.b[1])),
+    );
+    let (z0, z1) = (f64::from(m.z0), f64::from(m.z1));
+    let bounds = crate::geom::Aabb::new(
+        DVec3::new(a.x.min(b.x), a.y.min(b.y), z0.min(z1)),
+        DVec3::new(a.x.max(b.x), a.y.max(b.y), z0.max(z1)),
+    );
+    (crate::geom::Line2::through(a, b).plane(), bounds)
+}
+
+/// Draw masked wall `mi` (seen from its front, in the frustum) through the depth buffer.
 fn masked(
     frame: &Frame,
     surf: &Surfaces,
@@ -72,23 +97,12 @@ fn masked(
 ) -> u64 {
     let view = frame.view;
     let m = &surf.masked[mi];
+    let (plane, _) = masked_wall(m);
     let (a, b) = (
         glam::DVec2::new(f64::from(m.a[0]), f64::from(m.a[1])),
         glam::DVec2::new(f64::from(m.b[0]), f64::from(m.b[1])),
     );
-    let plane = crate::geom::Line2::through(a, b).plane();
-    if plane.distance(view.origin) <= 0.0 {
-        return 0;
-    }
-    // Outside the frustum (its planes lie a pixel outside the screen): no pixel to draw.
     let (z0, z1) = (f64::from(m.z0), f64::from(m.z1));
-    let bounds = crate::geom::Aabb::new(
-        DVec3::new(a.x.min(b.x), a.y.min(b.y), z0.min(z1)),
-        DVec3::new(a.x.max(b.x), a.y.max(b.y), z0.max(z1)),
-    );
-    if view.cull_box(&bounds, 0b1_1111).is_none() {
-        return 0;
-    }
     let Some(g) = view.inverse_depth_gradient(&plane) else { return 0 };
     let sp = &surf.sprites[m.texinfo.texture as usize];
     let wrap = u32::from(sp.width.max(1));
@@ -170,6 +184,21 @@ impl SpanSink for MaskedSink<'_> {
             self.written += 1;
         }
     }
+}
+
+/// True if thing `ti`'s sprite, in whichever rotation, lies wholly left or right of the screen
+/// (`None`: not known). Its screen rectangle's columns are the projection of a level segment
+/// across the view at the picture's top edge, within `ThingReach::side` of the thing and at a
+/// height in `ThingReach::top`: if a box around those is outside a side plane of the frustum
+/// (a pixel outside the screen), so is the rectangle, and it has no pixel to draw. Only the side
+/// planes: the rectangle's rows are not a projection of the box when the view is pitched.
+fn beside_the_view(view: &super::View, skin: &super::texture::Skin, ti: usize, at: DVec3) -> Option<bool> {
+    let r = skin.thing_reach(ti)?;
+    let b = crate::geom::Aabb::new(
+        DVec3::new(at.x - r.side, at.y - r.side, r.top.0),
+        DVec3::new(at.x + r.side, at.y + r.side, r.top.1),
+    );
+    Some(view.cull_box(&b, 0b0011).is_none())
 }
 
 /// An item the player touches where it starts is picked up on the first tic (Doom's

@@ -73,6 +73,17 @@ pub(crate) struct Skin {
     luxels: Vec<u32>,
     /// This skin's number among those built (the surface cache's key).
     id: u64,
+    /// Per thing (as `Surfaces::thing_sprites`), a box holding every row of its sprite's
+    /// screen rectangle in any rotation, at its position (see [`Skin::thing_reach`]).
+    thing_reach: Vec<ThingReach>,
+}
+
+/// How far a thing's sprite reaches: every rotation's picture spans at most `side` map units
+/// either side of the thing across the view, its top edge at a height in `top`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ThingReach {
+    pub side: f64,
+    pub top: (f64, f64),
 }
 
 /// A face's lightmap prepared for drawing: where its luxels are and its axes in luxels
@@ -288,7 +299,22 @@ impl Skin {
         }
         let sky = (surf.sky != TexInfo::NONE).then_some(surf.sky);
         let id = SKINS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Self { lut, tables, faces, textures, pixels, sky, lightmaps, luxels, id }
+        let thing_reach = surf
+            .thing_sprites
+            .iter()
+            .map(|ts| {
+                let (mut side, mut top) = (0.0f64, (f64::INFINITY, f64::NEG_INFINITY));
+                for &(si, _) in &ts.rotations {
+                    let Some(sp) = surf.sprites.get(si as usize) else { continue };
+                    let (left, width) = (f64::from(sp.left), f64::from(sp.width));
+                    side = side.max(left.abs()).max((width - left).abs());
+                    let t = if ts.hanging { f64::from(ts.ceiling) } else { f64::from(ts.floor) + f64::from(sp.top) };
+                    top = (top.0.min(t), top.1.max(t));
+                }
+                ThingReach { side, top }
+            })
+            .collect();
+        Self { lut, tables, faces, textures, pixels, sky, lightmaps, luxels, id, thing_reach }
     }
 
     /// This skin's number (see [`super::surfcache::SurfaceCache`]).
@@ -307,6 +333,11 @@ impl Skin {
             usize::from(self.tables[usize::from(light >> 4)][index])
         };
         &self.lut[row * 256..row * 256 + 256]
+    }
+
+    /// How far thing `ti`'s sprite reaches (see [`ThingReach`]); `None` without a sprite.
+    pub fn thing_reach(&self, ti: usize) -> Option<ThingReach> {
+        self.thing_reach.get(ti).copied().filter(|r| r.top.0 <= r.top.1)
     }
 
     /// The light table of Doom wall light level `level` (0–15), indexed by scale (see
