@@ -1432,9 +1432,14 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> RowColour for TexRow
     }
 }
 
+/// One row of the sky: the shade's slices and mask by value (held in registers by a span
+/// writer's loop, not reloaded through a reference after every store).
 #[derive(Clone, Copy)]
 pub struct SkyRow<'a> {
-    s: &'a SkyShade<'a>,
+    pixels: &'a [u8],
+    cols: &'a [i32],
+    lut: &'a [u32],
+    mask: u32,
     base: u32,
 }
 
@@ -1442,16 +1447,15 @@ impl<'a> SkyShade<'a> {
     #[inline(always)]
     pub fn row(&'a self, y: usize) -> SkyRow<'a> {
         let r = floor_i(self.row0 + self.row_step * (y as f32 + 0.5)).rem_euclid(self.height.max(1));
-        SkyRow { s: self, base: r as u32 * self.width }
+        SkyRow { pixels: self.pixels, cols: self.cols, lut: self.lut, mask: self.mask, base: r as u32 * self.width }
     }
 }
 
 impl RowColour for SkyRow<'_> {
     #[inline(always)]
     fn colour(&self, x: usize, _xc: f32, _w: f32) -> u32 {
-        let s = self.s;
-        let col = (s.cols[x] as u32) & s.mask;
-        s.lut[usize::from(s.pixels[(self.base + col) as usize])]
+        let col = (self.cols[x] as u32) & self.mask;
+        self.lut[usize::from(self.pixels[(self.base + col) as usize])]
     }
 }
 
