@@ -1246,9 +1246,16 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
         let down = fixed(self.vdown * inv).clamp(-(1 << 40), 1 << 40);
         let top = mid - self.centre * down;
         let period = i64::from(self.hmax + 1) << 16;
-        // Whole periods so that `top + y·down` stays ≥ 0 for the rows a frame has.
-        let bias = if down < 0 { (-down * MAX_ROWS + period - 1) / period * period } else { 0 };
-        ColumnV { top: (top.rem_euclid(period) + bias) as u64, down }
+        // Whole periods so that `top + y·down` stays ≥ 0 for the rows a frame has. A height
+        // that is a power of two makes the period one: masks instead of two 64-bit divides
+        // (the same values, two's complement).
+        let lift = -down * MAX_ROWS + period - 1;
+        let (top, bias) = if WRAP == WRAP_MASKS {
+            (top & (period - 1), if down < 0 { lift & !(period - 1) } else { 0 })
+        } else {
+            (top.rem_euclid(period), if down < 0 { lift / period * period } else { 0 })
+        };
+        ColumnV { top: (top + bias) as u64, down }
     }
 
     /// The colour at this row of a column the cache holds.
