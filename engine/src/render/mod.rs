@@ -64,6 +64,8 @@ pub struct Renderer {
     sprite_order: Vec<(f64, usize)>,
     /// A sprite's picture column per screen column.
     sprite_cols: Vec<usize>,
+    /// A masked wall's columns, when seen level.
+    masked_cols: Vec<sprites::MaskedColumn>,
     /// Lit surfaces of lightmapped faces, kept across frames (Quake's surface cache).
     surfaces: surfcache::SurfaceCache,
 }
@@ -155,6 +157,7 @@ impl Renderer {
                     &frame,
                     &mut self.sprite_order,
                     &mut self.sprite_cols,
+                    &mut self.masked_cols,
                     &mut self.props.raster,
                     fb,
                     &mut stats,

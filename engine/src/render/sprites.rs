@@ -21,6 +21,7 @@ pub(crate) fn draw(
     frame: &Frame,
     order: &mut Vec<(f64, usize)>,
     cols: &mut Vec<usize>,
+    masked_cols: &mut Vec<MaskedColumn>,
     raster: &mut RasterScratch,
     fb: &mut Framebuffer,
     stats: &mut FrameStats,
@@ -65,7 +66,7 @@ pub(crate) fn draw(
     });
     for &(_, ti) in order.iter() {
         stats.pixels_written += if ti & MASKED != 0 {
-            masked(frame, surf, skin, ti & !MASKED, raster, fb)
+            masked(frame, surf, skin, ti & !MASKED, (raster, masked_cols), fb)
         } else {
             one(frame, surf, skin, ti, cols, fb)
         };
@@ -92,7 +93,7 @@ fn masked(
     surf: &Surfaces,
     skin: &super::texture::Skin,
     mi: usize,
-    raster: &mut RasterScratch,
+    (raster, columns): (&mut RasterScratch, &mut Vec<MaskedColumn>),
     fb: &mut Framebuffer,
 ) -> u64 {
     let view = frame.view;
@@ -110,17 +111,23 @@ fn masked(
     let u = super::texture::screen_axis(view, &m.texinfo.s, 1.0, f64::from(mask_w + 1), g);
     let v = super::texture::screen_axis(view, &m.texinfo.t, 1.0, f64::INFINITY, g);
     let (light, lut) = skin.wall_light(m.light);
+    columns.resize(fb.width, MaskedColumn::default());
     let mut sink = MaskedSink {
         color: &mut fb.color,
         depth: &mut fb.depth,
+        // A wall seen level with its `u` axis level: `w` and `u` are the same down each column.
+        columns: (g.1 == 0.0 && u[1] == 0.0).then_some(columns),
+        valid: (0, 0),
         width: fb.width,
-        u,
-        v,
-        pic: sp,
-        mask_w,
-        light,
-        lut,
-        kw: (16.0 * view.focal * 320.0 / view.width as f64) as f32,
+        pic: MaskedPic {
+            u,
+            v,
+            pic: sp,
+            mask_w,
+            light,
+            lut,
+            kw: (16.0 * view.focal * 320.0 / view.width as f64) as f32,
+        },
         written: 0,
     };
     let pts = [DVec3::new(a.x, a.y, z0), DVec3::new(b.x, b.y, z0), DVec3::new(b.x, b.y, z1), DVec3::new(a.x, a.y, z1)];
@@ -141,7 +148,19 @@ fn masked(
 struct MaskedSink<'a> {
     color: &'a mut [u32],
     depth: &'a mut [f32],
+    /// With the wall seen level (its `b` and `u·w`'s row gradient zero), what each column's
+    /// pixels share, computed once per column by the per-pixel path's own expressions (the
+    /// same values); columns `valid.0..valid.1` are filled.
+    columns: Option<&'a mut Vec<MaskedColumn>>,
+    valid: (usize, usize),
     width: usize,
+    pic: MaskedPic<'a>,
+    written: u64,
+}
+
+/// A masked wall's picture and how it maps to the screen.
+#[derive(Clone, Copy)]
+struct MaskedPic<'a> {
     u: [f32; 3],
     v: [f32; 3],
     pic: &'a crate::level::surfaces::Sprite,
@@ -149,20 +168,97 @@ struct MaskedSink<'a> {
     light: &'a [u8; 128],
     lut: &'a [u32],
     kw: f32,
-    written: u64,
+}
+
+/// A masked wall's screen column seen level: its `w`, `1/w`, picture column and light row.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct MaskedColumn {
+    w: f32,
+    inv: f32,
+    col: u32,
+    lrow: u32,
+}
+
+impl MaskedPic<'_> {
+    /// The light row (premultiplied by 256) of a pixel whose inverse depth is `w`.
+    #[inline(always)]
+    fn light_row(&self, w: f32) -> usize {
+        usize::from(self.light[((w * self.kw) as i32).clamp(0, 127) as usize]) << 8
+    }
+
+    /// The picture column of a pixel whose `u·w` is `uw`, given `1/w`.
+    #[inline(always)]
+    fn column(&self, uw: f32, inv: f32) -> usize {
+        let col = (super::texture::floor_i(uw * inv) as u32 & self.mask_w) as usize;
+        col.min(usize::from(self.pic.width) - 1)
+    }
+}
+
+impl MaskedSink<'_> {
+    /// Make columns `x0..x1` valid, `row` being a row's `w` before its `a·xc` and `urow` its
+    /// `u·w` likewise (the same at every row of a wall seen level).
+    fn fill_columns(&mut self, (x0, x1): (usize, usize), row: f32, a: f32, urow: f32) {
+        let (lo, hi) = self.valid;
+        let parts = if lo >= hi || x1 < lo || x0 > hi { [(x0, x1), (0, 0)] } else { [(x0, lo), (hi, x1)] };
+        self.valid = if lo >= hi || x1 < lo || x0 > hi { (x0, x1) } else { (lo.min(x0), hi.max(x1)) };
+        let (Some(columns), pic) = (self.columns.as_deref_mut(), self.pic) else { return };
+        for (p0, p1) in parts {
+            for x in p0..p1 {
+                let xc = x as f32 + 0.5;
+                let w = row + a * xc;
+                let inv = 1.0 / w;
+                let (col, lrow) = (pic.column(urow + pic.u[0] * xc, inv) as u32, pic.light_row(w) as u32);
+                columns[x] = MaskedColumn { w, inv, col, lrow };
+            }
+        }
+    }
+}
+
+impl MaskedPic<'_> {
+    /// The pixel at row `r` of picture column `col`, lit by light row `lrow`, if it shows.
+    #[inline(always)]
+    fn texel(&self, r: i32, col: usize, lrow: usize) -> Option<u32> {
+        if r < 0 || r >= i32::from(self.pic.height) {
+            return None;
+        }
+        let k = r as usize * usize::from(self.pic.width) + col;
+        (self.pic.mask[k] != 0).then(|| self.lut[lrow | usize::from(self.pic.pixels[k])])
+    }
 }
 
 impl SpanSink for MaskedSink<'_> {
     fn span(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>) {
-        let yc = y as f32 + 0.5;
+        let (yc, pic) = (y as f32 + 0.5, self.pic);
         let row = face.row(y);
-        let (urow, vrow) = (self.u[2] + self.u[1] * yc, self.v[2] + self.v[1] * yc);
-        let (pw, ph) = (usize::from(self.pic.width), i32::from(self.pic.height));
-        let mut xc = x0 as f32 + 0.5;
+        let (urow, vrow) = (pic.u[2] + pic.u[1] * yc, pic.v[2] + pic.v[1] * yc);
         let run = y * self.width + x0..y * self.width + x1;
+        if self.columns.is_some() {
+            self.fill_columns((x0, x1), row, face.a, urow);
+            let columns = self.columns.as_deref().expect("columns");
+            let mut xc = x0 as f32 + 0.5;
+            let mut written = 0;
+            for (e, (d, c)) in columns[x0..x1].iter().zip(self.depth[run.clone()].iter_mut().zip(&mut self.color[run]))
+            {
+                let vw = vrow + pic.v[0] * xc;
+                xc += 1.0;
+                #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                if !(e.w > *d) {
+                    continue;
+                }
+                let r = super::texture::floor_i(vw * e.inv);
+                if let Some(colour) = pic.texel(r, e.col as usize, e.lrow as usize) {
+                    (*c, *d) = (colour, e.w);
+                    written += 1;
+                }
+            }
+            self.written += written;
+            return;
+        }
+        let mut xc = x0 as f32 + 0.5;
+        let mut written = 0;
         for (d, c) in self.depth[run.clone()].iter_mut().zip(&mut self.color[run]) {
             let w = row + face.a * xc;
-            let (uw, vw) = (urow + self.u[0] * xc, vrow + self.v[0] * xc);
+            let (uw, vw) = (urow + pic.u[0] * xc, vrow + pic.v[0] * xc);
             xc += 1.0;
             #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(w > *d) {
@@ -170,19 +266,12 @@ impl SpanSink for MaskedSink<'_> {
             }
             let inv = 1.0 / w;
             let r = super::texture::floor_i(vw * inv);
-            if r < 0 || r >= ph {
-                continue;
+            if let Some(colour) = pic.texel(r, pic.column(uw, inv), pic.light_row(w)) {
+                (*c, *d) = (colour, w);
+                written += 1;
             }
-            let col = (super::texture::floor_i(uw * inv) as u32 & self.mask_w) as usize;
-            let k = r as usize * pw + col.min(pw - 1);
-            if self.pic.mask[k] == 0 {
-                continue;
-            }
-            let li = ((w * self.kw) as i32).clamp(0, 127) as usize;
-            *c = self.lut[(usize::from(self.light[li]) << 8) | usize::from(self.pic.pixels[k])];
-            *d = w;
-            self.written += 1;
         }
+        self.written += written;
     }
 }
 
@@ -281,4 +370,72 @@ fn one(
         }
     }
     written
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::shade::RAMP_LEN;
+    use crate::render::texture::Paint;
+
+    /// A wall seen level drawn from its cached columns gives the per-pixel path's pixels:
+    /// the same colours and depths, the same pixels left alone (transparent, outside the
+    /// picture's rows, behind the depth there).
+    #[test]
+    fn masked_columns_draw_what_the_per_pixel_path_draws() {
+        let (w, h) = (97usize, 61usize);
+        let (pw, ph) = (24u16, 40u16);
+        let n = usize::from(pw) * usize::from(ph);
+        let pic = crate::level::surfaces::Sprite {
+            name: "GRATE".into(),
+            width: pw,
+            height: ph,
+            left: 0,
+            top: 0,
+            pixels: (0..n).map(|i| (i * 37 % 251) as u8).collect(),
+            mask: (0..n).map(|i| u8::from(i % 7 != 3 && i % 11 != 5)).collect(),
+        };
+        let light: [u8; 128] = std::array::from_fn(|i| (31 - i / 4) as u8);
+        let lut: Vec<u32> = (0..32 * 256).map(|i: u32| i.wrapping_mul(2_654_435_761)).collect();
+        // A wall receding to the right: `w` falls along x, the same down each column; `u·w`
+        // likewise; `v·w` rises down the screen so some rows fall outside the picture.
+        let shade = FaceShade { a: -2.3e-5, b: 0.0, c: 0.004, ramp: &[0; RAMP_LEN], id: 0, paint: Paint::Ramp };
+        let pic_map = MaskedPic {
+            u: [0.0031, 0.0, -0.02],
+            v: [-1.1e-4, 0.0021, -0.03],
+            pic: &pic,
+            mask_w: 15,
+            light: &light,
+            lut: &lut,
+            kw: 900.0,
+        };
+        // A depth buffer with a nearer block in the middle.
+        let depth0: Vec<f32> =
+            (0..w * h).map(|i| if (30..50).contains(&(i % w)) && i / w > 20 { 0.01 } else { 1e-4 }).collect();
+        let mut columns = vec![MaskedColumn::default(); w];
+        let mut out = Vec::new();
+        for cached in [false, true] {
+            let (mut color, mut depth) = (vec![7u32; w * h], depth0.clone());
+            let mut sink = MaskedSink {
+                color: &mut color,
+                depth: &mut depth,
+                columns: cached.then_some(&mut columns),
+                valid: (0, 0),
+                width: w,
+                pic: pic_map,
+                written: 0,
+            };
+            // Spans that start and end in different places, as a clipped polygon's rows do.
+            for y in 0..h {
+                let (x0, x1) = (y % 9, w - (y * 5) % 13);
+                sink.span(y, x0, x1, &shade);
+            }
+            let written = sink.written;
+            out.push((color, depth, written));
+        }
+        assert!(out[0].2 > 500 && out[0].2 < (w * h) as u64 / 2, "{} pixels: the case is not a test", out[0].2);
+        assert_eq!(out[0].2, out[1].2, "pixels written");
+        assert!(out[0].0 == out[1].0, "colours differ");
+        assert!(out[0].1 == out[1].1, "depths differ");
+    }
 }

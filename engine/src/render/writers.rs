@@ -351,7 +351,9 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
     fn span_with<P: RowColour>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, paint: &P) {
         // (`write_run` takes the local copy that keeps the paint's fields in registers.)
         let row = face.row(y);
-        self.uncovered_runs(y, x0, x1, |bufs, base, run, _| write_run::<_, IDS, COUNT>(bufs, base, run, row, face, paint));
+        self.uncovered_runs(y, x0, x1, |bufs, base, run, _| {
+            write_run::<_, IDS, COUNT>(bufs, base, run, row, face, paint)
+        });
     }
 
     /// A span of a face drawn by columns: the columns each uncovered run reaches are computed
