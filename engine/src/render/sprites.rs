@@ -202,13 +202,13 @@ impl MaskedSink<'_> {
         let parts = if lo >= hi || x1 < lo || x0 > hi { [(x0, x1), (0, 0)] } else { [(x0, lo), (hi, x1)] };
         self.valid = if lo >= hi || x1 < lo || x0 > hi { (x0, x1) } else { (lo.min(x0), hi.max(x1)) };
         let (Some(columns), pic) = (self.columns.as_deref_mut(), self.pic) else { return };
-        for (p0, p1) in parts {
-            for x in p0..p1 {
-                let xc = x as f32 + 0.5;
+        for (p0, p1) in parts.into_iter().filter(|(p0, p1)| p0 < p1) {
+            for (k, e) in columns[p0..p1].iter_mut().enumerate() {
+                let xc = (p0 + k) as f32 + 0.5;
                 let w = row + a * xc;
                 let inv = 1.0 / w;
                 let (col, lrow) = (pic.column(urow + pic.u[0] * xc, inv) as u32, pic.light_row(w) as u32);
-                columns[x] = MaskedColumn { w, inv, col, lrow };
+                *e = MaskedColumn { w, inv, col, lrow };
             }
         }
     }
