@@ -58,15 +58,15 @@ pub(crate) fn draw(
         }
     }
     // Far to near; ties by thing index, so the order is a function of the view alone. The
-    // keys are unique, so an unstable sort gives the same order; by integer keys (the bits
-    // of `total_cmp`'s order), it compares without branches to mispredict.
+    // keys (the bits of `total_cmp`'s order, and the index) are unique, so an unstable sort
+    // gives the same order as a stable one.
     order.sort_unstable_by_key(|&(z, i)| {
         let k = z.to_bits() as i64;
         (std::cmp::Reverse(k ^ (((k >> 63) as u64) >> 1) as i64), i)
     });
     for &(_, ti) in order.iter() {
         stats.pixels_written += if ti & MASKED != 0 {
-            masked(frame, surf, skin, ti & !MASKED, (raster, masked_cols), fb)
+            masked(frame, surf, skin, ti & !MASKED, raster, masked_cols, fb)
         } else {
             one(frame, surf, skin, ti, cols, fb)
         };
@@ -93,7 +93,8 @@ fn masked(
     surf: &Surfaces,
     skin: &super::texture::Skin,
     mi: usize,
-    (raster, columns): (&mut RasterScratch, &mut Vec<MaskedColumn>),
+    raster: &mut RasterScratch,
+    columns: &mut Vec<MaskedColumn>,
     fb: &mut Framebuffer,
 ) -> u64 {
     let view = frame.view;
