@@ -299,7 +299,8 @@ fn ceil_on_screen(x: f64, w: f64) -> usize {
 
 /// Scan-convert a convex screen polygon (either winding) with the top-left rule, calling
 /// `emit(y, x0, x1)` for each non-empty row span clipped to the screen. Returns the span count.
-/// `scratch`: buffers for the edges' crossings of each row and the rows' spans.
+/// The third argument holds scratch buffers: the left and right edges' crossings of each
+/// row, and the rows' pixel spans.
 pub fn scan_convex(
     pts: &[(f64, f64)],
     width: usize,

@@ -73,8 +73,8 @@ pub(crate) struct Skin {
     luxels: Vec<u32>,
     /// This skin's number among those built (the surface cache's key).
     id: u64,
-    /// Per thing (as `Surfaces::thing_sprites`), a box holding every row of its sprite's
-    /// screen rectangle in any rotation, at its position (see [`Skin::thing_reach`]).
+    /// Per thing (as `Surfaces::thing_sprites`), how far its sprite's top edge reaches in any
+    /// rotation (see [`Skin::thing_reach`]).
     thing_reach: Vec<ThingReach>,
 }
 
