@@ -21,6 +21,11 @@ use crate::level::{FaceKind, Level, MaterialFlags};
 
 /// Entries of a light table (vanilla's `MAXLIGHTZ`; wall tables, 48 long, are padded).
 const LIGHT_TABLE: usize = 128;
+/// Colour rows a light table names: every table's entries are below this (vanilla's
+/// `NUMCOLORMAPS`; see `Skin::new`), and a skin's colour table holds at least this many rows.
+const LIGHT_ROWS: usize = 32;
+/// A light row premultiplied by 256 ([`TexRow::light_row`]) is within this mask.
+const LROW_MASK: u32 = (LIGHT_ROWS as u32 - 1) << 8;
 /// Vanilla's light levels (sector light >> 4).
 const LIGHT_LEVELS: usize = 16;
 /// Vanilla's `MAXLIGHTSCALE`.
@@ -161,6 +166,10 @@ impl Skin {
                     if surf.palette.colormap.is_empty() { i } else { surf.palette.colormap[r * 256 + i] as usize };
                 lut.push(pack(surf.palette.rgb[idx]));
             }
+        }
+        // Every row a light table may name exists (a palette of fewer rows repeats its last).
+        while lut.len() < LIGHT_ROWS * 256 {
+            lut.push(lut[lut.len() - 256]);
         }
         let mut tables = Vec::with_capacity(2 * LIGHT_LEVELS);
         for l in 0..LIGHT_LEVELS {
@@ -379,6 +388,7 @@ impl Skin {
             v_shift,
             centre,
         }
+        .checked()
     }
 
     /// The sky's texture columns of each screen column for this view (empty without sky).
@@ -1049,7 +1059,7 @@ pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool, const COLS: bool = fa
     lut: &'a [u32],
     /// With `CONST_W`: `1/w` of the row and its light row (premultiplied by 256).
     inv: f32,
-    lrow: usize,
+    lrow: u32,
     /// With `CONST_W` and [`WRAP_MASKS`]: `u` and `v` at `x = 0` and their steps, 16.16 fixed
     /// point modulo 2³² (the masks keep at most 16 integer bits).
     fu: (u32, u32),
@@ -1063,6 +1073,27 @@ pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool, const COLS: bool = fa
 }
 
 impl<'a> TexShade<'a> {
+    /// This shade, its texels and colour table checked to hold every index its rows compute
+    /// (see [`TexRow::texel_at`] and [`TexRow::lit`], which read them without a check per
+    /// pixel): `(hmax + 1)·width` texels, the column mask and wrap within the width, and
+    /// [`LIGHT_ROWS`] colour rows. A handful of comparisons once per face.
+    #[must_use]
+    fn checked(self) -> Self {
+        let texels = u64::from(self.hmax.max(0) as u32 + 1) * u64::from(self.width);
+        assert!(
+            self.hmax >= 0
+                && self.wmax >= 0
+                && texels <= self.pixels.len() as u64
+                && self.pixels.len() <= u32::MAX as usize
+                && self.mask < self.width
+                && (self.wmax as u32) < self.width
+                && self.lut.len() >= LIGHT_ROWS * 256
+                && self.hmod == fastmod_multiplier(self.hmax as u32 + 1),
+            "a texture shade out of its texels' bounds"
+        );
+        self
+    }
+
     /// How the texture wraps ([`TexRow`]'s `WRAP`), chosen once per face.
     #[inline(always)]
     #[must_use]
@@ -1085,7 +1116,7 @@ impl<'a> TexShade<'a> {
         let vrow = self.v[2] + self.v[1] * (yc + self.v_shift) + self.v[0] * U_SHIFT;
         let (inv, lrow) = if CONST_W {
             let inv = 1.0 / w_row;
-            (inv, usize::from(self.light[light_index(w_row * self.kw + inv * self.kz)]) << 8)
+            (inv, (u32::from(self.light[light_index(w_row * self.kw + inv * self.kz)]) << 8) & LROW_MASK)
         } else {
             (0.0, 0)
         };
@@ -1215,13 +1246,42 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
     #[inline(always)]
     fn texel(&self, xc: f32, inv: f32) -> u8 {
         let (col, row) = (self.column(xc, inv), self.texture_row(xc, inv));
-        self.pixels[(row * self.width + col) as usize]
+        // SAFETY: `column` masks by `mask` or clamps to `wmax`, `texture_row` masks by `vmask`
+        // (`hmax`) or clamps to `hmax`.
+        unsafe { self.texel_at(row, col) }
+    }
+
+    /// The texel at row `row` and column `col` of the texture.
+    ///
+    /// # Safety
+    /// `row ≤ hmax` and `col < width` (every caller's masks or clamps give that): then the index
+    /// is below `(hmax + 1)·width`, which [`TexShade::checked`] holds within the texels.
+    #[inline(always)]
+    unsafe fn texel_at(&self, row: u32, col: u32) -> u8 {
+        let i = (row * self.width + col) as usize;
+        debug_assert!(row <= self.hmax as u32 && col < self.width && i < self.pixels.len());
+        // SAFETY: the caller's bounds, above.
+        unsafe { *self.pixels.get_unchecked(i) }
+    }
+
+    /// The colour of `texel` at light row `lrow` (premultiplied by 256, as [`Self::light_row`]
+    /// gives it: within [`LROW_MASK`]).
+    ///
+    /// # Safety
+    /// `lrow` is within [`LROW_MASK`]: then the index is below `LIGHT_ROWS·256`, which
+    /// [`TexShade::checked`] holds within the colour table.
+    #[inline(always)]
+    unsafe fn lit(&self, lrow: u32, texel: u8) -> u32 {
+        let i = (lrow | u32::from(texel)) as usize;
+        debug_assert!(lrow & !LROW_MASK == 0 && i < self.lut.len());
+        // SAFETY: the caller's bound, above.
+        unsafe { *self.lut.get_unchecked(i) }
     }
 
     /// The light row (premultiplied by 256) of a pixel whose `w` and `1/w` are given.
     #[inline(always)]
     fn light_row(&self, w: f32, inv: f32) -> u32 {
-        u32::from(self.light[light_index(w * self.kw + inv * self.kz)]) << 8
+        (u32::from(self.light[light_index(w * self.kw + inv * self.kz)]) << 8) & LROW_MASK
     }
 
     /// A floor's texel at pixel `x` of the row (`CONST_W`, [`WRAP_MASKS`]): Doom's span, `u`
@@ -1231,7 +1291,8 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
         let x = x as u32;
         let u = self.fu.0.wrapping_add(x.wrapping_mul(self.fu.1)) >> 16;
         let v = self.fv.0.wrapping_add(x.wrapping_mul(self.fv.1)) >> 16;
-        self.pixels[((v & self.vmask) * self.width + (u & self.mask)) as usize]
+        // SAFETY: `vmask` is `hmax`, and `mask < width` (`TexShade::checked`).
+        unsafe { self.texel_at(v & self.vmask, u & self.mask) }
     }
 
     /// A wall column's `v` (`COLS`): Doom's `texturemid + (y − centre)·iscale` — `v` at the
@@ -1263,6 +1324,18 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
     fn column_colour(&self, e: &ColumnTexel) -> u32 {
         let texel = self.pixels[(self.column_row(e.v) * self.width + e.col) as usize];
         self.lut[e.lrow as usize | usize::from(texel)]
+    }
+
+    /// [`Self::column_colour`] without its two bounds checks.
+    ///
+    /// # Safety
+    /// `e` is a column this row's [`Self::column`] and [`Self::light_row`] computed (its column
+    /// within the width, its light row within [`LROW_MASK`]); `column_row` masks by `vmask`
+    /// (`hmax`) or reduces modulo `hmax + 1`.
+    #[inline(always)]
+    unsafe fn column_colour_unchecked(&self, e: &ColumnTexel) -> u32 {
+        // SAFETY: the bounds `texel_at` and `lit` ask for, as above.
+        unsafe { self.lit(e.lrow, self.texel_at(self.column_row(e.v), e.col)) }
     }
 
     /// The texture row of column value `c` at this row.
@@ -1299,6 +1372,9 @@ pub struct ColumnCache {
     stamps: Vec<u32>,
     stamp: u32,
     face: u32,
+    /// The texels the valid columns were computed for: where they start, their length, the
+    /// width, column mask and column wrap less one.
+    texels: (usize, usize, u32, u32, i32),
     /// Columns `span.0..span.1` are all valid for the current face.
     span: (usize, usize),
     /// Columns computed (for the statistics and the tests that the path is taken).
@@ -1336,8 +1412,11 @@ impl ColumnCache {
         x0: usize,
         x1: usize,
     ) {
-        if id != self.face {
-            self.face = id;
+        // Keyed by the texture as well as the face, so that a column valid now was computed
+        // for these texels (what `draw`'s unchecked reads rely on).
+        let texels = (row.pixels.as_ptr() as usize, row.pixels.len(), row.width, row.mask, row.wmax);
+        if id != self.face || texels != self.texels {
+            (self.face, self.texels) = (id, texels);
             self.next_stamp();
             self.span = (0, 0);
         }
@@ -1367,21 +1446,29 @@ impl ColumnCache {
         };
     }
 
-    /// Write pixels `a..b` of `row` from this cache's columns, valid there: `color` and `depth`
-    /// are those pixels' slices (`b − a` long) and get what [`ColumnRow`] gives and the columns'
-    /// `w`. The slices and the columns are zipped, so the loop carries no index to check.
+    /// Make columns `a..b` valid as [`Self::fill`] does, then write those pixels of `row`
+    /// from them: `color` and `depth` are the pixels' slices (`b − a` long) and get what
+    /// [`ColumnRow`] gives and the columns' `w`. The slices and the columns are zipped, and
+    /// the texel and colour reads unchecked, so the loop carries no index to check.
     #[inline(always)]
-    pub fn write<const WRAP: u8>(
-        &self,
+    #[allow(clippy::too_many_arguments)]
+    pub fn draw<const WRAP: u8>(
+        &mut self,
+        id: u32,
         row: &TexRow<'_, WRAP, false, true>,
+        (w_row, a_w): (f32, f32),
         (a, b): (usize, usize),
         color: &mut [u32],
         depth: &mut [f32],
     ) {
+        self.fill(id, row, w_row, a_w, a, b);
         let row = *row;
         for ((c, d), e) in color.iter_mut().zip(depth.iter_mut()).zip(&self.entries[a..b]) {
             *d = e.w;
-            *c = row.column_colour(e);
+            // SAFETY: `fill` has just made columns `a..b` valid for `row`'s texels (it keys
+            // them by the texels as well as the face): each is `row.column`'s and
+            // `row.light_row`'s value.
+            *c = unsafe { row.column_colour_unchecked(e) };
         }
     }
 
@@ -1428,14 +1515,16 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> RowColour for TexRow
         let inv = if CONST_W { self.inv } else { 1.0 / w };
         let texel = if COLS {
             let col = self.column(xc, inv);
-            self.pixels[(self.column_row(self.column_v(xc, inv)) * self.width + col) as usize]
+            // SAFETY: as in `column_colour`.
+            unsafe { self.texel_at(self.column_row(self.column_v(xc, inv)), col) }
         } else if CONST_W && WRAP == WRAP_MASKS {
             self.floor_uv(x)
         } else {
             self.texel(xc, inv)
         };
-        let lrow = if CONST_W { self.lrow } else { self.light_row(w, inv) as usize };
-        self.lut[lrow | usize::from(texel)]
+        let lrow = if CONST_W { self.lrow } else { self.light_row(w, inv) };
+        // SAFETY: `light_row` masks by `LROW_MASK` (`lrow` is its value for a row of one `w`).
+        unsafe { self.lit(lrow, texel) }
     }
 }
 
@@ -1494,6 +1583,7 @@ mod tests {
             v_shift: WALL_V_SHIFT,
             centre: (160, 100),
         }
+        .checked()
     }
 
     #[test]
@@ -1512,10 +1602,9 @@ mod tests {
         // Two disjoint runs, then rows that overlap both and the gap between.
         for (y, x0, x1) in [(10, 20, 60), (11, 200, 260), (12, 40, 230), (15, 255, 262), (13, 10, 300), (14, 10, 300)] {
             let row = t.row::<WRAP_MASKS, false, true>(y, w_row);
-            cache.fill(7, &row, w_row, a, x0, x1);
-            let col_row = cache.row(row);
             let (mut colours, mut depths) = (vec![0u32; x1 - x0], vec![0f32; x1 - x0]);
-            cache.write(&row, (x0, x1), &mut colours, &mut depths);
+            cache.draw(7, &row, (w_row, a), (x0, x1), &mut colours, &mut depths);
+            let col_row = cache.row(row);
             for x in x0..x1 {
                 let xc = x as f32 + 0.5;
                 let w = w_row + a * xc;
@@ -1535,6 +1624,43 @@ mod tests {
         cache.fill(8, &row, w_row, a, 10, 15);
         cache.fill(8, &row, w_row, a, 10, 15);
         assert_eq!((cache.computed, cache.stamp), (5, 2));
+    }
+
+    /// The columns are keyed by the texels too: one face id painted with another texture (a
+    /// narrower one here) computes its columns again, so the unchecked reads of `draw` only
+    /// ever see columns computed for the texels they read.
+    #[test]
+    fn the_column_cache_recomputes_columns_for_other_texels() {
+        let wide: Vec<u8> = (0..64 * 64).map(|i| (i % 251) as u8).collect();
+        let narrow: Vec<u8> = (0..16 * 64).map(|i| (i % 13) as u8).collect();
+        let light = [3u8; LIGHT_TABLE];
+        let lut: Vec<u32> = (0..LIGHT_ROWS as u32 * 256).collect();
+        let t = wall_shade(&wide, &light, &lut);
+        let u = TexShade { pixels: &narrow, width: 16, mask: 15, wrap: 16.0, inv_wrap: 1.0 / 16.0, wmax: 15, ..t }
+            .checked();
+        let (a, w_row) = (-0.000_13f32, 0.09f32);
+        let mut cache = ColumnCache::default();
+        cache.begin_frame(320);
+        let (mut colours, mut depths) = (vec![0u32; 100], vec![0f32; 100]);
+        let row = t.row::<WRAP_MASKS, false, true>(20, w_row);
+        cache.draw(5, &row, (w_row, a), (100, 200), &mut colours, &mut depths);
+        assert_eq!(cache.computed, 100);
+        let row = u.row::<WRAP_MASKS, false, true>(20, w_row);
+        cache.draw(5, &row, (w_row, a), (100, 200), &mut colours, &mut depths);
+        assert_eq!(cache.computed, 200, "the same face with other texels");
+        for (k, &c) in colours.iter().enumerate() {
+            let xc = (100 + k) as f32 + 0.5;
+            assert_eq!(c, row.colour(100 + k, xc, w_row + a * xc), "column {}", 100 + k);
+        }
+    }
+
+    /// A shade whose texels or colour rows are fewer than its rows may index is refused.
+    #[test]
+    #[should_panic(expected = "out of its texels' bounds")]
+    fn a_shade_beyond_its_texels_is_refused() {
+        let pixels = vec![0u8; 64 * 63];
+        let (light, lut) = ([0u8; LIGHT_TABLE], vec![0u32; LIGHT_ROWS * 256]);
+        let _ = wall_shade(&pixels, &light, &lut);
     }
 
     #[test]
@@ -1578,7 +1704,7 @@ mod tests {
         // Texels numbered by (row, column), so a texel read back names its row and column.
         let pixels: Vec<u8> = (0..64 * 64).map(|i| ((i / 64) * 4 % 64 + (i % 64) / 16) as u8).collect();
         let light = [0u8; LIGHT_TABLE];
-        let lut: Vec<u32> = (0..256).collect();
+        let lut: Vec<u32> = (0..LIGHT_ROWS as u32 * 256).collect();
         let mut t = wall_shade(&pixels, &light, &lut);
         let near_edge = |x: f64, tol: f64| (x - x.round()).abs() < tol;
         let (mut checked, mut near) = (0, 0);

@@ -363,9 +363,8 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
         let row = face.row(y);
         let tex_row = t.row::<WRAP, false, true>(y, row);
         self.uncovered_runs(y, x0, x1, |(color, depth, ids, writes), base, (a, b), columns| {
-            columns.fill(face.id, &tex_row, row, face.a, a, b);
             let run = base + a..base + b;
-            columns.write(&tex_row, (a, b), &mut color[run.clone()], &mut depth[run.clone()]);
+            columns.draw(face.id, &tex_row, (row, face.a), (a, b), &mut color[run.clone()], &mut depth[run.clone()]);
             mark_run::<IDS, COUNT>(ids, writes, run, face.id);
         });
     }
