@@ -40,6 +40,10 @@ macro_rules! with_row_colour {
             $crate::render::texture::Paint::Texture(t) => {
                 let w_row = $face.row($y);
                 match (t.wrap(), $face.a == 0.0, $face.column_texture().is_some()) {
+                    ($crate::render::texture::WRAP_MASKS, true, _) if t.shifts_rows() => {
+                        let $row = t.row::<{ $crate::render::texture::WRAP_SHIFT }, true, false>($y, w_row);
+                        $body
+                    }
                     ($crate::render::texture::WRAP_MASKS, true, _) => {
                         let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, true, false>($y, w_row);
                         $body

@@ -1064,6 +1064,10 @@ pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool, const COLS: bool = fa
     /// point modulo 2³² (the masks keep at most 16 integer bits).
     fu: (u32, u32),
     fv: (u32, u32),
+    /// With [`WRAP_SHIFT`]: `fv` and `vmask` shifted left by `log2(width)` (modulo 2³², which
+    /// keeps every bit the mask keeps: the texture has at most 2¹⁶ texels).
+    fv_shifted: (u32, u32),
+    vmask_shifted: u32,
     /// With `COLS`: `v·w` at the centre row less its `x` term, its gradient down the screen
     /// (f64: the column setup is once a column), the centre row and this row.
     vmid: f64,
@@ -1094,6 +1098,16 @@ impl<'a> TexShade<'a> {
         self
     }
 
+    /// Its width is a power of two, the column mask's, and it has at most 2¹⁶ texels: with
+    /// [`WRAP_MASKS`], rows of one `w` take [`WRAP_SHIFT`].
+    #[inline(always)]
+    #[must_use]
+    pub fn shifts_rows(&self) -> bool {
+        self.width == self.mask + 1
+            && self.width.is_power_of_two()
+            && u64::from(self.width) * (self.hmax as u64 + 1) <= 1 << 16
+    }
+
     /// How the texture wraps ([`TexRow`]'s `WRAP`), chosen once per face.
     #[inline(always)]
     #[must_use]
@@ -1120,7 +1134,7 @@ impl<'a> TexShade<'a> {
         } else {
             (0.0, 0)
         };
-        let (fu, fv) = if CONST_W && WRAP == WRAP_MASKS {
+        let (fu, fv) = if CONST_W && masks(WRAP) {
             let inv = f64::from(inv);
             // The value at the centre column and the step, both rounded down, so that the
             // error grows from the middle of the screen; `x = 0` is `centre` steps before it.
@@ -1134,6 +1148,12 @@ impl<'a> TexShade<'a> {
             (line(urow, self.u[0]), line(vrow, self.v[0]))
         } else {
             ((0, 0), (0, 0))
+        };
+        let (fv_shifted, vmask_shifted) = if CONST_W && WRAP == WRAP_SHIFT {
+            let k = self.width.trailing_zeros();
+            ((fv.0 << k, fv.1 << k), (self.hmax as u32) << k)
+        } else {
+            ((0, 0), 0)
         };
         let (vmid, vdown) = if COLS {
             let v1 = f64::from(self.v[1]);
@@ -1166,6 +1186,8 @@ impl<'a> TexShade<'a> {
             lrow,
             fu,
             fv,
+            fv_shifted,
+            vmask_shifted,
             vmid,
             vdown,
             centre: i64::from(self.centre.1),
@@ -1184,6 +1206,16 @@ fn light_index(x: f32) -> usize {
 pub const WRAP_MASKS: u8 = 0;
 pub const WRAP_ROWS: u8 = 1;
 pub const WRAP_BOTH: u8 = 2;
+/// [`WRAP_MASKS`] with a width that is a power of two, for rows of one `w` (`CONST_W`, floors
+/// seen level): a texture row starts at `row << log2(width)`, so a floor's `v` is stepped
+/// already shifted there ([`TexRow::floor_uv`]) — the same texels, a multiply less a pixel.
+pub const WRAP_SHIFT: u8 = 3;
+
+/// Columns and rows by masks ([`WRAP_MASKS`] or [`WRAP_SHIFT`]).
+#[inline(always)]
+const fn masks(wrap: u8) -> bool {
+    wrap == WRAP_MASKS || wrap == WRAP_SHIFT
+}
 
 /// `x` in 16.16 fixed point, rounded down (saturating far outside any texture).
 #[inline(always)]
@@ -1234,7 +1266,7 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
     #[inline(always)]
     fn texture_row(&self, xc: f32, inv: f32) -> u32 {
         let v = (self.vrow + self.av * xc) * inv;
-        if WRAP == WRAP_MASKS {
+        if masks(WRAP) {
             (fast_floor(v) as u32) & self.vmask
         } else {
             let vr = v - self.height * fast_floor(v * self.inv_height) as f32;
@@ -1288,9 +1320,19 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
     /// and `v` fixed point and linear in `x`, so a writer may step them.
     #[inline(always)]
     fn floor_uv(&self, x: usize) -> u8 {
-        let x = x as u32;
-        let u = self.fu.0.wrapping_add(x.wrapping_mul(self.fu.1)) >> 16;
-        let v = self.fv.0.wrapping_add(x.wrapping_mul(self.fv.1)) >> 16;
+        let u = self.fu.0.wrapping_add((x as u32).wrapping_mul(self.fu.1)) >> 16;
+        if WRAP == WRAP_SHIFT {
+            // Bits 16.. of `v << k` are those of `v` moved up by `k = log2(width)`: the texture
+            // row times the width (`shifts_rows`: the row's bits and `k` fit in 16 bits).
+            let v = self.fv_shifted.0.wrapping_add((x as u32).wrapping_mul(self.fv_shifted.1)) >> 16;
+            let i = (v & self.vmask_shifted) | (u & self.mask);
+            debug_assert!(self.width.is_power_of_two() && i < self.width * (self.hmax as u32 + 1));
+            // SAFETY: `i` is `row·2^k + col` with `row ≤ hmax` and `col ≤ mask < width`, and
+            // `2^k ≤ width` (`k` is the width's trailing zeros), so `i < (hmax + 1)·width`,
+            // within the texels (`TexShade::checked`).
+            return unsafe { *self.pixels.get_unchecked(i as usize) };
+        }
+        let v = self.fv.0.wrapping_add((x as u32).wrapping_mul(self.fv.1)) >> 16;
         // SAFETY: `vmask` is `hmax`, and `mask < width` (`TexShade::checked`).
         unsafe { self.texel_at(v & self.vmask, u & self.mask) }
     }
@@ -1311,7 +1353,7 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
         // that is a power of two makes the period one: masks instead of two 64-bit divides
         // (the same values, two's complement).
         let lift = -down * MAX_ROWS + period - 1;
-        let (top, bias) = if WRAP == WRAP_MASKS {
+        let (top, bias) = if masks(WRAP) {
             (top & (period - 1), if down < 0 { lift & !(period - 1) } else { 0 })
         } else {
             (top.rem_euclid(period), if down < 0 { lift / period * period } else { 0 })
@@ -1342,7 +1384,7 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
     #[inline(always)]
     fn column_row(&self, c: ColumnV) -> u32 {
         let n = (c.top.wrapping_add((self.y as i64).wrapping_mul(c.down) as u64) >> 16) as u32;
-        if WRAP == WRAP_MASKS {
+        if masks(WRAP) {
             n & self.vmask
         } else {
             fastmod(n, self.hmod, self.hmax as u32 + 1)
@@ -1517,7 +1559,7 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> RowColour for TexRow
             let col = self.column(xc, inv);
             // SAFETY: as in `column_colour`.
             unsafe { self.texel_at(self.column_row(self.column_v(xc, inv)), col) }
-        } else if CONST_W && WRAP == WRAP_MASKS {
+        } else if CONST_W && masks(WRAP) {
             self.floor_uv(x)
         } else {
             self.texel(xc, inv)
@@ -1735,6 +1777,8 @@ mod tests {
         for y in [120usize, 150, 199] {
             let w_row = 0.002 + 0.0001 * y as f32;
             let row = t.row::<WRAP_MASKS, true, false>(y, w_row);
+            assert!(t.shifts_rows());
+            let shifted = t.row::<WRAP_SHIFT, true, false>(y, w_row);
             let inv = f64::from(1.0 / w_row);
             let yc = y as f64 + 0.5;
             for x in 0..320 {
@@ -1742,6 +1786,8 @@ mod tests {
                 let u = (f64::from(t.u[2]) + f64::from(t.u[1]) * yc + f64::from(t.u[0]) * xc) * inv;
                 let v = (f64::from(t.v[2]) + f64::from(t.v[1]) * yc + f64::from(t.v[0]) * xc) * inv;
                 checked += 1;
+                // Rows shifted into place read the same texel as rows multiplied there.
+                assert_eq!(shifted.floor_uv(x), row.floor_uv(x), "shifted, floor row {y} pixel {x}");
                 let tol = (2.0 + (x as f64 - 160.0).abs()) / 65_536.0;
                 if near_edge(u, tol) || near_edge(v, tol) {
                     near += 1;
