@@ -1064,8 +1064,8 @@ pub struct TexRow<'a, const WRAP: u8, const CONST_W: bool, const COLS: bool = fa
     /// point modulo 2³² (the masks keep at most 16 integer bits).
     fu: (u32, u32),
     fv: (u32, u32),
-    /// With [`WRAP_SHIFT`]: `fv` and `vmask` shifted left by `log2(width)` (modulo 2³², which
-    /// keeps every bit the mask keeps: the texture has at most 2¹⁶ texels).
+    /// With [`WRAP_SHIFT`]: `fv` (`CONST_W`) and `vmask` shifted left by `log2(width)` (modulo
+    /// 2³², which keeps every bit the mask keeps: the texture has at most 2¹⁶ texels).
     fv_shifted: (u32, u32),
     vmask_shifted: u32,
     /// With `COLS`: `v·w` at the centre row less its `x` term, its gradient down the screen
@@ -1149,7 +1149,7 @@ impl<'a> TexShade<'a> {
         } else {
             ((0, 0), (0, 0))
         };
-        let (fv_shifted, vmask_shifted) = if CONST_W && WRAP == WRAP_SHIFT {
+        let (fv_shifted, vmask_shifted) = if WRAP == WRAP_SHIFT {
             let k = self.width.trailing_zeros();
             ((fv.0 << k, fv.1 << k), (self.hmax as u32) << k)
         } else {
@@ -1358,13 +1358,19 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
         } else {
             (top.rem_euclid(period), if down < 0 { lift / period * period } else { 0 })
         };
+        if WRAP == WRAP_SHIFT {
+            // Shifted into the texel index's row bits (`column_texel`): modulo 2⁶⁴ the bits
+            // 16 + k .. 16 + k + log2(height) of `(top + y·down) << k` are those the mask keeps.
+            let k = self.width.trailing_zeros();
+            return ColumnV { top: ((top + bias) as u64) << k, down: down.wrapping_shl(k) };
+        }
         ColumnV { top: (top + bias) as u64, down }
     }
 
     /// The colour at this row of a column the cache holds.
     #[inline(always)]
     fn column_colour(&self, e: &ColumnTexel) -> u32 {
-        let texel = self.pixels[(self.column_row(e.v) * self.width + e.col) as usize];
+        let texel = self.pixels[self.column_texel(e.v, e.col) as usize];
         self.lut[e.lrow as usize | usize::from(texel)]
     }
 
@@ -1372,12 +1378,28 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
     ///
     /// # Safety
     /// `e` is a column this row's [`Self::column`] and [`Self::light_row`] computed (its column
-    /// within the width, its light row within [`LROW_MASK`]); `column_row` masks by `vmask`
-    /// (`hmax`) or reduces modulo `hmax + 1`.
+    /// within the width, its light row within [`LROW_MASK`]).
     #[inline(always)]
     unsafe fn column_colour_unchecked(&self, e: &ColumnTexel) -> u32 {
-        // SAFETY: the bounds `texel_at` and `lit` ask for, as above.
-        unsafe { self.lit(e.lrow, self.texel_at(self.column_row(e.v), e.col)) }
+        let i = self.column_texel(e.v, e.col);
+        debug_assert!((i as usize) < self.pixels.len());
+        // SAFETY: `column_texel` is below `(hmax + 1)·width` for a column within the width (see
+        // there), within the texels (`TexShade::checked`); the light row is within `LROW_MASK`.
+        unsafe { self.lit(e.lrow, *self.pixels.get_unchecked(i as usize)) }
+    }
+
+    /// The texel index at this row of column value `c` in texture column `col`: its row times
+    /// the width plus `col`. The row is masked by `vmask` (`hmax`) or reduced modulo
+    /// `hmax + 1`; with [`WRAP_SHIFT`], `c` is shifted left by `k = log2(width)` already (see
+    /// [`Self::column_v`]) and its row bits masked in place, `row·2^k ≤ hmax·width`.
+    #[inline(always)]
+    fn column_texel(&self, c: ColumnV, col: u32) -> u32 {
+        let n = c.top.wrapping_add((self.y as i64).wrapping_mul(c.down) as u64) >> 16;
+        if WRAP == WRAP_SHIFT {
+            (n as u32 & self.vmask_shifted) | col
+        } else {
+            self.column_row(c) * self.width + col
+        }
     }
 
     /// The texture row of column value `c` at this row.
@@ -1415,8 +1437,8 @@ pub struct ColumnCache {
     stamp: u32,
     face: u32,
     /// The texels the valid columns were computed for: where they start, their length, the
-    /// width, column mask and column wrap less one.
-    texels: (usize, usize, u32, u32, i32),
+    /// width, column mask and column wrap less one, and the wrap mode (which [`ColumnV`] is).
+    texels: (usize, usize, u32, u32, i32, u8),
     /// Columns `span.0..span.1` are all valid for the current face.
     span: (usize, usize),
     /// Columns computed (for the statistics and the tests that the path is taken).
@@ -1456,7 +1478,7 @@ impl ColumnCache {
     ) {
         // Keyed by the texture as well as the face, so that a column valid now was computed
         // for these texels (what `draw`'s unchecked reads rely on).
-        let texels = (row.pixels.as_ptr() as usize, row.pixels.len(), row.width, row.mask, row.wmax);
+        let texels = (row.pixels.as_ptr() as usize, row.pixels.len(), row.width, row.mask, row.wmax, WRAP);
         if id != self.face || texels != self.texels {
             (self.face, self.texels) = (id, texels);
             self.next_stamp();
@@ -1556,9 +1578,7 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> RowColour for TexRow
     fn colour(&self, x: usize, xc: f32, w: f32) -> u32 {
         let inv = if CONST_W { self.inv } else { 1.0 / w };
         let texel = if COLS {
-            let col = self.column(xc, inv);
-            // SAFETY: as in `column_colour`.
-            unsafe { self.texel_at(self.column_row(self.column_v(xc, inv)), col) }
+            self.pixels[self.column_texel(self.column_v(xc, inv), self.column(xc, inv)) as usize]
         } else if CONST_W && masks(WRAP) {
             self.floor_uv(x)
         } else {
@@ -1655,6 +1675,26 @@ mod tests {
             }
         }
         assert_eq!(cache.computed, 290, "each of columns 10..300 computed once");
+        // Columns shifted into the texel index (a power-of-two width) give the same colours.
+        assert!(t.shifts_rows());
+        let mut shifted = ColumnCache::default();
+        shifted.begin_frame(320);
+        for (y, x0, x1) in [(10, 20, 60), (12, 40, 230), (399, 0, 320), (0, 5, 300)] {
+            let (mut colours, mut depths) = (vec![0u32; x1 - x0], vec![0f32; x1 - x0]);
+            shifted.draw(
+                7,
+                &t.row::<WRAP_SHIFT, false, true>(y, w_row),
+                (w_row, a),
+                (x0, x1),
+                &mut colours,
+                &mut depths,
+            );
+            let row = t.row::<WRAP_MASKS, false, true>(y, w_row);
+            for x in x0..x1 {
+                let xc = x as f32 + 0.5;
+                assert_eq!(colours[x - x0], row.colour(x, xc, w_row + a * xc), "shifted, row {y} column {x}");
+            }
+        }
         // Another face takes a new stamp; so does a new frame, and a stamp that wraps around.
         let row = t.row::<WRAP_MASKS, false, true>(0, w_row);
         cache.fill(8, &row, w_row, a, 0, 5);

@@ -7,7 +7,7 @@
 use super::framebuffer::Framebuffer;
 use super::raster::{with_row_colour, Coverage, FaceShade, SpanSink};
 use super::shade::{ramp_index, RAMP_LEN};
-use super::texture::{ColumnCache, RowColour, TexShade, WRAP_BOTH, WRAP_MASKS, WRAP_ROWS};
+use super::texture::{ColumnCache, RowColour, TexShade, WRAP_BOTH, WRAP_MASKS, WRAP_ROWS, WRAP_SHIFT};
 
 /// Call `$f::<IDS, COUNT>` with the options' id and write-count flags as constants.
 macro_rules! with_sink_flags {
@@ -77,6 +77,7 @@ macro_rules! span_columns_or_rows {
     ($sink:ident, $y:ident, $x0:ident, $x1:ident, $face:ident) => {{
         if let Some(t) = $face.column_texture() {
             match t.wrap() {
+                WRAP_MASKS if t.shifts_rows() => $sink.span_columns::<WRAP_SHIFT>($y, $x0, $x1, $face, t),
                 WRAP_MASKS => $sink.span_columns::<WRAP_MASKS>($y, $x0, $x1, $face, t),
                 WRAP_ROWS => $sink.span_columns::<WRAP_ROWS>($y, $x0, $x1, $face, t),
                 _ => $sink.span_columns::<WRAP_BOTH>($y, $x0, $x1, $face, t),
