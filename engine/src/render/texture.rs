@@ -1108,6 +1108,29 @@ impl<'a> TexShade<'a> {
             && u64::from(self.width) * (self.hmax as u64 + 1) <= 1 << 16
     }
 
+    /// What the colour of a wall pixel of row `y` needs besides its column (the same values
+    /// as [`TexRow::column_texels`] of that row).
+    #[inline(always)]
+    fn column_texels<const WRAP: u8>(&'a self, y: usize) -> ColumnTexels<'a, WRAP> {
+        let vmask_shifted = if WRAP == WRAP_SHIFT { (self.hmax as u32) << self.width.trailing_zeros() } else { 0 };
+        ColumnTexels {
+            pixels: self.pixels,
+            lut: self.lut,
+            width: self.width,
+            vmask: self.hmax as u32,
+            vmask_shifted,
+            hmax: self.hmax,
+            hmod: self.hmod,
+            y: y as u64,
+        }
+    }
+
+    /// The identity of the texels, as [`TexRow::texels_key`] gives it for a row of this shade.
+    #[inline(always)]
+    fn texels_key<const WRAP: u8>(&self) -> TexelsKey {
+        (self.pixels.as_ptr() as usize, self.pixels.len(), self.width, self.mask, self.wmax, WRAP)
+    }
+
     /// How the texture wraps ([`TexRow`]'s `WRAP`), chosen once per face.
     #[inline(always)]
     #[must_use]
@@ -1370,41 +1393,105 @@ impl<const WRAP: u8, const CONST_W: bool, const COLS: bool> TexRow<'_, WRAP, CON
     /// The colour at this row of a column the cache holds.
     #[inline(always)]
     fn column_colour(&self, e: &ColumnTexel) -> u32 {
-        let texel = self.pixels[self.column_texel(e.v, e.col) as usize];
+        self.column_texels().colour(e)
+    }
+
+    /// What the colour of a column the cache holds needs of this row.
+    #[inline(always)]
+    fn column_texels(&self) -> ColumnTexels<'_, WRAP> {
+        ColumnTexels {
+            pixels: self.pixels,
+            lut: self.lut,
+            width: self.width,
+            vmask: self.vmask,
+            vmask_shifted: self.vmask_shifted,
+            hmax: self.hmax,
+            hmod: self.hmod,
+            y: self.y,
+        }
+    }
+
+    /// The texel index at this row of column value `c` in texture column `col` (see
+    /// [`ColumnTexels::texel`]).
+    #[inline(always)]
+    fn column_texel(&self, c: ColumnV, col: u32) -> u32 {
+        self.column_texels().texel(c, col)
+    }
+
+    /// The texture row of column value `c` at this row.
+    #[cfg(test)]
+    fn column_row(&self, c: ColumnV) -> u32 {
+        self.column_texels().row(c)
+    }
+
+    /// The identity of this row's texels, as [`ColumnCache`] keys its columns.
+    #[inline(always)]
+    fn texels_key(&self) -> TexelsKey {
+        (self.pixels.as_ptr() as usize, self.pixels.len(), self.width, self.mask, self.wmax, WRAP)
+    }
+}
+
+/// Where a texture's texels start, their length, its width, column mask and column wrap less
+/// one, and a [`TexRow`]'s wrap mode (which [`ColumnV`] a column holds).
+type TexelsKey = (usize, usize, u32, u32, i32, u8);
+
+/// What the colour of a wall pixel needs of its row besides its column ([`ColumnTexel`]): the
+/// texels, the colour rows, how the texture wraps and the row — a few words, set up once a
+/// span without the rest of a [`TexRow`].
+#[derive(Clone, Copy)]
+struct ColumnTexels<'a, const WRAP: u8> {
+    pixels: &'a [u8],
+    lut: &'a [u32],
+    width: u32,
+    vmask: u32,
+    vmask_shifted: u32,
+    hmax: i32,
+    hmod: u64,
+    y: u64,
+}
+
+impl<const WRAP: u8> ColumnTexels<'_, WRAP> {
+    /// The colour of column `e` at this row.
+    #[inline(always)]
+    fn colour(&self, e: &ColumnTexel) -> u32 {
+        let texel = self.pixels[self.texel(e.v, e.col) as usize];
         self.lut[e.lrow as usize | usize::from(texel)]
     }
 
-    /// [`Self::column_colour`] without its two bounds checks.
+    /// [`Self::colour`] without its two bounds checks.
     ///
     /// # Safety
-    /// `e` is a column this row's [`Self::column`] and [`Self::light_row`] computed (its column
-    /// within the width, its light row within [`LROW_MASK`]).
+    /// `e` is a column that a [`TexRow::column`] and [`TexRow::light_row`] of these texels
+    /// computed (its column within the width, its light row within [`LROW_MASK`]), and these
+    /// are a [`TexShade::checked`] shade's.
     #[inline(always)]
-    unsafe fn column_colour_unchecked(&self, e: &ColumnTexel) -> u32 {
-        let i = self.column_texel(e.v, e.col);
-        debug_assert!((i as usize) < self.pixels.len());
-        // SAFETY: `column_texel` is below `(hmax + 1)·width` for a column within the width (see
-        // there), within the texels (`TexShade::checked`); the light row is within `LROW_MASK`.
-        unsafe { self.lit(e.lrow, *self.pixels.get_unchecked(i as usize)) }
+    unsafe fn colour_unchecked(&self, e: &ColumnTexel) -> u32 {
+        let i = self.texel(e.v, e.col) as usize;
+        let lrow = e.lrow as usize;
+        debug_assert!(i < self.pixels.len() && lrow & !(LROW_MASK as usize) == 0);
+        // SAFETY: `texel` is below `(hmax + 1)·width` for a column within the width (see
+        // there), within the texels (`TexShade::checked`); with the light row within
+        // `LROW_MASK`, the colour index is below `LIGHT_ROWS·256`, within the colour rows.
+        unsafe { *self.lut.get_unchecked(lrow | usize::from(*self.pixels.get_unchecked(i))) }
     }
 
     /// The texel index at this row of column value `c` in texture column `col`: its row times
     /// the width plus `col`. The row is masked by `vmask` (`hmax`) or reduced modulo
     /// `hmax + 1`; with [`WRAP_SHIFT`], `c` is shifted left by `k = log2(width)` already (see
-    /// [`Self::column_v`]) and its row bits masked in place, `row·2^k ≤ hmax·width`.
+    /// [`TexRow::column_v`]) and its row bits masked in place, `row·2^k ≤ hmax·width`.
     #[inline(always)]
-    fn column_texel(&self, c: ColumnV, col: u32) -> u32 {
-        let n = c.top.wrapping_add((self.y as i64).wrapping_mul(c.down) as u64) >> 16;
+    fn texel(&self, c: ColumnV, col: u32) -> u32 {
         if WRAP == WRAP_SHIFT {
+            let n = c.top.wrapping_add((self.y as i64).wrapping_mul(c.down) as u64) >> 16;
             (n as u32 & self.vmask_shifted) | col
         } else {
-            self.column_row(c) * self.width + col
+            self.row(c) * self.width + col
         }
     }
 
-    /// The texture row of column value `c` at this row.
+    /// The texture row of column value `c` at this row (not [`WRAP_SHIFT`]).
     #[inline(always)]
-    fn column_row(&self, c: ColumnV) -> u32 {
+    fn row(&self, c: ColumnV) -> u32 {
         let n = (c.top.wrapping_add((self.y as i64).wrapping_mul(c.down) as u64) >> 16) as u32;
         if masks(WRAP) {
             n & self.vmask
@@ -1436,9 +1523,8 @@ pub struct ColumnCache {
     stamps: Vec<u32>,
     stamp: u32,
     face: u32,
-    /// The texels the valid columns were computed for: where they start, their length, the
-    /// width, column mask and column wrap less one, and the wrap mode (which [`ColumnV`] is).
-    texels: (usize, usize, u32, u32, i32, u8),
+    /// The texels the valid columns were computed for.
+    texels: TexelsKey,
     /// Columns `span.0..span.1` are all valid for the current face.
     span: (usize, usize),
     /// Columns computed (for the statistics and the tests that the path is taken).
@@ -1476,18 +1562,36 @@ impl ColumnCache {
         x0: usize,
         x1: usize,
     ) {
-        // Keyed by the texture as well as the face, so that a column valid now was computed
-        // for these texels (what `draw`'s unchecked reads rely on).
-        let texels = (row.pixels.as_ptr() as usize, row.pixels.len(), row.width, row.mask, row.wmax, WRAP);
+        if !self.select(id, row.texels_key(), x0, x1) {
+            self.compute(row, w_row, a, x0, x1);
+        }
+    }
+
+    /// Take face `id` painted with texels `texels` (a new stamp when either changes: a column
+    /// valid now was computed for these texels, what `draw`'s unchecked reads rely on); true
+    /// if columns `x0..x1` are all valid already.
+    #[inline(always)]
+    fn select(&mut self, id: u32, texels: TexelsKey, x0: usize, x1: usize) -> bool {
         if id != self.face || texels != self.texels {
             (self.face, self.texels) = (id, texels);
             self.next_stamp();
             self.span = (0, 0);
         }
         let (lo, hi) = self.span;
-        if lo <= x0 && x1 <= hi {
-            return;
-        }
+        lo <= x0 && x1 <= hi
+    }
+
+    /// Compute the columns of `x0..x1` not valid yet from `row` (see [`Self::fill`]).
+    #[inline]
+    fn compute<const WRAP: u8>(
+        &mut self,
+        row: &TexRow<'_, WRAP, false, true>,
+        w_row: f32,
+        a: f32,
+        x0: usize,
+        x1: usize,
+    ) {
+        let (lo, hi) = self.span;
         let stamp = self.stamp;
         for x in x0..x1 {
             if self.stamps[x] != stamp {
@@ -1510,29 +1614,32 @@ impl ColumnCache {
         };
     }
 
-    /// Make columns `a..b` valid as [`Self::fill`] does, then write those pixels of `row`
-    /// from them: `color` and `depth` are the pixels' slices (`b − a` long) and get what
-    /// [`ColumnRow`] gives and the columns' `w`. The slices and the columns are zipped, and
-    /// the texel and colour reads unchecked, so the loop carries no index to check.
+    /// Make columns `a..b` valid for face `id` painted by `t` at row `y` as [`Self::fill`]
+    /// does (the row built only when a column is missing), then write those pixels from them:
+    /// `color` and `depth` are the pixels' slices (`b − a` long) and get what [`ColumnRow`]
+    /// gives and the columns' `w`. The slices and the columns are zipped, and the texel and
+    /// colour reads unchecked, so the loop carries no index to check.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn draw<const WRAP: u8>(
         &mut self,
         id: u32,
-        row: &TexRow<'_, WRAP, false, true>,
+        (t, y): (&TexShade<'_>, usize),
         (w_row, a_w): (f32, f32),
         (a, b): (usize, usize),
         color: &mut [u32],
         depth: &mut [f32],
     ) {
-        self.fill(id, row, w_row, a_w, a, b);
-        let row = *row;
+        if !self.select(id, t.texels_key::<WRAP>(), a, b) {
+            self.compute(&t.row::<WRAP, false, true>(y, w_row), w_row, a_w, a, b);
+        }
+        let texels = t.column_texels::<WRAP>(y);
         for ((c, d), e) in color.iter_mut().zip(depth.iter_mut()).zip(&self.entries[a..b]) {
             *d = e.w;
-            // SAFETY: `fill` has just made columns `a..b` valid for `row`'s texels (it keys
-            // them by the texels as well as the face): each is `row.column`'s and
-            // `row.light_row`'s value.
-            *c = unsafe { row.column_colour_unchecked(e) };
+            // SAFETY: columns `a..b` are valid for these texels (`select` keys them by the
+            // texels as well as the face): each is a `TexRow::column`'s and `light_row`'s
+            // value for them, and `t` is a checked shade (`TexShade::checked`).
+            *c = unsafe { texels.colour_unchecked(e) };
         }
     }
 
@@ -1665,7 +1772,7 @@ mod tests {
         for (y, x0, x1) in [(10, 20, 60), (11, 200, 260), (12, 40, 230), (15, 255, 262), (13, 10, 300), (14, 10, 300)] {
             let row = t.row::<WRAP_MASKS, false, true>(y, w_row);
             let (mut colours, mut depths) = (vec![0u32; x1 - x0], vec![0f32; x1 - x0]);
-            cache.draw(7, &row, (w_row, a), (x0, x1), &mut colours, &mut depths);
+            cache.draw::<WRAP_MASKS>(7, (&t, y), (w_row, a), (x0, x1), &mut colours, &mut depths);
             let col_row = cache.row(row);
             for x in x0..x1 {
                 let xc = x as f32 + 0.5;
@@ -1681,14 +1788,7 @@ mod tests {
         shifted.begin_frame(320);
         for (y, x0, x1) in [(10, 20, 60), (12, 40, 230), (399, 0, 320), (0, 5, 300)] {
             let (mut colours, mut depths) = (vec![0u32; x1 - x0], vec![0f32; x1 - x0]);
-            shifted.draw(
-                7,
-                &t.row::<WRAP_SHIFT, false, true>(y, w_row),
-                (w_row, a),
-                (x0, x1),
-                &mut colours,
-                &mut depths,
-            );
+            shifted.draw::<WRAP_SHIFT>(7, (&t, y), (w_row, a), (x0, x1), &mut colours, &mut depths);
             let row = t.row::<WRAP_MASKS, false, true>(y, w_row);
             for x in x0..x1 {
                 let xc = x as f32 + 0.5;
@@ -1724,11 +1824,10 @@ mod tests {
         let mut cache = ColumnCache::default();
         cache.begin_frame(320);
         let (mut colours, mut depths) = (vec![0u32; 100], vec![0f32; 100]);
-        let row = t.row::<WRAP_MASKS, false, true>(20, w_row);
-        cache.draw(5, &row, (w_row, a), (100, 200), &mut colours, &mut depths);
+        cache.draw::<WRAP_MASKS>(5, (&t, 20), (w_row, a), (100, 200), &mut colours, &mut depths);
         assert_eq!(cache.computed, 100);
+        cache.draw::<WRAP_MASKS>(5, (&u, 20), (w_row, a), (100, 200), &mut colours, &mut depths);
         let row = u.row::<WRAP_MASKS, false, true>(20, w_row);
-        cache.draw(5, &row, (w_row, a), (100, 200), &mut colours, &mut depths);
         assert_eq!(cache.computed, 200, "the same face with other texels");
         for (k, &c) in colours.iter().enumerate() {
             let xc = (100 + k) as f32 + 0.5;

@@ -362,10 +362,10 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
     #[inline(always)]
     fn span_columns<const WRAP: u8>(&mut self, y: usize, x0: usize, x1: usize, face: &FaceShade<'_>, t: &TexShade<'_>) {
         let row = face.row(y);
-        let tex_row = t.row::<WRAP, false, true>(y, row);
         self.uncovered_runs(y, x0, x1, |(color, depth, ids, writes), base, (a, b), columns| {
             let run = base + a..base + b;
-            columns.draw(face.id, &tex_row, (row, face.a), (a, b), &mut color[run.clone()], &mut depth[run.clone()]);
+            let colours = (&mut color[run.clone()], &mut depth[run.clone()]);
+            columns.draw::<WRAP>(face.id, (t, y), (row, face.a), (a, b), colours.0, colours.1);
             mark_run::<IDS, COUNT>(ids, writes, run, face.id);
         });
     }
