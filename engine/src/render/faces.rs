@@ -18,8 +18,9 @@ pub(crate) struct Frame<'a> {
     pub view: &'a View,
     pub options: &'a RenderOptions,
     pub filter: &'a LeafFilter,
-    /// The sky's texture column per screen column (empty: no sky, or flat shading).
-    pub sky_cols: &'a [i32],
+    /// The sky's texture column per screen column (empty: no sky), computed when a sky face
+    /// is first painted this frame (a view that shows no sky computes none).
+    pub sky_cols: &'a std::cell::OnceCell<Vec<i32>>,
     /// Lightmapped faces' lit surfaces, built as they are first drawn.
     pub surfaces: &'a SurfaceCache,
 }

@@ -58,8 +58,8 @@ pub struct Renderer {
     methods: methods::Scratch,
     filter: visible::LeafFilter,
     props: props::PropScratch,
-    /// The sky texture's column for each screen column, this frame.
-    sky_cols: Vec<i32>,
+    /// The sky texture's column for each screen column, this frame (once a sky face asks).
+    sky_cols: std::cell::OnceCell<Vec<i32>>,
     /// The sprites' drawing order, this frame.
     sprite_order: Vec<(f64, usize)>,
     /// A sprite's picture column per screen column.
@@ -114,13 +114,10 @@ impl Renderer {
         };
         // 2. The leaves this frame may draw.
         self.filter.decide(&scene.level, &view, options, &mut stats);
-        match scene.skin() {
-            Some(skin) if options.shading.textured() => {
-                skin.sky_columns(&view, &mut self.sky_cols);
-                let cap = if options.overbright { 255 } else { 128 };
-                self.surfaces.begin(skin.id(), scene.level.faces.len(), options.shading == Shading::Lightmap, cap);
-            }
-            _ => self.sky_cols.clear(),
+        self.sky_cols = std::cell::OnceCell::new();
+        if let Some(skin) = scene.skin().filter(|_| options.shading.textured()) {
+            let cap = if options.overbright { 255 } else { 128 };
+            self.surfaces.begin(skin.id(), scene.level.faces.len(), options.shading == Shading::Lightmap, cap);
         }
         let frame = Frame {
             scene,

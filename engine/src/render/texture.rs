@@ -407,7 +407,7 @@ impl Skin {
 
     /// How face `fi` is painted in this view, given its `w` gradient `(a, b, c)`.
     pub fn paint<'s>(&'s self, frame: &Frame<'s>, surf: &Surfaces, fi: usize, (a, b, c): (f64, f64, f64)) -> Paint<'s> {
-        let (view, sky_cols, time) = (frame.view, frame.sky_cols, frame.options.time);
+        let (view, time) = (frame.view, frame.options.time);
         let bounds = frame.scene.face_bounds(fi);
         match self.faces[fi] {
             FacePaint::Ramp => Paint::Ramp,
@@ -446,6 +446,11 @@ impl Skin {
             }
             FacePaint::Sky => {
                 let Some(sky) = self.sky else { return Paint::Ramp };
+                let sky_cols = frame.sky_cols.get_or_init(|| {
+                    let mut cols = Vec::with_capacity(view.width);
+                    self.sky_columns(view, &mut cols);
+                    cols
+                });
                 if sky_cols.len() != view.width {
                     return Paint::Ramp;
                 }
