@@ -381,6 +381,7 @@ impl Skin {
             inv_wrap: 1.0 / wrap as f32,
             wmax: wrap as i32 - 1,
             masked_columns: wrap == mask + 1,
+            shifts_rows: shifts_rows(w, h, mask),
             light: &self.tables[usize::from(light)],
             kw,
             kz,
@@ -966,6 +967,8 @@ pub struct TexShade<'a> {
     inv_wrap: f32,
     wmax: i32,
     masked_columns: bool,
+    /// See [`TexShade::shifts_rows`] (once per face, not per span).
+    shifts_rows: bool,
     light: &'a [u8; LIGHT_TABLE],
     kw: f32,
     kz: f32,
@@ -1108,9 +1111,7 @@ impl<'a> TexShade<'a> {
     #[inline(always)]
     #[must_use]
     pub fn shifts_rows(&self) -> bool {
-        self.width == self.mask + 1
-            && self.width.is_power_of_two()
-            && u64::from(self.width) * (self.hmax as u64 + 1) <= 1 << 16
+        self.shifts_rows
     }
 
     /// What the colour of a wall pixel of row `y` needs besides its column (the same values
@@ -1238,6 +1239,12 @@ pub const WRAP_BOTH: u8 = 2;
 /// seen level): a texture row starts at `row << log2(width)`, so a floor's `v` is stepped
 /// already shifted there ([`TexRow::floor_uv`]) — the same texels, a multiply less a pixel.
 pub const WRAP_SHIFT: u8 = 3;
+
+/// A `width`×`height` texture whose column mask is `mask` may take [`WRAP_SHIFT`]: its width
+/// is a power of two, the mask's, and it has at most 2¹⁶ texels.
+fn shifts_rows(width: u32, height: u32, mask: u32) -> bool {
+    width == mask.wrapping_add(1) && width.is_power_of_two() && u64::from(width) * u64::from(height) <= 1 << 16
+}
 
 /// Columns and rows by masks ([`WRAP_MASKS`] or [`WRAP_SHIFT`]).
 #[inline(always)]
@@ -1750,6 +1757,7 @@ mod tests {
             inv_wrap: 1.0 / 64.0,
             wmax: 63,
             masked_columns: true,
+            shifts_rows: shifts_rows(64, 64, 63),
             light,
             kw: 4000.0,
             kz: 0.0,
