@@ -1235,9 +1235,10 @@ fn light_index(x: f32) -> usize {
 pub const WRAP_MASKS: u8 = 0;
 pub const WRAP_ROWS: u8 = 1;
 pub const WRAP_BOTH: u8 = 2;
-/// [`WRAP_MASKS`] with a width that is a power of two, for rows of one `w` (`CONST_W`, floors
-/// seen level): a texture row starts at `row << log2(width)`, so a floor's `v` is stepped
-/// already shifted there ([`TexRow::floor_uv`]) — the same texels, a multiply less a pixel.
+/// [`WRAP_MASKS`] with a width that is a power of two ([`TexShade::shifts_rows`]): a texture
+/// row starts at `row << log2(width)`, so a floor's `v` is stepped already shifted there
+/// ([`TexRow::floor_uv`]) and a wall column's `v` is held so ([`TexRow::column_v`]) — the same
+/// texels, a multiply less a pixel.
 pub const WRAP_SHIFT: u8 = 3;
 
 /// A `width`×`height` texture whose column mask is `mask` may take [`WRAP_SHIFT`]: its width

@@ -364,8 +364,8 @@ impl<const IDS: bool, const COUNT: bool> CoverSink<'_, IDS, COUNT> {
         let row = face.row(y);
         self.uncovered_runs(y, x0, x1, |(color, depth, ids, writes), base, (a, b), columns| {
             let run = base + a..base + b;
-            let colours = (&mut color[run.clone()], &mut depth[run.clone()]);
-            columns.draw::<WRAP>(face.id, (t, y), (row, face.a), (a, b), colours.0, colours.1);
+            let (color, depth) = (&mut color[run.clone()], &mut depth[run.clone()]);
+            columns.draw::<WRAP>(face.id, (t, y), (row, face.a), (a, b), color, depth);
             mark_run::<IDS, COUNT>(ids, writes, run, face.id);
         });
     }
