@@ -1118,23 +1118,20 @@ impl<'a> TexShade<'a> {
     /// as [`TexRow::column_texels`] of that row).
     #[inline(always)]
     fn column_texels<const WRAP: u8>(&'a self, y: usize) -> ColumnTexels<'a, WRAP> {
-        let vmask_shifted = if WRAP == WRAP_SHIFT { (self.hmax as u32) << self.width.trailing_zeros() } else { 0 };
-        ColumnTexels {
-            pixels: self.pixels,
-            lut: self.lut,
-            width: self.width,
-            vmask: self.hmax as u32,
-            vmask_shifted,
-            hmax: self.hmax,
-            hmod: self.hmod,
-            y: y as u64,
-        }
+        ColumnTexels::new(self, y as u64)
     }
 
-    /// The identity of the texels, as [`TexRow::texels_key`] gives it for a row of this shade.
+    /// The identity of the texels, as [`ColumnCache`] keys its columns (the same for every row
+    /// of this shade).
     #[inline(always)]
     fn texels_key<const WRAP: u8>(&self) -> TexelsKey {
         (self.pixels.as_ptr() as usize, self.pixels.len(), self.width, self.mask, self.wmax, WRAP)
+    }
+
+    /// `hmax` shifted left by `log2(width)`: [`WRAP_SHIFT`]'s row mask in place in the index.
+    #[inline(always)]
+    fn vmask_shifted(&self) -> u32 {
+        (self.hmax as u32) << self.width.trailing_zeros()
     }
 
     /// How the texture wraps ([`TexRow`]'s `WRAP`), chosen once per face.
@@ -1180,7 +1177,7 @@ impl<'a> TexShade<'a> {
         };
         let (fv_shifted, vmask_shifted) = if WRAP == WRAP_SHIFT {
             let k = self.width.trailing_zeros();
-            ((fv.0 << k, fv.1 << k), (self.hmax as u32) << k)
+            ((fv.0 << k, fv.1 << k), self.vmask_shifted())
         } else {
             ((0, 0), 0)
         };
@@ -1463,7 +1460,22 @@ struct ColumnTexels<'a, const WRAP: u8> {
     y: u64,
 }
 
-impl<const WRAP: u8> ColumnTexels<'_, WRAP> {
+impl<'a, const WRAP: u8> ColumnTexels<'a, WRAP> {
+    /// What the colour of a wall pixel of row `y` of shade `t` needs besides its column.
+    #[inline(always)]
+    fn new(t: &TexShade<'a>, y: u64) -> Self {
+        ColumnTexels {
+            pixels: t.pixels,
+            lut: t.lut,
+            width: t.width,
+            vmask: t.hmax as u32,
+            vmask_shifted: if WRAP == WRAP_SHIFT { t.vmask_shifted() } else { 0 },
+            hmax: t.hmax,
+            hmod: t.hmod,
+            y,
+        }
+    }
+
     /// The colour of column `e` at this row.
     #[inline(always)]
     fn colour(&self, e: &ColumnTexel) -> u32 {
