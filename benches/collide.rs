@@ -74,7 +74,13 @@ fn main() {
             Some((p, m)) if p.ends_with(".wad") => (PathBuf::from(p), Some(m.to_string())),
             _ => (PathBuf::from(input), None),
         };
-        let level = match sightline::load_level(&path, map.as_deref(), &Default::default(), &Default::default()) {
+        let level = match sightline::load_level(
+            &path,
+            map.as_deref(),
+            &Default::default(),
+            &Default::default(),
+            &sightline::compile::Quiet,
+        ) {
             Ok((l, _)) => l,
             Err(e) => {
                 eprintln!("skipping {input}: {e}");

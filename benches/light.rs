@@ -25,7 +25,7 @@ use sightline::compile::light::{bake, LightMode, LightOptions, LightStats};
 use sightline::compile::{compile, CompileOptions};
 use sightline::level::query::Ray;
 use sightline::level::Level;
-use sightline::source::{load_file, Source};
+use sightline::source::{load, Source};
 use sightline::vis::VisMode;
 
 struct Args {
@@ -86,17 +86,11 @@ fn raycast_rate(level: &Level, n: usize) -> f64 {
 }
 
 /// The light stage's statistics and wall time, or `None` when the map is over the sample budget.
-fn run(
-    level: &Level,
-    map: &sightline::source::map3d::Map3D,
-    path: &std::path::Path,
-    extra: u8,
-    threads: usize,
-) -> Option<(LightStats, f64)> {
+fn run(level: &Level, path: &std::path::Path, extra: u8, threads: usize) -> Option<(LightStats, f64)> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let options = LightOptions { mode: LightMode::Full, extra, bounce: false };
     let t0 = Instant::now();
-    let (_, stats) = pool.install(|| bake(level, map, &options, &mut Vec::new(), path))?;
+    let (_, stats) = pool.install(|| bake(level, &options, &mut Vec::new(), path))?;
     Some((stats, t0.elapsed().as_secs_f64()))
 }
 
@@ -123,7 +117,7 @@ struct DrawCost {
 fn render_cost(path: &std::path::Path, maps: &std::path::Path) -> Option<DrawCost> {
     use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene, Shading};
     let import = sightline::source::ImportOptions { wad_paths: vec![maps.join("../textures")], ..Default::default() };
-    let (source, warnings) = sightline::source::load_file_with(path, &import).ok()?;
+    let (source, warnings) = sightline::source::load(path, None, &import).ok()?;
     let options = CompileOptions { vis: VisMode::Fast, ..CompileOptions::default() };
     let (level, _) = compile(&source, path, &options, warnings).ok()?;
     if level.surfaces.is_none() || level.lightmaps.is_none() {
@@ -223,8 +217,10 @@ fn main() {
     let mut render_rows = Vec::new();
     for path in &paths {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
-        let (source, warnings) = load_file(path).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let Source::Map3D(map) = &source else { continue };
+        let (source, warnings) = load(path, None, &Default::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        if !matches!(source, Source::Map3D(_)) {
+            continue;
+        }
         if a.draw_only {
             if let Some(r) = render_cost(path, &a.maps) {
                 print_cost(&name, &r);
@@ -239,8 +235,8 @@ fn main() {
         };
         let (level, _) = compile(&source, path, &unlit, warnings).unwrap_or_else(|e| panic!("{name}: {e}"));
         let rate = raycast_rate(&level, 200_000);
-        let (full, tf) = run(&level, map, path, 1, a.threads).expect("one sample a luxel is within the budget");
-        let x4 = run(&level, map, path, 4, a.threads);
+        let (full, tf) = run(&level, path, 1, a.threads).expect("one sample a luxel is within the budget");
+        let x4 = run(&level, path, 4, a.threads);
         total_full += tf;
         let per_thread = |s: &LightStats, t: f64| (s.shadow_rays + s.sky_rays) as f64 / t / a.threads as f64;
         let (x4_s, x4_samples, x4_rays, x4_ratio) = match &x4 {

@@ -12,13 +12,15 @@
 //!
 //! Writes `DIR/lod-benchmark.md` and two charts: `lod-tradeoff.svg` (triangles drawn vs pixel
 //! error, frame time in the labels) and `lod-popping.svg` (pixels changed at each switch along
-//! the path, per switch, per τ). Default DIR: `docs/lod`.
+//! the path, per switch, per τ). Default DIR: `target/bench/lod` (a run never rewrites the
+//! tracked docs unasked; the docs' copy is `--out docs/lod`).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use sightline_tools::chart;
 
+use sightline::atomic::WritePolicy;
 use sightline::render::cameras::CameraPath;
 use sightline::render::framebuffer::{FrameDiff, COLOUR_TOLERANCE};
 use sightline::render::lod_path::{self, LodRun};
@@ -45,7 +47,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
     let opt = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let out = opt("--out").map_or_else(|| root.join("docs/lod"), PathBuf::from);
+    let out = opt("--out").map_or_else(|| root.join("target/bench/lod"), PathBuf::from);
     let (w, h) = opt("--size")
         .and_then(|s| s.split_once('x').and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?))))
         .unwrap_or((640usize, 400usize));
@@ -54,7 +56,7 @@ fn main() {
     let path = opt("--path").map_or_else(|| root.join("maps/paths/lod-showcase.ron"), PathBuf::from);
 
     let t0 = std::time::Instant::now();
-    let (source, warnings) = sightline::source::load_file(&map).unwrap_or_else(|e| panic!("{e}"));
+    let (source, warnings) = sightline::source::load(&map, None, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
     let (level, _) =
         sightline::compile::compile(&source, &map, &sightline::compile::CompileOptions::default(), warnings)
             .unwrap_or_else(|e| panic!("{e}"));
@@ -234,7 +236,7 @@ fn main() {
             },
         ],
     };
-    tradeoff.save(&out.join("lod-tradeoff.svg"), 800, 500).expect("chart");
+    tradeoff.save(&out.join("lod-tradeoff.svg"), 800, 500, WritePolicy::program(false)).expect("chart");
     let popping = chart::Chart {
         title: format!("Popping along the showcase path ({w}x{h}): pixels changed at each LOD switch"),
         x_label: "frame".into(),
@@ -268,7 +270,7 @@ fn main() {
             }))
             .collect(),
     };
-    popping.save(&out.join("lod-popping.svg"), 800, 500).expect("chart");
+    popping.save(&out.join("lod-popping.svg"), 800, 500, WritePolicy::program(false)).expect("chart");
     print!("{md}");
     eprintln!("wrote {}", out.display());
 }

@@ -52,6 +52,7 @@ fn wad_quality(path: &Path) -> BTreeMap<String, Quality> {
 
 fn child_cpu() -> f64 {
     // SAFETY: getrusage only writes into the struct we pass.
+    #[allow(unsafe_code)]
     unsafe {
         let mut u: libc::rusage = std::mem::zeroed();
         libc::getrusage(libc::RUSAGE_CHILDREN, &mut u);
@@ -433,7 +434,8 @@ fn main() {
         if let (Some(c), Some(dir)) = (&r.chart, &chart_dir) {
             for ext in ["svg", "png"] {
                 let p = dir.join(format!("nodes-pareto-{}.{ext}", r.name));
-                c.save(&p, 900, 560).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+                c.save(&p, 900, 560, sightline::atomic::WritePolicy::program(false))
+                    .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
                 eprintln!("wrote {}", p.display());
             }
             let _ = writeln!(doc, "![{0} Pareto chart](nodes-pareto-{0}.svg)\n", r.name);

@@ -3,7 +3,9 @@
 //!
 //!     cargo bench --bench stress -- [--out DIR] [--size WxH]
 //!
-//! Writes `DIR/stress.md` (the tables) and one SVG chart per sweep (default DIR: `docs/stress`):
+//! Writes `DIR/stress.md` (the tables) and one SVG chart per sweep (default DIR:
+//! `target/bench/stress`, so a run never rewrites the tracked docs unasked; the docs' copy is
+//! `--out docs/stress`):
 //! - depth precision: z-buffer error vs the near/far ratio, per depth format, in the corridor;
 //! - painter's cycles: painter error (each sort key) vs the number of cycles;
 //! - coordinate magnitude: error of every exact method vs the offset of a small room;
@@ -31,7 +33,7 @@ fn level_of(map: &RonMap3D, name: &str) -> Level {
 fn try_level(map: &RonMap3D, name: &str) -> Result<Level, String> {
     let text = map.to_ron();
     let path = PathBuf::from(format!("{name}.ron"));
-    let (source, warnings) = sightline::source::load_ron(&text, &path).map_err(|e| format!("{name}: {e}"))?;
+    let (source, warnings) = sightline::source::parse_ron(&text, &path).map_err(|e| format!("{name}: {e}"))?;
     let Source::Map3D(_) = &source else { return Err(format!("{name}: not a brush map")) };
     compile(&source, &path, &CompileOptions::default(), warnings).map(|r| r.0).map_err(|e| format!("{name}: {e}"))
 }
@@ -106,12 +108,12 @@ impl Sweep {
                 })
                 .collect(),
         };
-        c.save(path, 900, 560).unwrap_or_else(|e| panic!("{e}"));
+        c.save(path, 900, 560, sightline::atomic::WritePolicy::program(false)).unwrap_or_else(|e| panic!("{e}"));
     }
 }
 
 fn main() {
-    let mut out = PathBuf::from("docs/stress");
+    let mut out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench/stress");
     let (mut w, mut h) = (320usize, 200usize);
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {

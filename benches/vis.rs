@@ -17,7 +17,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use sightline::compile::{compile, run_vis, CompileOptions};
-use sightline::source::{load_file, Source};
+use sightline::source::{load, Source};
 use sightline::vis::check::tightness;
 use sightline::vis::{Budget, VisMode};
 
@@ -95,7 +95,7 @@ fn main() {
     for path in &paths {
         let name = stem(path);
         eprintln!("{name} ...");
-        let (source, warnings) = load_file(path).unwrap_or_else(|e| panic!("{e}"));
+        let (source, warnings) = load(path, None, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
         let brushes = match &source {
             Source::Map3D(m) => m.brushes.len(),
             Source::Map2D(_) => 0,

@@ -178,14 +178,20 @@ impl Chart {
         Ok(fb.encode_png()?)
     }
 
-    /// Write SVG or PNG by the file's extension.
-    pub fn save(&self, path: &std::path::Path, w: u32, h: u32) -> anyhow::Result<()> {
+    /// Write SVG or PNG by the file's extension, as `policy` allows.
+    pub fn save(
+        &self,
+        path: &std::path::Path,
+        w: u32,
+        h: u32,
+        policy: sightline::atomic::WritePolicy,
+    ) -> anyhow::Result<()> {
         let bytes = match path.extension().and_then(|e| e.to_str()) {
             Some("svg") => self.to_svg(w, h)?.into_bytes(),
             Some("png") => self.to_png(w, h)?,
             _ => anyhow::bail!("{}: chart output must end in .svg or .png", path.display()),
         };
-        sightline::atomic::write(path, &bytes)?;
+        sightline::atomic::write(path, &bytes, policy)?;
         Ok(())
     }
 }

@@ -8,21 +8,22 @@ use std::process::ExitCode;
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::builder::{PossibleValuesParser, TypedValueParser};
+use sightline::compile::light::{LightMode, LightOptions};
 use sightline::compile::{CompileObserver, CompileOptions, CompileReport, NodeOptions};
 use sightline::level::Level;
-use sightline::render::{Camera, Cull};
+use sightline::render::{Camera, Cull, Method, PropShading, RenderOptions, Shading};
 use sightline::source::wad::import::Doors;
 use sightline::source::{ImportOptions, SourceError};
+use sightline::vis::VisMode;
 
 /// Run a tool's body; print errors as `tool: error: message` (with causes) and exit 1.
 pub fn run(tool: &str, body: impl FnOnce() -> Result<()>) -> ExitCode {
     // A closed stdout (`| head`) ends the process as it does any Unix filter, instead of a panic.
     // SAFETY: setting a signal's disposition to the default before any thread is started.
+    #[allow(unsafe_code)]
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    // Never write over a file this run read.
-    sightline::atomic::guard_inputs();
     match body() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -39,6 +40,15 @@ pub fn run(tool: &str, body: impl FnOnce() -> Result<()>) -> ExitCode {
     }
 }
 
+/// The compile `walk` and `vischeck render`/`compare` run on a map source they are given to
+/// look at: the portal flood's PVS (`VisMode::Fast`, under a second on every shipped map) rather
+/// than the default full pass, because the look does not depend on it (the PVS culls no pixel an
+/// exact method draws) and the window should open at once. `mapc build` makes the full one.
+#[must_use]
+pub fn viewing_compile() -> sightline::compile::CompileOptions {
+    sightline::compile::CompileOptions { vis: VisMode::Fast, ..Default::default() }
+}
+
 /// A level from a `.lvl` file or a map source (RON, `.map`, or `map` of a WAD) compiled in
 /// memory; the compile's warnings go to stderr.
 pub fn load_level(
@@ -53,7 +63,7 @@ pub fn load_level(
             eprintln!("{w}");
         }
     }
-    sightline::load_level_with(path, map, import, options, &Warnings).map_err(|e| match e {
+    sightline::load_level(path, map, import, options, &Warnings).map_err(|e| match e {
         sightline::Error::Source(e @ SourceError::WadNeedsMap { .. }) => anyhow!("{e}; use --map NAME"),
         e => e.into(),
     })
@@ -217,6 +227,114 @@ impl NodeArgs {
             max_candidates: self.candidates,
             max_side_ratio: self.max_side_ratio,
             vertex_lines: !self.no_vertex_lines,
+        }
+    }
+}
+
+/// The light stage's options (`mapc build` and `mapc light`).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct LightArgs {
+    /// Brush maps' light stage: `full` (point lights, sun and sky dome with shadows, and
+    /// --extra/--extra4; about a second on id e1m1 on 2 cores), `fast` (no sky dome, one
+    /// sample a luxel) or `none` (faces lit by orientation). Doom maps keep sector light.
+    #[arg(long, default_value = "full", value_parser = named(&LightMode::ALL, LightMode::name))]
+    pub light: LightMode,
+    /// Light: 2x2 samples a luxel, averaged (smoother shadows, 4x the work).
+    #[arg(long, conflicts_with = "extra4")]
+    pub extra: bool,
+    /// Light: 4x4 samples a luxel (16x the work).
+    #[arg(long)]
+    pub extra4: bool,
+    /// One bounce of indirect light: every lit face gives back its light times its colour
+    /// (radiosity's first gather, as ericw-tools' -bounce; id e1m1 4 s, lq_e1m5 21 s on 2 cores).
+    #[arg(long)]
+    pub bounce: bool,
+}
+
+impl LightArgs {
+    #[must_use]
+    pub fn options(self) -> LightOptions {
+        LightOptions {
+            mode: self.light,
+            extra: if self.extra4 {
+                4
+            } else if self.extra {
+                2
+            } else {
+                1
+            },
+            bounce: self.bounce,
+        }
+    }
+}
+
+/// The PVS's options (`mapc build` and `mapc vis`).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct VisArgs {
+    /// The PVS: `full` (portal flow, tight; within --vis-budget: seconds on every Freedoom
+    /// map (freedoom2's 32 in about 5 s on 2 cores) and on most Quake maps, up to half a
+    /// minute on the largest with --vis-budget 0), `fast` (portal flood: loose, well under a
+    /// second) or `none` (`mapc build` only). The default, full, is the engine's
+    /// (`VisMode::default`): the PVS a finished level ships with, as Quake's vis without
+    /// `-fast`; its cost is bounded by --vis-budget.
+    #[arg(long, default_value = VisMode::default().name(), value_parser = named(&VisMode::ALL, VisMode::name))]
+    pub vis: VisMode,
+    /// The full PVS's work budget in flow steps (about 2-15 million a second on a core); a
+    /// level that needs more keeps the portal flood's (looser) rows for the portals left,
+    /// and says so. 0 = no limit.
+    #[arg(long, default_value_t = sightline::compile::DEFAULT_VIS_BUDGET)]
+    pub vis_budget: u64,
+}
+
+/// `--force`, on every tool that writes files.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct ForceArgs {
+    /// Replace existing output files that are not outputs of the same kind (never an input of the
+    /// run, a directory or a block device).
+    #[arg(long, global = true)]
+    pub force: bool,
+}
+
+impl ForceArgs {
+    /// The program's write policy (see `sightline::atomic`): never over an input of the run,
+    /// over foreign files only with `--force`.
+    #[must_use]
+    pub fn policy(self) -> sightline::atomic::WritePolicy {
+        sightline::atomic::WritePolicy::program(self.force)
+    }
+}
+
+/// How a frame looks, shared by `vischeck render` and `walk` (walk's keys change them while
+/// walking: 1-5, T, B, G).
+#[derive(clap::Args, Clone, Copy, Debug)]
+pub struct LookArgs {
+    /// The visibility method.
+    #[arg(long, default_value = "front-to-back", value_parser = named(&Method::ALL, Method::name))]
+    pub method: Method,
+    /// How faces are coloured: `textured` (textures and the level's light), `lightmap` (baked
+    /// light alone, on mid grey), `fullbright` (textures, no light) or `flat` (one colour per
+    /// face, dimmed with distance: the debug look).
+    #[arg(long, default_value = "textured", value_parser = named(&Shading::ALL, Shading::name))]
+    pub light: Shading,
+    /// Lightmaps never brighten a texture beyond its own colours (Quake's overbright off).
+    #[arg(long)]
+    pub no_overbright: bool,
+    /// How props, patches and terrain are shaded: `flat` (one light per triangle), `gouraud`
+    /// (light at the vertices, interpolated) or `phong` (normals interpolated, light per pixel).
+    #[arg(long, default_value = "gouraud", value_parser = named(&PropShading::ALL, PropShading::name))]
+    pub prop_shading: PropShading,
+}
+
+impl LookArgs {
+    /// These choices over `base`.
+    #[must_use]
+    pub fn apply(self, base: RenderOptions) -> RenderOptions {
+        RenderOptions {
+            method: self.method,
+            shading: self.light,
+            overbright: !self.no_overbright,
+            prop_shading: self.prop_shading,
+            ..base
         }
     }
 }

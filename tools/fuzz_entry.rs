@@ -17,7 +17,7 @@ pub fn run(name: &str, data: &[u8]) {
         // `mapc` does; the two targets differ in their seeds.
         "ron2d" | "ron3d" => {
             if let Some(t) = text() {
-                let _ = sightline::source::load_ron(t, path);
+                let _ = sightline::source::parse_ron(t, path);
             }
         }
         "quake_map" => {

@@ -16,7 +16,8 @@
 //! - [`lod`]: meshes, patches and terrain with their LOD chains and selection.
 //! - [`geom`] (planes, windings, 2D lines and polygons, the epsilon policy and the world
 //!   conventions: right-handed, Z up, map units, yaw 0 = +X counterclockwise), [`atomic`]
-//!   (output files written whole or not at all), [`diag`], [`bits`], [`rng`].
+//!   (output files written whole or not at all), [`diag`], [`bits`], [`rng`], [`materials`]
+//!   (what a material name means: sky, liquid, its colour; below both `source` and `compile`).
 //!
 //! The engine has no window, command line or process exit: every failure is a typed error.
 
@@ -31,6 +32,7 @@ pub mod geom;
 pub mod input;
 pub mod level;
 pub mod lod;
+pub mod materials;
 pub mod render;
 pub mod rng;
 pub mod source;
@@ -53,19 +55,10 @@ pub enum Error {
     Image(String),
 }
 
-/// Load a level from a compiled `.lvl` file, or compile a map source (a RON map, a `.map`, or
-/// map `map` of a WAD) in memory.
+/// Load a level, the one way in: a compiled `.lvl` file, or a map source (a RON map, a `.map`,
+/// or map `map` of a WAD) compiled in memory, telling `observer` what the compile reports
+/// ([`compile::Quiet`] for nothing).
 pub fn load_level(
-    path: &Path,
-    map: Option<&str>,
-    import: &source::ImportOptions,
-    options: &compile::CompileOptions,
-) -> Result<(level::Level, Option<compile::CompileReport>), Error> {
-    load_level_with(path, map, import, options, &compile::Quiet)
-}
-
-/// [`load_level`], telling `observer` what the compile reports.
-pub fn load_level_with(
     path: &Path,
     map: Option<&str>,
     import: &source::ImportOptions,
@@ -76,7 +69,7 @@ pub fn load_level_with(
     if is_level || path.extension().is_some_and(|e| e == "lvl") {
         return Ok((level::io::load(path)?, None));
     }
-    let (source, warnings) = source::load_map_with(path, map, import)?;
+    let (source, warnings) = source::load(path, map, import)?;
     let (level, report) = compile::compile_with(&source, path, options, warnings, observer)?;
     Ok((level, Some(report)))
 }

@@ -8,7 +8,9 @@
 
 use std::path::{Path, PathBuf};
 
-use sightline::compile::{compile, compile_file, CompileError, CompileOptions};
+use sightline::compile::{compile, CompileError, CompileOptions};
+
+use crate::helpers::compile_file;
 use sightline::diag::Warning;
 use sightline::glam::DVec3;
 use sightline::level::query::Ray;
@@ -16,7 +18,7 @@ use sightline::level::surfaces::TexInfo;
 use sightline::level::{Contents, Level};
 use sightline::render::cameras::random_cameras;
 use sightline::render::{Cull, Framebuffer, Method, RenderOptions, Renderer, Scene};
-use sightline::source::{load_file, Source};
+use sightline::source::{load, Source};
 use sightline::vis::VisMode;
 
 use super::helpers::{root, run, scratch};
@@ -457,7 +459,7 @@ fn q1_mountain_seals_and_leaks_once_a_terrain_brush_is_gone() {
     // the hole must be reported as a leak.
     let Some(maps) = shared_maps() else { return };
     let path = maps.iter().find(|p| p.ends_with("ew_q1_mountain.map")).expect("q1_mountain");
-    let (Source::Map3D(mut map), w) = load_file(path).unwrap() else { panic!("not a brush map") };
+    let (Source::Map3D(mut map), w) = load(path, None, &Default::default()).unwrap() else { panic!("not a brush map") };
     compile(&Source::Map3D(map.clone()), path, &opts(VisMode::None), w.clone()).expect("q1_mountain seals");
     let terrain = map.brushes.iter().position(|b| b.entity == 2).expect("a terrain brush");
     map.brushes.remove(terrain);
@@ -574,7 +576,7 @@ fn libre_quake_maps_take_their_wad2_textures_and_exact_methods_still_agree() {
     let mut checked = 0;
     for path in maps.iter().filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("lq_")) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let (source, warnings) = sightline::source::load_file_with(path, &import).unwrap();
+        let (source, warnings) = sightline::source::load(path, None, &import).unwrap();
         let missing: Vec<&Warning> = warnings.iter().filter(|w| w.message.contains("checkerboards")).collect();
         assert!(missing.len() <= 1, "{name}: the missing textures are one warning, not {}", missing.len());
         let lit = CompileOptions { vis: VisMode::Fast, ..CompileOptions::default() };
@@ -731,7 +733,8 @@ fn a_ron_3d_map_takes_its_textures_from_the_wads_its_worldspawn_names() {
     );
     let path = dir.join("room.ron");
     std::fs::write(&path, &text).unwrap();
-    let (source, warnings) = sightline::source::load_file(&path).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let (source, warnings) =
+        sightline::source::load(&path, None, &Default::default()).unwrap_or_else(|e| panic!("{e}\n{text}"));
     assert!(warnings.iter().all(|w| !w.message.contains("checkerboards")), "{warnings:?}");
     let lit = CompileOptions { vis: VisMode::Fast, ..CompileOptions::default() };
     let (level, _) = compile(&source, &path, &lit, warnings).unwrap();
@@ -767,7 +770,7 @@ fn a_missing_texture_wad_and_texture_are_named_and_counted() {
     let text = text.replacen("WALL", "ONE", 6);
     let path = dir.join("room.map");
     std::fs::write(&path, text).unwrap();
-    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let (source, warnings) = sightline::source::load(&path, None, &Default::default()).unwrap();
     let msgs: Vec<&str> = warnings.iter().map(|w| w.message.as_str()).collect();
     assert!(msgs.iter().any(|m| m.contains("gone.wad")), "the missing WAD is not named: {msgs:?}");
     assert_eq!(msgs.iter().filter(|m| m.contains("checkerboards")).count(), 1, "{msgs:?}");

@@ -86,8 +86,14 @@ fn bsp_traces_agree_with_brute_force_on_freedoom() {
         let path = freedoom(which);
         let wad = sightline::source::wad::Wad::open(&path).unwrap();
         for (k, name) in wad.map_names().iter().enumerate() {
-            let (level, _) =
-                sightline::load_level(&path, Some(name), &Default::default(), &Default::default()).unwrap();
+            let (level, _) = sightline::load_level(
+                &path,
+                Some(name),
+                &Default::default(),
+                &Default::default(),
+                &sightline::compile::Quiet,
+            )
+            .unwrap();
             check_agreement(&level, &format!("{which} {name}"), 10_000, 900 + k as u64);
         }
     }
@@ -161,8 +167,14 @@ fn random_movement_never_ends_in_solid_or_outside_the_map() {
     }
     // Freedoom: a map from each WAD, the same number of steps.
     for (which, map) in [("freedoom1", "E1M1"), ("freedoom2", "MAP01")] {
-        let (level, _) =
-            sightline::load_level(&freedoom(which), Some(map), &Default::default(), &Default::default()).unwrap();
+        let (level, _) = sightline::load_level(
+            &freedoom(which),
+            Some(map),
+            &Default::default(),
+            &Default::default(),
+            &sightline::compile::Quiet,
+        )
+        .unwrap();
         escape_test(&level, &format!("{which} {map}"), 100_000, 5);
     }
 }
@@ -271,7 +283,7 @@ fn bsp_traces_agree_and_players_stay_inside_on_the_shared_quake_maps() {
     };
     for (k, path) in maps.iter().enumerate() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let (level, _) = sightline::compile::compile_file(path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (level, _) = crate::helpers::compile_file(path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         let len = (level.bounds.size().length() * 0.25).max(600.0);
         check_agreement_len(&level, &name, 10_000, 300 + k as u64, len);
         // Random movement: the big open maps too (q1_mountain's terrain, lqdm13's sky).

@@ -27,8 +27,10 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
             let tag = format!("{which} {name}");
             let dm = wad.read_map(name).unwrap_or_else(|e| panic!("{tag}: {e}"));
             let (map, warnings) = import(&wad, &dm).unwrap_or_else(|e| panic!("{tag}: {e}"));
-            let (level, report) = compile(&Source::Map2D(map), &path, &CompileOptions::default(), warnings)
-                .unwrap_or_else(|e| panic!("{tag}: {e}"));
+            // The portal flood's PVS: the full one on every map is the test below's.
+            let fast = CompileOptions { vis: sightline::vis::VisMode::Fast, ..CompileOptions::default() };
+            let (level, report) =
+                compile(&Source::Map2D(map), &path, &fast, warnings).unwrap_or_else(|e| panic!("{tag}: {e}"));
             assert_eq!(report.segs_lost, 0, "{tag}: segs lost");
             assert_eq!(report.unmatched_edges, 0, "{tag}: edges without a neighbour");
             level.validate().unwrap_or_else(|e| panic!("{tag}: {e}"));
@@ -48,7 +50,7 @@ fn every_freedoom_map_compiles_soundly_and_its_exact_methods_agree() {
                 let reference =
                     RenderOptions { method: Method::ZBuffer, cull: Cull::BACKFACE_ONLY, ..RenderOptions::default() };
                 r.render(&scene, cam, &reference, &mut zb);
-                // Every culling stage on (the compile's default fast PVS, and portal culling).
+                // Every culling stage on (the fast PVS, and portal culling).
                 let opts = RenderOptions { method: Method::FrontToBack, cull: Cull::ALL, ..RenderOptions::default() };
                 wall_columns += r.render(&scene, cam, &opts, &mut fb).wall_columns;
                 let diff = zb.color.iter().zip(&fb.color).filter(|(a, b)| a != b).count();
@@ -253,7 +255,7 @@ fn exported_vanilla_nodes_read_back_and_chocolate_doom_plays_every_demo() {
             lumps.extend(e.lumps.clone());
             // Round trip through our own reader.
             let p = dir.join(format!("{which}-{name}.wad"));
-            write_pwad(&p, &e.lumps).unwrap();
+            write_pwad(&p, &e.lumps, Default::default()).unwrap();
             let back = Wad::open(&p).unwrap().read_map(&name).unwrap();
             let nodes =
                 back.shipped.as_ref().unwrap_or_else(|| panic!("{which} {name}: exported nodes do not read back"));
@@ -276,7 +278,7 @@ fn exported_vanilla_nodes_read_back_and_chocolate_doom_plays_every_demo() {
             "{which}: rounding {worst} exceeds half a unit per axis"
         );
         let out = dir.join(format!("{which}-nodes.wad"));
-        write_pwad(&out, &lumps).unwrap();
+        write_pwad(&out, &lumps, Default::default()).unwrap();
         for d in 1..=4 {
             let demo = format!("DEMO{d}");
             runs.push((which, path.clone(), out.clone(), demo_tics(&wad, &demo), d));

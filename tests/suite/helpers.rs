@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use sightline::compile::{compile_file, CompileOptions, CompileReport};
+use sightline::compile::{CompileOptions, CompileReport};
 use sightline::glam::DVec3;
 use sightline::level::Level;
 
@@ -37,6 +37,12 @@ pub fn compile(path: &Path) -> (Level, CompileReport) {
         map.entry(path.to_path_buf()).or_default().clone()
     };
     cell.get_or_init(|| compile_fresh(path)).clone()
+}
+
+/// A map source file read with the default import options and compiled in memory.
+pub fn compile_file(path: &Path, options: &CompileOptions) -> Result<(Level, CompileReport), sightline::Error> {
+    let (source, warnings) = sightline::source::load(path, None, &Default::default())?;
+    Ok(sightline::compile::compile(&source, path, options, warnings)?)
 }
 
 /// A map compiled now, with the default options.

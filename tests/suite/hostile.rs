@@ -139,6 +139,30 @@ fn numbers_that_are_not_numbers_are_refused_where_they_are_read() {
     assert_refused("--fps-cap NaN", &out, "--fps-cap NaN");
 }
 
+#[test]
+fn an_output_in_a_missing_folder_is_refused_before_the_work_naming_the_folder() {
+    let dir = scratch("hostile-nodir");
+    let missing = dir.join("nodir");
+    let lvl = missing.join("x.lvl");
+    let png = missing.join("x.png");
+    let hall = root().join("maps/hall.ron");
+    let (hall, lvl, png) = (hall.to_str().unwrap(), lvl.to_str().unwrap(), png.to_str().unwrap());
+    let folder = missing.to_str().unwrap();
+    for (what, tool, args) in [
+        ("mapc build -o nodir/x.lvl", "mapc", vec!["build", hall, "-o", lvl]),
+        ("vischeck render -o nodir/x.png", "vischeck", vec!["render", hall, "-o", png]),
+        ("walk --screenshot nodir/x.png", "walk", vec!["--headless", "--frames", "1", "--screenshot", png]),
+    ] {
+        let t0 = Instant::now();
+        let out = run_bounded(tool, &args);
+        assert_refused(what, &out, &format!("a folder that does not exist: {folder}"));
+        // Before the work: no compile ran (no statistics printed).
+        assert!(out.stdout.is_empty(), "{what}: printed {}", String::from_utf8_lossy(&out.stdout));
+        assert!(t0.elapsed() < DEADLINE);
+    }
+    assert!(!missing.exists());
+}
+
 /// The bytes of a file, for "unchanged" checks.
 fn bytes(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
@@ -269,7 +293,7 @@ fn a_doom_map_with_two_player_starts_begins_at_the_last_as_doom_does() {
     let raw = wad.read_map("MAP20").unwrap();
     let starts: Vec<(i16, i16)> = raw.things.iter().filter(|t| t.kind == 1).map(|t| (t.x, t.y)).collect();
     assert!(starts.len() >= 2, "MAP20 has {} player 1 starts", starts.len());
-    let (source, warnings) = sightline::source::load_map(&fd, Some("MAP20")).unwrap();
+    let (source, warnings) = sightline::source::load(&fd, Some("MAP20"), &Default::default()).unwrap();
     let sightline::source::Source::Map2D(map) = source else { panic!("a WAD map is 2D") };
     let start = map.player_start().unwrap();
     let last = starts.last().unwrap();
@@ -282,13 +306,11 @@ fn a_pvs_check_that_tests_nothing_fails() {
     // A level whose leaf bounds are all infinite: no ray origin can be sampled in any open leaf,
     // so no ray enters a leaf. `vischeck pvs` once reported "0 misses" and exit 0 for it.
     let dir = scratch("pvs-nothing");
-    let (mut level, _) = sightline::compile::compile_file(
-        &root().join("maps/sectors.ron"),
-        &sightline::compile::CompileOptions::default(),
-    )
-    .unwrap();
+    let (mut level, _) =
+        crate::helpers::compile_file(&root().join("maps/sectors.ron"), &sightline::compile::CompileOptions::default())
+            .unwrap();
     let good = dir.join("good.lvl");
-    sightline::level::io::save(&level, &good).unwrap();
+    sightline::level::io::save(&level, &good, Default::default()).unwrap();
     let out = run("vischeck", &["pvs", good.to_str().unwrap(), "--rays", "2000"]);
     assert!(out.status.success(), "the check fails on a good level: {}", stderr(&out));
     for leaf in &mut level.leaves {
@@ -300,7 +322,7 @@ fn a_pvs_check_that_tests_nothing_fails() {
     let check = sightline::vis::check::check_rays(&level, 2000, 1);
     assert_eq!(check.leaves_entered, 0, "rays were sampled in infinite leaves");
     let bad = dir.join("unbounded.lvl");
-    sightline::level::io::save(&level, &bad).unwrap();
+    sightline::level::io::save(&level, &bad, Default::default()).unwrap();
     let out = run("vischeck", &["pvs", bad.to_str().unwrap(), "--rays", "2000"]);
     assert_refused("vischeck pvs on unbounded leaves", &out, "the check tested nothing");
     // Zero rays test nothing too.

@@ -38,6 +38,11 @@ fn light(origin: [f64; 3], keys: &str) -> String {
     format!("{{\n\"classname\" \"light\"\n\"origin\" \"{} {} {}\"\n{keys}}}\n", origin[0], origin[1], origin[2])
 }
 
+/// A point entity that only marks space as reachable (a sealed room without one is filled).
+fn info_null(origin: [f64; 3]) -> String {
+    format!("{{\n\"classname\" \"info_null\"\n\"origin\" \"{} {} {}\"\n}}\n", origin[0], origin[1], origin[2])
+}
+
 fn bake_with(text: &str, threads: Option<usize>) -> Level {
     bake_options(text, threads, false)
 }
@@ -139,7 +144,9 @@ fn a_pillar_leaves_a_shadow_at_minlight_and_light_does_not_pass_a_1_unit_wall() 
     // A 1-unit wall splits a room; a bright light 8 units from its west side.
     let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "CEIL");
     brushes += &cuboid([0, -128, 0], [1, 128, 128], "THIN");
-    let text = map("", &brushes, &light([-8.0, 0.0, 64.0], "\"light\" \"300\"\n\"delay\" \"3\"\n"));
+    // An entity in the east half, or the fill removes it as space no entity reaches (as qbsp's).
+    let entities = light([-8.0, 0.0, 64.0], "\"light\" \"300\"\n\"delay\" \"3\"\n") + &info_null([64.0, 0.0, 64.0]);
+    let text = map("", &brushes, &entities);
     let level = bake(&text);
     let lm = level.lightmaps.as_ref().unwrap();
     let mut east = 0;
@@ -173,7 +180,7 @@ fn sunlight_reaches_only_faces_that_see_the_sky() {
     // Two rooms, the sun straight down: one open to the sky, one sealed beside it.
     let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "SKY1");
     brushes += &room_at([512, -128, 0], [768, 128, 128], "CEIL");
-    let text = map("\"_sunlight\" \"150\"\n", &brushes, "");
+    let text = map("\"_sunlight\" \"150\"\n", &brushes, &info_null([640.0, 0.0, 64.0]));
     let level = bake(&text);
     let under_sky = luxel_at(&level, DVec3::new(0.0, 0.0, 0.0), DVec3::Z);
     assert_eq!(under_sky, 150, "the floor under the sky gets {under_sky}, not the sunlight");
@@ -297,7 +304,8 @@ fn one_bounce_lights_the_shadow_from_the_lit_faces_and_nothing_beyond_walls() {
     let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "CEIL");
     brushes += &cuboid([-8, -8, 0], [8, 8, 128], "PILLAR");
     brushes += &room_at([400, -128, 0], [656, 128, 128], "CEIL");
-    let text = map("\"light\" \"10\"\n", &brushes, &light([-80.0, 0.0, 64.0], "\"light\" \"400\"\n"));
+    let entities = light([-80.0, 0.0, 64.0], "\"light\" \"400\"\n") + &info_null([528.0, 0.0, 64.0]);
+    let text = map("\"light\" \"10\"\n", &brushes, &entities);
     let direct = bake_options(&text, None, false);
     let bounced = bake_options(&text, Some(2), true);
     // The shadow behind the pillar is at minlight without the bounce; with it, light comes back

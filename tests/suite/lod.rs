@@ -255,7 +255,7 @@ fn a_prop_with_a_missing_or_bad_model_is_refused_with_the_entity_and_file() {
     {
         let p = dir.join("m.ron");
         std::fs::write(&p, map(model)).unwrap();
-        let e = sightline::compile::compile_file(&p, &Default::default()).unwrap_err().to_string();
+        let e = crate::helpers::compile_file(&p, &Default::default()).unwrap_err().to_string();
         assert!(e.contains("(prop)") && e.contains(want), "{model}: {e}");
         assert!(e.contains("m.ron:") && e.contains("entities[0]"), "{model}: no line or element in {e}");
     }
@@ -448,7 +448,7 @@ fn bad_patches_and_terrain_are_refused_with_their_location() {
     for (text, want) in &cases {
         let path = dir.join("m.ron");
         std::fs::write(&path, text).unwrap();
-        let e = sightline::compile::compile_file(&path, &Default::default()).unwrap_err().to_string();
+        let e = crate::helpers::compile_file(&path, &Default::default()).unwrap_err().to_string();
         assert!(e.contains(want), "expected {want:?} in {e:?}");
         // The patch's or the entity's line in the map.
         assert!(
@@ -466,7 +466,7 @@ fn bad_patches_and_terrain_are_refused_with_their_location() {
     );
     let path = dir.join("good.ron");
     std::fs::write(&path, good).unwrap();
-    let (level, _) = sightline::compile::compile_file(&path, &Default::default()).unwrap();
+    let (level, _) = crate::helpers::compile_file(&path, &Default::default()).unwrap();
     assert_eq!(level.props.len(), 4 + 1, "four tiles and the patch");
     let top = level.meshes.iter().take(4).flat_map(|m| m.positions.iter()).map(|p| p.z).fold(0.0f32, f32::max);
     assert!((top - 16.0 * 16.0 * 200.0 / 1000.0).abs() < 1e-3, "highest point {top}");
@@ -494,7 +494,7 @@ fn props_are_culled_by_the_pvs_of_the_leaves_they_touch_without_changing_a_pixel
     use sightline::source::Source;
     let Some(maps) = super::brushmaps::shared_maps() else { return };
     let path = maps.iter().find(|p| p.ends_with("id_e1m1.map")).expect("id_e1m1.map");
-    let (source, warnings) = sightline::source::load_file(path).unwrap();
+    let (source, warnings) = sightline::source::load(path, None, &Default::default()).unwrap();
     let opts = sightline::compile::CompileOptions::default();
     let (plain, _) = sightline::compile::compile(&source, path, &opts, warnings.clone()).unwrap();
     let Source::Map3D(mut map) = source else { panic!("not a brush map") };

@@ -3,6 +3,7 @@
 mod brushmaps;
 mod chocolate;
 mod collide;
+mod docs;
 mod doom;
 mod fuzz_corpus;
 mod helpers;
@@ -12,7 +13,10 @@ mod light;
 mod lod;
 mod malformed;
 mod maps;
+mod models;
+mod qbsp;
 mod regression;
+mod stages;
 mod texsources;
 mod visibility;
 mod walk;

@@ -5,7 +5,7 @@
 use sightline::compile::nodes2d::build_nodes;
 use sightline::compile::subsectors::{build_subsectors, EdgeKind};
 use sightline::compile::NodeOptions;
-use sightline::source::{load_file, Source};
+use sightline::source::{load, Source};
 
 use super::helpers::{assert_leaves_convex, compile, map_files, root, run, scratch};
 
@@ -60,7 +60,7 @@ fn subsectors_are_convex_and_tile_the_sectors_exactly() {
     let mut checked = 0;
     for path in map_files() {
         let name = path.display().to_string();
-        let (source, _) = load_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        let (source, _) = load(&path, None, &Default::default()).unwrap_or_else(|e| panic!("{e}"));
         // Subsectors are the 2D node builder's output; brush maps have none.
         let Source::Map2D(map) = source else { continue };
         checked += 1;

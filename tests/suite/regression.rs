@@ -92,8 +92,11 @@ fn our_maps_and_stress_scenes_match_the_ray_cast_and_their_goldens() {
 #[test]
 fn freedoom_maps_match_the_ray_cast_and_their_goldens() {
     let mut totals = (0, 0, Vec::new());
+    // The portal flood's PVS: the goldens hold visible faces, which no PVS changes, and the full
+    // pass on all 68 maps would add a minute (every_freedoom_maps_full_pvs_is_conservative runs it).
+    let fast = CompileOptions { vis: sightline::vis::VisMode::Fast, ..CompileOptions::default() };
     for (which, name, path, map, warnings) in super::helpers::freedoom_maps() {
-        let (level, _) = compile(&Source::Map2D(map), &path, &CompileOptions::default(), warnings).unwrap();
+        let (level, _) = compile(&Source::Map2D(map), &path, &fast, warnings).unwrap();
         run(&format!("{which}-{name}"), level, |l| random_cameras(l, 3, 41), false, &mut totals);
     }
     finish("Freedoom", totals);
@@ -111,7 +114,7 @@ fn shared_quake_maps_match_the_ray_cast_and_their_goldens() {
         // The goldens hold visible faces, which baked light does not change: no light stage.
         let unlit =
             CompileOptions { light: sightline::compile::light::LightOptions::NONE, ..CompileOptions::default() };
-        let (level, _) = sightline::compile::compile_file(Path::new(path), &unlit).unwrap();
+        let (level, _) = crate::helpers::compile_file(Path::new(path), &unlit).unwrap();
         run(&format!("quake-{stem}"), level, |l| random_cameras(l, 3, 51), false, &mut totals);
     }
     finish("shared Quake maps", totals);

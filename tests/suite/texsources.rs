@@ -37,7 +37,7 @@ fn a_2d_map_takes_its_pictures_from_a_png_folder_it_names() {
     std::fs::write(dir.join("pics/notes.txt"), "not a picture").unwrap();
     let path = dir.join("room.ron");
     std::fs::write(&path, room_with("\"pics\"")).unwrap();
-    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let (source, warnings) = sightline::source::load(&path, None, &Default::default()).unwrap();
     let msgs: Vec<&str> = warnings.iter().map(|w| w.message.as_str()).collect();
     let missing: Vec<&&str> = msgs.iter().filter(|m| m.contains("in none of the map's texture sources")).collect();
     assert_eq!(missing.len(), 1, "{msgs:?}");
@@ -70,7 +70,7 @@ fn a_2d_map_takes_its_pictures_from_a_png_folder_it_names() {
     // The same map without the list is procedural: the folder's pictures are what changed it.
     let plain = dir.join("plain.ron");
     std::fs::write(&plain, std::fs::read_to_string(root().join("maps/room.ron")).unwrap()).unwrap();
-    let (p, w) = sightline::source::load_file(&plain).unwrap();
+    let (p, w) = sightline::source::load(&plain, None, &Default::default()).unwrap();
     let (pl, _) = compile(&p, &plain, &fast(), w).unwrap();
     assert_ne!(
         pl.surfaces.unwrap().textures.iter().find(|t| t.name == "STARTAN3").unwrap().pixels[..16],
@@ -117,7 +117,7 @@ fn a_2d_map_naming_a_doom_wad_draws_its_pictures() {
         wad_paths: vec![iwad.parent().unwrap().to_path_buf()],
         ..Default::default()
     };
-    let (src, w) = sightline::source::load_file_with(&first, &import).unwrap();
+    let (src, w) = sightline::source::load(&first, None, &import).unwrap();
     let (lv, _) = compile(&src, &first, &fast(), w).unwrap();
     let s2 = lv.surfaces.as_ref().unwrap();
     let start = s2.textures.iter().find(|t| t.name == "STARTAN3").unwrap();
@@ -161,7 +161,7 @@ fn a_3d_map_takes_pictures_from_a_png_folder_in_its_wad_key() {
     std::fs::create_dir(dir.join("pics")).unwrap();
     stripes(&dir.join("pics/rock.png"), [120, 90, 60], [60, 45, 30]);
     let path = room_3d(&dir, "rock");
-    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let (source, warnings) = sightline::source::load(&path, None, &Default::default()).unwrap();
     assert!(warnings.iter().all(|w| !w.message.contains("checkerboards")), "{warnings:?}");
     let (level, _) = compile(&source, &path, &fast(), warnings).unwrap();
     let surf = level.surfaces.as_ref().expect("textured from pics/");
@@ -219,7 +219,7 @@ fn a_quake_texture_repeats_at_its_own_width_in_every_method() {
     let img = image::RgbImage::from_fn(96, 64, |x, _| image::Rgb(if x < 64 { [200, 30, 30] } else { [30, 30, 200] }));
     img.save(dir.join("pics/trim96.png")).unwrap();
     let path = room_3d(&dir, "trim96");
-    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let (source, warnings) = sightline::source::load(&path, None, &Default::default()).unwrap();
     let (level, _) = compile(&source, &path, &CompileOptions::default(), warnings).unwrap();
     let scene = Scene::new(level);
     let mut r = Renderer::new();
@@ -271,7 +271,7 @@ fn a_png_middle_texture_on_a_two_sided_line_is_drawn_masked() {
         .replacen("Map2D(\n", "Map2D(\n    textures: [\"pics\"],\n", 1);
     let path = dir.join("sectors.ron");
     std::fs::write(&path, &text).unwrap();
-    let (source, warnings) = sightline::source::load_file(&path).unwrap();
+    let (source, warnings) = sightline::source::load(&path, None, &Default::default()).unwrap();
     let (level, _) = compile(&source, &path, &fast(), warnings).unwrap();
     let surf = level.surfaces.as_ref().expect("textured");
     assert!(!surf.masked.is_empty(), "the grate is not a masked wall");
@@ -292,4 +292,45 @@ fn a_png_middle_texture_on_a_two_sided_line_is_drawn_masked() {
     let row: Vec<bool> = (0..320).map(|x| green(fb.color[y * 320 + x])).collect();
     let changes = row.windows(2).filter(|w| w[0] != w[1]).count();
     assert!(changes >= 10, "row {y}: the bars and holes do not alternate ({changes} changes)");
+}
+
+/// A Quake map whose texture WADs are nowhere (id's maps, whose WADs are not shipped): every
+/// texture is its named checkerboard on a grey palette, so the level is still textured and its
+/// light still shows (`--light lightmap` is not `--light flat`), and `mapc info` names them.
+#[test]
+fn a_quake_map_without_its_wads_is_drawn_in_named_checkerboards_and_keeps_its_light() {
+    let dir = scratch("tex-no-wads");
+    let mut text = String::from("{\n\"classname\" \"worldspawn\"\n\"wad\" \"gfx/nowhere.wad\"\n");
+    for (i, (min, max)) in super::brushmaps::ROOM_SLABS.into_iter().enumerate() {
+        text += &super::brushmaps::cuboid(min, max, if i == 0 { "FLOOR1_2" } else { "WALL14_5" });
+    }
+    text += "}\n{\n\"classname\" \"info_player_start\"\n\"origin\" \"0 0 24\"\n}\n";
+    text += "{\n\"classname\" \"light\"\n\"origin\" \"-40 -40 96\"\n\"light\" \"250\"\n}\n";
+    let map = dir.join("nowads.map");
+    std::fs::write(&map, text).unwrap();
+    let lvl = dir.join("nowads.lvl");
+    let (m, l) = (map.to_str().unwrap(), lvl.to_str().unwrap());
+    let out = run("mapc", &["build", m, "-o", l, "--vis", "fast", "--light", "fast"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("2 texture(s) in no WAD, drawn as checkerboards: FLOOR1_2, WALL14_5"), "{err}");
+    let info = run("mapc", &["info", l, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(v["textures_missing"], serde_json::json!(["FLOOR1_2", "WALL14_5"]), "{v}");
+    assert_eq!(v["textured_faces"], v["faces"], "{v}");
+    assert!(v["lightmap_texels"].as_u64().unwrap() > 0, "{v}");
+    let mut shots = Vec::new();
+    for look in ["lightmap", "flat", "textured"] {
+        let png = dir.join(format!("{look}.png"));
+        let p = png.to_str().unwrap();
+        let out =
+            run("vischeck", &["render", l, "--camera", "0,0,46,45,-20", "--size", "160x100", "--light", look, "-o", p]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        shots.push(image::open(&png).unwrap().to_rgb8());
+    }
+    let differing = shots[0].pixels().zip(shots[1].pixels()).filter(|(a, b)| a != b).count();
+    assert!(differing > 16_000 / 2, "--light lightmap draws like --light flat ({differing} pixels differ)");
+    // The light alone varies across the floor (a point light, not one colour a face).
+    let greys: std::collections::BTreeSet<u8> = shots[0].pixels().map(|p| p[0]).collect();
+    assert!(greys.len() > 20, "the lightmap look has {} levels", greys.len());
 }

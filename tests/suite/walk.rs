@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use super::helpers::{bin, require_program, scratch};
+use super::helpers::{bin, require_program, root, scratch};
 
 /// A private Xvfb server, killed on drop.
 pub struct Display {
@@ -72,6 +72,7 @@ impl Drop for Display {
     fn drop(&mut self) {
         // SIGTERM first, so the server removes its lock and socket; SIGKILL if it lingers.
         // SAFETY: kill(2) on the pid of a child we spawned and have not yet reaped.
+        #[allow(unsafe_code)]
         unsafe {
             libc::kill(self.server.id() as libc::pid_t, libc::SIGTERM);
         }
@@ -119,6 +120,18 @@ fn walk_without_a_display_says_so_and_fails() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("no display"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
+    // The hint keeps what the user asked for: the same level and flags under xvfb-run.
+    let room = root().join("maps/room.ron");
+    let out = Command::new(bin("walk"))
+        .args([room.to_str().unwrap(), "--light", "flat"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run walk");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let hint = format!("xvfb-run {} {} --light flat", bin("walk").display(), room.display());
+    assert!(err.contains(&hint), "the hint does not repeat the command ({hint}): {err}");
 }
 
 /// The pixels below the HUD line (it shows the fps, which changes anyway) that differ.

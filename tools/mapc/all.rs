@@ -8,13 +8,12 @@ use sightline::compile::{CompileOptions, CompileReport};
 use sightline::source::{self, ImportOptions, Source};
 use sightline_tools::progress::Progress;
 
-use super::write_compiled;
+use super::{write_compiled, Emit};
 
 pub(super) fn build_all(
     input: &Path,
     output: Option<PathBuf>,
-    json: bool,
-    prt: bool,
+    emit: Emit,
     import: &ImportOptions,
     options: &CompileOptions,
 ) -> Result<()> {
@@ -61,7 +60,7 @@ pub(super) fn build_all(
             pending.insert(i, result);
             while let Some(result) = pending.remove(&k) {
                 let name = &maps[k];
-                if json {
+                if emit.json {
                     eprintln!("[{}/{}] {name}", k + 1, maps.len());
                 }
                 let out = dir.join(format!("{stem}-{name}.lvl"));
@@ -69,7 +68,7 @@ pub(super) fn build_all(
                     for w in &c.warnings {
                         eprintln!("{w}");
                     }
-                    write_compiled(input, name, c.result, &out, json, prt)
+                    write_compiled(input, name, c.result, &out, emit)
                 });
                 if let Err(e) = written {
                     stop.store(true, std::sync::atomic::Ordering::Relaxed);
@@ -80,7 +79,7 @@ pub(super) fn build_all(
         }
         Ok(())
     })?;
-    if !json {
+    if !emit.json {
         println!("{} maps in {:.1} s", maps.len(), t0.elapsed().as_secs_f64());
     }
     Ok(())

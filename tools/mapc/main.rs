@@ -2,7 +2,9 @@
 //! of a Doom WAD) into `.lvl` files; `mapc info LEVEL` prints a compiled level's statistics.
 
 mod all;
+mod info;
 use all::build_all;
+use info::info;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -10,12 +12,12 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 use serde_json::json;
+use sightline::atomic::WritePolicy;
 use sightline::compile::export_wad::Reject;
-use sightline::compile::light::{LightMode, LightOptions};
 use sightline::compile::{CompileOptions, CompileReport, NodeOptions, PlanClusters};
 use sightline::source::{self, Source};
 use sightline::vis::VisMode;
-use sightline_tools::cli::{self, ImportArgs, NodeArgs, ThreadArgs};
+use sightline_tools::cli::{self, ImportArgs, LightArgs, NodeArgs, ThreadArgs, VisArgs};
 use sightline_tools::progress::Progress;
 
 #[derive(Parser)]
@@ -23,75 +25,14 @@ use sightline_tools::progress::Progress;
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// Replace existing output files that are not outputs of the same kind (never an input of the
-    /// run, a directory or a block device).
-    #[arg(long, global = true)]
-    force: bool,
+    #[command(flatten)]
+    force: cli::ForceArgs,
 }
 
 #[derive(Subcommand)]
 enum Command {
     /// Compile a map source (native .ron, or a WAD with --map or --all) into level files.
-    Build {
-        input: PathBuf,
-        /// Output file; with --all, the output folder. Default: INPUT with the extension .lvl
-        /// (for a WAD map: INPUT-MAP.lvl next to the WAD).
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-        /// The map to compile from a WAD (E1M1, MAP01, ...).
-        #[arg(long)]
-        map: Option<String>,
-        /// Compile every map of a WAD (two at a time; written and reported in the WAD's order).
-        #[arg(long, conflicts_with = "map")]
-        all: bool,
-        /// Print the statistics as JSON: one object per map, one per line.
-        #[arg(long)]
-        json: bool,
-        #[command(flatten)]
-        import: ImportArgs,
-        /// The PVS: `full` (portal flow, tight; within --vis-budget: seconds on every Freedoom
-        /// map (freedoom2's 32 in about 5 s on 2 cores) and on most Quake maps, up to half a
-        /// minute on the largest with --vis-budget 0), `fast` (portal flood: loose, well under a
-        /// second) or `none`.
-        #[arg(long, default_value = "full", value_parser = cli::named(&VisMode::ALL, VisMode::name))]
-        vis: VisMode,
-        /// The full PVS's work budget in flow steps (about 2-15 million a second on a core); a
-        /// level that needs more keeps the portal flood's (looser) rows for the portals left,
-        /// and says so. 0 = no limit.
-        #[arg(long, default_value_t = sightline::compile::DEFAULT_VIS_BUDGET)]
-        vis_budget: u64,
-        /// A Doom map's PVS clusters: `convex` (neighbouring leaves merged while convex in the
-        /// plan: freedoom2's 32 maps in about 5 s on 2 cores) or `leaves` (one a leaf: about 10%
-        /// tighter, 2-9x the vis time). Brush maps' clusters come from their structural brushes.
-        #[arg(long, default_value = "convex", value_parser = cli::named(&PlanClusters::ALL, PlanClusters::name))]
-        vis_clusters: PlanClusters,
-        #[command(flatten)]
-        threads: ThreadArgs,
-        /// Also write the cluster graph as a Quake portal file, OUTPUT with the extension .prt.
-        #[arg(long)]
-        prt: bool,
-        /// On a leak, warn, write NAME.pts and go on (nothing is filled outside, so the level is
-        /// bigger and its PVS looser): view the leak with `walk LEVEL` (it finds NAME.pts).
-        #[arg(long)]
-        allow_leak: bool,
-        #[command(flatten)]
-        nodes: NodeArgs,
-        /// Brush maps' light stage: `full` (point lights, sun and sky dome with shadows, and
-        /// --extra/--extra4; about a second on id e1m1 on 2 cores), `fast` (no sky dome, one
-        /// sample a luxel) or `none` (faces lit by orientation). Doom maps keep sector light.
-        #[arg(long, default_value = "full", value_parser = cli::named(&LightMode::ALL, LightMode::name))]
-        light: LightMode,
-        /// Light: 2x2 samples a luxel, averaged (smoother shadows, 4x the work).
-        #[arg(long, conflicts_with = "extra4")]
-        extra: bool,
-        /// Light: 4x4 samples a luxel (16x the work).
-        #[arg(long)]
-        extra4: bool,
-        /// One bounce of indirect light: every lit face gives back its light times its colour
-        /// (radiosity's first gather, as ericw-tools' -bounce; id e1m1 4 s, lq_e1m5 21 s on 2 cores).
-        #[arg(long)]
-        bounce: bool,
-    },
+    Build(BuildArgs),
     /// Rebuild a WAD's nodes with our node builder and write them in vanilla format (NODES, SEGS,
     /// SSECTORS, VERTEXES) with a REJECT built from our full PVS (the map's BLOCKMAP is kept),
     /// for real Doom engines.
@@ -116,6 +57,36 @@ enum Command {
         #[command(flatten)]
         nodes: NodeArgs,
     },
+    /// Recompute a level's PVS from its portals (as ericw-tools' vis does for a BSP): the bytes
+    /// `mapc build` with the same options writes. The level's light is kept.
+    Vis {
+        level: PathBuf,
+        /// Output level; default: LEVEL itself, replaced atomically.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        vis: VisArgs,
+        #[command(flatten)]
+        threads: ThreadArgs,
+        /// Print the statistics as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Relight a brush level from the lights among its entities (as ericw-tools' light does for
+    /// a BSP): the bytes `mapc build` with the same options writes.
+    Light {
+        level: PathBuf,
+        /// Output level; default: LEVEL itself, replaced atomically.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        light: LightArgs,
+        #[command(flatten)]
+        threads: ThreadArgs,
+        /// Print the statistics as one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// Print the statistics of a compiled level.
     Info {
         level: PathBuf,
@@ -124,66 +95,104 @@ enum Command {
     },
 }
 
+/// `mapc build`'s arguments.
+#[derive(clap::Args)]
+struct BuildArgs {
+    input: PathBuf,
+    /// Output file; with --all, the output folder. Default: INPUT with the extension .lvl
+    /// (for a WAD map: INPUT-MAP.lvl next to the WAD).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// The map to compile from a WAD (E1M1, MAP01, ...).
+    #[arg(long)]
+    map: Option<String>,
+    /// Compile every map of a WAD (two at a time; written and reported in the WAD's order).
+    #[arg(long, conflicts_with = "map")]
+    all: bool,
+    /// Print the statistics as JSON: one object per map, one per line.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    import: ImportArgs,
+    #[command(flatten)]
+    vis: VisArgs,
+    /// A Doom map's PVS clusters: `convex` (neighbouring leaves merged while convex in the
+    /// plan: freedoom2's 32 maps in about 5 s on 2 cores) or `leaves` (one a leaf: about 10%
+    /// tighter, 2-9x the vis time). Brush maps' clusters come from their structural brushes.
+    #[arg(long, default_value = "convex", value_parser = cli::named(&PlanClusters::ALL, PlanClusters::name))]
+    vis_clusters: PlanClusters,
+    #[command(flatten)]
+    threads: ThreadArgs,
+    /// Also write the cluster graph as a Quake portal file, OUTPUT with the extension .prt.
+    #[arg(long)]
+    prt: bool,
+    /// On a leak, warn, write NAME.pts and go on (nothing is filled outside, so the level is
+    /// bigger and its PVS looser): view the leak with `walk LEVEL` (it finds NAME.pts).
+    #[arg(long)]
+    allow_leak: bool,
+    #[command(flatten)]
+    nodes: NodeArgs,
+    #[command(flatten)]
+    light: LightArgs,
+}
+
+impl BuildArgs {
+    /// The compile these flags ask for.
+    fn options(&self) -> CompileOptions {
+        CompileOptions {
+            nodes: self.nodes.options(),
+            vis: self.vis.vis,
+            vis_budget: sightline::vis::Budget::steps(self.vis.vis_budget),
+            allow_leak: self.allow_leak,
+            threads: self.threads.count("mapc"),
+            light: self.light.options(),
+            clusters: self.vis_clusters,
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    sightline::atomic::set_force(cli.force);
+    let policy = cli.force.policy();
     cli::run("mapc", || match cli.command {
-        Command::Build {
-            input,
-            output,
-            map,
-            all,
-            json,
-            import,
-            vis,
-            vis_budget,
-            vis_clusters,
-            threads,
-            prt,
-            allow_leak,
-            nodes,
-            light,
-            extra,
-            extra4,
-            bounce,
-        } => {
-            let threads = threads.count("mapc");
-            let vis_budget = sightline::vis::Budget::steps(vis_budget);
-            let light = LightOptions {
-                mode: light,
-                extra: if extra4 {
-                    4
-                } else if extra {
-                    2
-                } else {
-                    1
-                },
-                bounce,
-            };
-            let options = CompileOptions {
-                nodes: nodes.options(),
-                vis,
-                vis_budget,
-                allow_leak,
-                threads,
-                light,
-                clusters: vis_clusters,
-            };
-            let import = import.options();
-            if all {
-                build_all(&input, output, json, prt, &import, &options)
+        Command::Build(b) => {
+            let options = b.options();
+            let import = b.import.options();
+            let emit = Emit { json: b.json, prt: b.prt, policy };
+            if b.all {
+                build_all(&b.input, b.output, emit, &import, &options)
             } else {
-                let output = output.unwrap_or_else(|| default_output(&input, map.as_deref()));
-                let (source, warnings) = source::load_map_with(&input, map.as_deref(), &import).map_err(map_hint)?;
-                build_one(&input, &source, warnings, &output, json, prt, &options)
+                let output = b.output.clone().unwrap_or_else(|| default_output(&b.input, b.map.as_deref()));
+                sightline::atomic::check_destination(&output)?;
+                let (source, warnings) = source::load(&b.input, b.map.as_deref(), &import).map_err(map_hint)?;
+                build_one(&b.input, &source, warnings, &output, emit, &options)
             }
         }
         Command::ExportWad { input, output, map, all, json, threads, keep_reject, nodes } => {
             // --all and no --map mean the same: every map.
             let map = if all { None } else { map };
             let reject = if keep_reject { Reject::Keep } else { Reject::FromPvs };
-            export_wad(&input, &output, map.as_deref(), json, threads.count("mapc"), &nodes.options(), reject)
+            let emit = Emit { json, prt: false, policy };
+            export_wad(&input, &output, map.as_deref(), emit, threads.count("mapc"), &nodes.options(), reject)
         }
+        Command::Vis { level, output, vis, threads, json } => {
+            if vis.vis == VisMode::None {
+                bail!("mapc vis computes a PVS: --vis fast or full (a level without one: `mapc build --vis none`)");
+            }
+            let options = CompileOptions {
+                vis: vis.vis,
+                vis_budget: sightline::vis::Budget::steps(vis.vis_budget),
+                threads: threads.count("mapc"),
+                ..CompileOptions::default()
+            };
+            restage(&level, output.as_deref(), Emit { json, prt: false, policy }, Stage::Vis(&options))
+        }
+        Command::Light { level, output, light, threads, json } => restage(
+            &level,
+            output.as_deref(),
+            Emit { json, prt: false, policy },
+            Stage::Light(&light.options(), threads.count("mapc")),
+        ),
         Command::Info { level, json } => info(&level, json),
     })
 }
@@ -206,19 +215,114 @@ fn default_output(input: &Path, map: Option<&str>) -> PathBuf {
     }
 }
 
+/// What a command writes besides its main output, and how it may write.
+#[derive(Clone, Copy, Debug)]
+struct Emit {
+    /// The report as JSON on stdout.
+    json: bool,
+    /// The portal file next to the level (`--prt`).
+    prt: bool,
+    /// `--force` and the input guard.
+    policy: WritePolicy,
+}
+
 fn build_one(
     input: &Path,
     source: &Source,
     warnings: Vec<sightline::diag::Warning>,
     output: &Path,
-    json: bool,
-    prt: bool,
+    emit: Emit,
     options: &CompileOptions,
 ) -> Result<()> {
     let progress = Progress::new(&format!("vis {}", options.vis.name()));
     let compiled = sightline::compile::compile_with(source, input, options, warnings, &progress);
     progress.finish();
-    write_compiled(input, source.name(), compiled, output, json, prt)
+    write_compiled(input, source.name(), compiled, output, emit)
+}
+
+/// A stage rerun on a compiled level.
+enum Stage<'a> {
+    Vis(&'a CompileOptions),
+    Light(&'a sightline::compile::light::LightOptions, Option<usize>),
+}
+
+/// `mapc vis` and `mapc light`: load LEVEL, rerun the stage as `mapc build` runs it, write the
+/// level (LEVEL itself unless `-o` names another file) and report the stage. A level that lacks
+/// what the stage needs is refused with what to rebuild.
+fn restage(path: &Path, output: Option<&Path>, emit: Emit, stage: Stage<'_>) -> Result<()> {
+    let Emit { json, policy, .. } = emit;
+    use sightline::level::Family;
+    let out = output.unwrap_or(path);
+    sightline::atomic::check_destination(out)?;
+    let mut level = sightline::level::io::load(path)?;
+    let mut report = CompileReport::default();
+    let t0 = std::time::Instant::now();
+    struct Warnings;
+    impl sightline::compile::CompileObserver for Warnings {
+        fn warning(&self, w: &sightline::diag::Warning) {
+            eprintln!("{w}");
+        }
+    }
+    let what = match stage {
+        Stage::Vis(options) => {
+            if level.portals.is_empty() {
+                bail!(
+                    "{}: the level has no portals to compute a PVS from (one cluster sees only itself); rebuild it from its source with `mapc build`",
+                    path.display()
+                );
+            }
+            let progress = Progress::new(&format!("vis {}", options.vis.name()));
+            sightline::compile::run_vis_stage(&mut level, &mut report, options, path, &progress);
+            progress.finish();
+            "vis"
+        }
+        Stage::Light(options, threads) => {
+            if level.family == Family::Doom {
+                bail!(
+                    "{}: a 2D (Doom) level is lit by its sectors' light, which it keeps; `mapc light` bakes a brush map's lights",
+                    path.display()
+                );
+            }
+            if level.entities.is_empty() {
+                bail!(
+                    "{}: the level keeps no entities to read lights from; rebuild it from its source with `mapc build`",
+                    path.display()
+                );
+            }
+            if level.surfaces.is_none() && options.mode != sightline::compile::light::LightMode::None {
+                bail!(
+                    "{}: the level has no texture axes to lay lightmaps on; rebuild it from its source with `mapc build`",
+                    path.display()
+                );
+            }
+            sightline::compile::run_light(&mut level, &mut report, options, threads, path, &Warnings)?;
+            "light"
+        }
+    };
+    report.time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    report.fill_level_counts(&level);
+    if output.is_none() {
+        // The user named LEVEL as what to revis or relight: it is replaced whole.
+        sightline::level::io::save(&level, out, policy.in_place())?;
+    } else {
+        sightline::level::io::save(&level, out, policy)?;
+    }
+    if json {
+        let mut v = serde_json::to_value(&report)?;
+        v["input"] = json!(path.display().to_string());
+        v["output"] = json!(out.display().to_string());
+        v["stage"] = json!(what);
+        v["warning_messages"] = json!(report.warning_list.iter().map(ToString::to_string).collect::<Vec<_>>());
+        println!("{v}");
+    } else {
+        println!("{} [{what}] -> {}", path.display(), out.display());
+        print_stage_lines(&report);
+        println!("  time          {:.1} ms", report.time_ms);
+        if report.warnings > 0 {
+            println!("  {} warning(s)", report.warnings);
+        }
+    }
+    Ok(())
 }
 
 /// Write a compiled level (or, for a leak, its pointfile) and report it.
@@ -227,29 +331,29 @@ fn write_compiled(
     name: &str,
     compiled: Result<(sightline::level::Level, CompileReport), sightline::compile::CompileError>,
     output: &Path,
-    json: bool,
-    prt: bool,
+    emit: Emit,
 ) -> Result<()> {
+    let Emit { json, prt, policy } = emit;
     let (level, report) = match compiled {
         Ok(r) => r,
         Err(sightline::compile::CompileError::Leak(leak)) => {
             // As Quake tools do: write the path from the entity to the void for the editor (and
             // `walk --pointfile`), and no level.
             let pts = output.with_extension("pts");
-            sightline::atomic::write(&pts, leak.pointfile.as_bytes())?;
+            sightline::atomic::write(&pts, leak.pointfile.as_bytes(), policy)?;
             bail!("{leak}; leak path written to {} (no level written)", pts.display());
         }
         Err(e) => return Err(e.into()),
     };
     if let Some(pointfile) = &report.leak_pointfile {
         let pts = output.with_extension("pts");
-        sightline::atomic::write(&pts, pointfile.as_bytes())?;
+        sightline::atomic::write(&pts, pointfile.as_bytes(), policy)?;
         eprintln!("mapc: warning: the map leaks; leak path written to {}", pts.display());
     }
-    sightline::level::io::save(&level, output)?;
+    sightline::level::io::save(&level, output, policy)?;
     if prt {
         let path = output.with_extension("prt");
-        sightline::atomic::write(&path, sightline::vis::portal_file(&level).as_bytes())?;
+        sightline::atomic::write(&path, sightline::vis::portal_file(&level).as_bytes(), policy)?;
     }
     if json {
         let mut v = serde_json::to_value(&report)?;
@@ -290,6 +394,16 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
             l.bytes as f64 / 1e6
         );
     }
+    print_stage_lines(r);
+    let stages: Vec<String> = r.stages_ms.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
+    println!("  time          {:.1} ms ({})", r.time_ms, stages.join(", "));
+    if r.warnings > 0 {
+        println!("  {} warning(s)", r.warnings);
+    }
+}
+
+/// The report's PVS, light and light grid lines (a build's, and `mapc vis`/`mapc light`'s).
+fn print_stage_lines(r: &CompileReport) {
     if let Some(v) = &r.vis {
         println!(
             "  vis {:<9} {:>8} clusters {:>7} portals  visible per cluster {:.1} (flood {:.1}), {} bytes ({} raw), {} threads",
@@ -340,25 +454,22 @@ fn print_report(input: &Path, name: &str, output: &Path, r: &CompileReport) {
             g.time_ms
         );
     }
-    let stages: Vec<String> = r.stages_ms.iter().map(|(k, v)| format!("{k} {v:.1}")).collect();
-    println!("  time          {:.1} ms ({})", r.time_ms, stages.join(", "));
-    if r.warnings > 0 {
-        println!("  {} warning(s)", r.warnings);
-    }
 }
 
 fn export_wad(
     input: &Path,
     output: &Path,
     map: Option<&str>,
-    json: bool,
+    emit: Emit,
     threads: Option<usize>,
     options: &NodeOptions,
     reject: Reject,
 ) -> Result<()> {
+    let json = emit.json;
     use rayon::prelude::*;
     use sightline::compile::export_wad::{export_map_with, write_pwad};
     let t0 = std::time::Instant::now();
+    sightline::atomic::check_destination(output)?;
     let wad = source::wad::Wad::open(input)?;
     let maps = match map {
         Some(m) => vec![m.to_ascii_uppercase()],
@@ -402,7 +513,7 @@ fn export_wad(
         }
         lumps.extend(e.lumps);
     }
-    write_pwad(output, &lumps)?;
+    write_pwad(output, &lumps, emit.policy)?;
     if !json {
         println!(
             "{} -> {}: {} map(s) in {:.0} ms; worst split-vertex rounding {:.3} units",
@@ -412,103 +523,6 @@ fn export_wad(
             t0.elapsed().as_secs_f64() * 1e3,
             worst
         );
-    }
-    Ok(())
-}
-
-/// What a level's surfaces hold: textures found, and the material names its faces use that
-/// have no picture (sky and no-texture names aside).
-struct TextureStats {
-    textures: usize,
-    bytes: usize,
-    sprites: usize,
-    textured_faces: usize,
-    missing: Vec<String>,
-}
-
-fn texture_stats(level: &sightline::level::Level) -> TextureStats {
-    use sightline::level::surfaces::TexInfo;
-    use sightline::level::MaterialFlags;
-    let Some(s) = &level.surfaces else {
-        return TextureStats { textures: 0, bytes: 0, sprites: 0, textured_faces: 0, missing: Vec::new() };
-    };
-    let mut missing = std::collections::BTreeSet::new();
-    let mut textured = 0;
-    for (f, ti) in level.faces.iter().zip(&s.texinfo) {
-        let m = &level.materials[f.material as usize];
-        if ti.texture != TexInfo::NONE {
-            textured += 1;
-        } else if !m.flags.has(MaterialFlags::SKY) && m.name != "-" && !m.name.is_empty() {
-            missing.insert(m.name.clone());
-        }
-    }
-    TextureStats {
-        textures: s.textures.len(),
-        bytes: s.textures.iter().map(|t| t.pixels.len()).sum::<usize>()
-            + s.sprites.iter().map(|t| 2 * t.pixels.len()).sum::<usize>(),
-        sprites: s.sprites.len(),
-        textured_faces: textured,
-        missing: missing.into_iter().collect(),
-    }
-}
-
-fn info(path: &Path, json: bool) -> Result<()> {
-    let t0 = std::time::Instant::now();
-    let level = sightline::level::io::load(path)?;
-    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let b = &level.build;
-    let (depth_max, depth_avg) = level.depth();
-    let ps = level.player_start;
-    let tex = texture_stats(&level);
-    let v = json!({
-        "level": path.display().to_string(),
-        "name": level.name,
-        "source": b.source,
-        "family": format!("{:?}", level.family),
-        "nodes": b.tree_nodes,
-        "leaves": b.tree_leaves,
-        "segs": b.segs,
-        "splits": b.splits,
-        "depth_max": b.depth_max,
-        "depth_avg": b.depth_avg,
-        "minisegs": b.minisegs,
-        "level_nodes": level.nodes.len(),
-        "level_leaves": level.leaves.len(),
-        "level_depth_max": depth_max,
-        "level_depth_avg": depth_avg,
-        "open_leaves": level.open_leaves(),
-        "faces": level.faces.len(),
-        "portals": level.portals.len(),
-        "vertices": level.vertices.len(),
-        "materials": level.materials.len(),
-        "things": level.things.len(),
-        "textures": tex.textures,
-        "texture_bytes": tex.bytes,
-        "sprites": tex.sprites,
-        "textured_faces": tex.textured_faces,
-        "textures_missing": tex.missing,
-        "lightmap_texels": level.lightmaps.as_ref().map_or(0, sightline::level::lightmap::Lightmaps::luxels),
-        "lightmap_bytes": level.lightmaps.as_ref().map_or(0, |l| l.data.len()),
-        "lightmap_rgb": level.lightmaps.as_ref().is_some_and(|l| l.faces.iter().any(|f| f.rgb)),
-        "light_grid_corners": level.light_grid.as_ref().map_or(0, sightline::level::lightgrid::LightGrid::corners),
-        "light_grid_bytes": level.light_grid.as_ref().map_or(0, sightline::level::lightgrid::LightGrid::bytes),
-        "bounds": [[level.bounds.min.x, level.bounds.min.y, level.bounds.min.z], [level.bounds.max.x, level.bounds.max.y, level.bounds.max.z]],
-        "player_start": [ps.eye.x, ps.eye.y, ps.eye.z, ps.yaw],
-        // How long loading and validating the file took (a level does not record its build
-        // time: its bytes would then differ from run to run). `time_ms` is the same figure under
-        // its first name, kept for scripts.
-        "load_ms": load_ms,
-        "time_ms": load_ms,
-    });
-    if json {
-        println!("{v}");
-    } else {
-        println!("{} ({})", path.display(), level.name);
-        for (k, val) in v.as_object().into_iter().flatten() {
-            if k != "level" && k != "name" && k != "time_ms" {
-                println!("  {k:<16} {val}");
-            }
-        }
     }
     Ok(())
 }

@@ -10,8 +10,7 @@ use anyhow::{anyhow, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use sightline::compile::CompileOptions;
 use sightline::render::{
-    Cull, DepthFormat, DepthRange, Framebuffer, Method, PainterKey, PropShading, RenderOptions, Renderer, Scene,
-    Shading,
+    Cull, DepthFormat, DepthRange, Framebuffer, PainterKey, PropShading, RenderOptions, Renderer, Scene,
 };
 use sightline::vis::VisMode;
 use sightline_tools::cli::{self, ImportArgs, Size};
@@ -22,10 +21,8 @@ use sightline_tools::progress::Progress;
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// Replace existing output files that are not outputs of the same kind (never an input of the
-    /// run, a directory or a block device).
-    #[arg(long, global = true)]
-    force: bool,
+    #[command(flatten)]
+    force: cli::ForceArgs,
 }
 
 #[derive(Subcommand)]
@@ -86,8 +83,9 @@ enum Command {
         level: PathBuf,
         #[arg(long)]
         map: Option<String>,
-        /// The PVS to compute for a map source: fast or full (a .lvl keeps its own).
-        #[arg(long, default_value = "full", value_parser = cli::named(&[VisMode::Fast, VisMode::Full], VisMode::name))]
+        /// The PVS to compute for a map source: fast or full (a .lvl keeps its own). The
+        /// default is the engine's, full (the PVS a finished level ships with).
+        #[arg(long, default_value = VisMode::default().name(), value_parser = cli::named(&[VisMode::Fast, VisMode::Full], VisMode::name))]
         vis: VisMode,
         #[arg(long, default_value_t = 10_000)]
         rays: usize,
@@ -104,9 +102,8 @@ enum Command {
 /// How a frame is drawn (`RenderOptions`).
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// The visibility method.
-    #[arg(long, default_value = "front-to-back", value_parser = cli::named(&Method::ALL, Method::name))]
-    method: Method,
+    #[command(flatten)]
+    look: cli::LookArgs,
     /// The painter's sort key.
     #[arg(long, default_value = "far", value_parser = cli::named(&PainterKey::ALL, PainterKey::name))]
     painter_key: PainterKey,
@@ -132,22 +129,10 @@ struct RenderArgs {
     /// Shade props by their LOD level instead of by light.
     #[arg(long)]
     lod_tint: bool,
-    /// How faces are coloured: `textured` (textures and the level's light), `lightmap` (baked
-    /// light alone, on mid grey), `fullbright` (textures, no light) or `flat` (one colour per
-    /// face, dimmed with distance: the debug look).
-    #[arg(long, default_value = "textured", value_parser = cli::named(&Shading::ALL, Shading::name))]
-    light: Shading,
-    /// Lightmaps never brighten a texture beyond its own colours (Quake's overbright off).
-    #[arg(long)]
-    no_overbright: bool,
     /// Sample lightmaps at every pixel instead of drawing lit surfaces (the surface cache, whose
     /// light is sampled at texel centres): slower, for comparing the two.
     #[arg(long)]
     light_per_pixel: bool,
-    /// How props, patches and terrain are shaded: `flat` (one light per triangle), `gouraud`
-    /// (light at the vertices, interpolated) or `phong` (normals interpolated, light per pixel).
-    #[arg(long, default_value = "gouraud", value_parser = cli::named(&PropShading::ALL, PropShading::name))]
-    prop_shading: PropShading,
     /// Leave monsters out (as Doom's `-nomonsters`), for comparisons with a real engine.
     #[arg(long)]
     no_monsters: bool,
@@ -155,8 +140,7 @@ struct RenderArgs {
 
 impl RenderArgs {
     fn options(&self, view: DebugView) -> RenderOptions {
-        RenderOptions {
-            method: self.method,
+        self.look.apply(RenderOptions {
             cull: self.cull,
             painter_key: self.painter_key,
             depth: self.depth,
@@ -165,14 +149,11 @@ impl RenderArgs {
             objects: self.objects,
             lod_tau: self.lod_tau,
             lod_tint: self.lod_tint,
-            shading: self.light,
-            overbright: !self.no_overbright,
             surface_cache: !self.light_per_pixel,
-            prop_shading: self.prop_shading,
             no_monsters: self.no_monsters,
             count_writes: view == DebugView::Overdraw,
             ..RenderOptions::default()
-        }
+        })
     }
 }
 
@@ -220,7 +201,7 @@ type Compared = (String, (usize, usize), Vec<compare::Row>, Vec<compare::Shading
 
 fn run_compare(a: &CompareArgs) -> Result<Compared> {
     let (w, h) = (a.size.width, a.size.height);
-    let (lvl, _) = cli::load_level(&a.level, a.map.as_deref(), &a.import.options(), &CompileOptions::default())?;
+    let (lvl, _) = cli::load_level(&a.level, a.map.as_deref(), &a.import.options(), &cli::viewing_compile())?;
     let cams = match a.cameras.parse::<usize>() {
         Ok(n) => {
             let c = sightline::render::cameras::random_cameras(&lvl, n, a.seed);
@@ -256,12 +237,12 @@ fn run_compare(a: &CompareArgs) -> Result<Compared> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    sightline::atomic::set_force(cli.force);
+    let policy = cli.force.policy();
     cli::run("vischeck", || match cli.command {
         Command::Compare { args, json, csv } => {
             let (name, (w, h), rows, shading) = run_compare(&args)?;
             if let Some(p) = &csv {
-                sightline::atomic::write(p, compare::csv(&rows).as_bytes())?;
+                sightline::atomic::write(p, compare::csv(&rows).as_bytes(), policy)?;
             }
             if json {
                 println!(
@@ -293,13 +274,14 @@ fn main() -> ExitCode {
                 None => short,
             };
             let title = format!("{short}: speed vs accuracy ({} cameras, {w}x{h})", rows[0].frames);
-            compare::speed_accuracy_chart(&title, &rows).save(&output, 1000, 640)?;
+            compare::speed_accuracy_chart(&title, &rows).save(&output, 1000, 640, policy)?;
             println!("wrote {}", output.display());
             Ok(())
         }
         Command::Render { level, map, import, camera, fov, size, render, view, output, json } => {
             let (w, h) = (size.width, size.height);
-            let (lvl, _) = cli::load_level(&level, map.as_deref(), &import.options(), &CompileOptions::default())?;
+            sightline::atomic::check_destination(&output)?;
+            let (lvl, _) = cli::load_level(&level, map.as_deref(), &import.options(), &cli::viewing_compile())?;
             let cam = cli::parse_camera(&camera, &lvl, fov)?;
             let scene = Scene::new(lvl);
             let mut fb = Framebuffer::new(w, h);
@@ -309,7 +291,7 @@ fn main() -> ExitCode {
                 DebugView::Cells => sightline::render::debug::cell_view(&scene, &mut fb),
                 DebugView::None => {}
             }
-            fb.save_png(&output).with_context(|| format!("writing {}", output.display()))?;
+            fb.save_png(&output, policy).with_context(|| format!("writing {}", output.display()))?;
             if json {
                 println!("{}", serde_json::to_string(&stats)?);
             } else {

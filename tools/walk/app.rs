@@ -27,6 +27,8 @@ pub struct Config {
     pub frames: Option<u64>,
     pub screenshot: Option<PathBuf>,
     pub fps_cap: f64,
+    /// How screenshots are written (`--force`, the input guard).
+    pub policy: sightline::atomic::WritePolicy,
 }
 
 struct Gfx {
@@ -42,6 +44,7 @@ struct App {
     max_frames: Option<u64>,
     screenshot: Option<PathBuf>,
     fps_cap: f64,
+    policy: sightline::atomic::WritePolicy,
     gfx: Option<Gfx>,
     fb: Framebuffer,
     captured: bool,
@@ -67,6 +70,7 @@ pub fn run(cfg: Config) -> Result<()> {
         max_frames: cfg.frames,
         screenshot: cfg.screenshot,
         fps_cap: cfg.fps_cap,
+        policy: cfg.policy,
         gfx: None,
         captured: false,
         last: Instant::now(),
@@ -230,7 +234,9 @@ impl App {
         let script_done = self.script.as_ref().is_some_and(|s| s.done(&self.game));
         if script_done || self.max_frames.is_some_and(|n| self.frames >= n) {
             if let Some(path) = self.screenshot.clone() {
-                self.fb.save_png(&path).with_context(|| format!("saving the screenshot {}", path.display()))?;
+                self.fb
+                    .save_png(&path, self.policy)
+                    .with_context(|| format!("saving the screenshot {}", path.display()))?;
             }
             if self.script.is_some() {
                 println!("{}", self.game.summary(self.frames));
@@ -245,7 +251,7 @@ impl App {
             self.screenshots += 1;
             let path = PathBuf::from(format!("walk-{:03}.png", self.screenshots));
             if !path.exists() {
-                self.fb.save_png(&path).with_context(|| format!("saving {}", path.display()))?;
+                self.fb.save_png(&path, self.policy).with_context(|| format!("saving {}", path.display()))?;
                 eprintln!("walk: saved {}", path.display());
                 self.game.say(format!("saved {}", path.display()));
                 return Ok(());

@@ -14,7 +14,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
 use sightline::compile::CompileOptions;
 use sightline::level::Level;
-use sightline::render::{Camera, Framebuffer, Method, PropShading, RenderOptions, Renderer, Scene, Shading};
+use sightline::render::{Camera, Framebuffer, RenderOptions, Renderer, Scene};
 use sightline_tools::cli::{self, ImportArgs, Size};
 
 /// The map `walk` opens when given none (built into the binary).
@@ -41,28 +41,17 @@ struct Cli {
     /// No window: simulate and render offscreen, then print one JSON line.
     #[arg(long)]
     headless: bool,
-    /// The visibility method (keys 1 to 5 switch it while walking).
-    #[arg(long, default_value = "front-to-back", value_parser = cli::named(&Method::ALL, Method::name))]
-    method: Method,
     /// Window (or headless frame) size, WIDTHxHEIGHT.
     #[arg(long, default_value = "960x600", value_parser = cli::parse_size)]
     size: Size,
     /// Horizontal field of view, degrees (1 to 179).
     #[arg(long, default_value = "90", value_parser = cli::parse_fov)]
     fov: f64,
-    /// How faces are coloured at the start: `textured` (textures and light) or `flat` (T toggles).
-    #[arg(long, default_value = "textured", value_parser = cli::named(&Shading::ALL, Shading::name))]
-    light: Shading,
     /// Gamma correction level, 0 (none) to 4 (brightest), as Doom's F11 (which cycles it here too).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u8).range(0..=4))]
     gamma: u8,
-    /// Start with overbright light off (lightmaps never brighten a texture; `B` toggles it).
-    #[arg(long)]
-    no_overbright: bool,
-    /// How props, patches and terrain are shaded at the start: flat, gouraud or phong (`G`
-    /// cycles them).
-    #[arg(long, default_value = "gouraud", value_parser = cli::named(&PropShading::ALL, PropShading::name))]
-    prop_shading: PropShading,
+    #[command(flatten)]
+    look: cli::LookArgs,
     /// Frame rate cap (frames per second); 0 = the display's refresh rate, or 120 if unknown.
     #[arg(long, default_value_t = 0.0)]
     fps_cap: f64,
@@ -78,16 +67,13 @@ struct Cli {
     /// when compiling a leaking map in memory.
     #[arg(long)]
     pointfile: Option<PathBuf>,
-    /// Replace an existing --screenshot file that is not a PNG.
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    force: cli::ForceArgs,
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    sightline::atomic::set_force(cli.force);
     cli::run("walk", || {
-        let method = cli.method;
         if !(cli.fps_cap.is_finite() && (0.0..=10_000.0).contains(&cli.fps_cap)) {
             bail!("--fps-cap {} must be between 0 (the display's rate) and 10000", cli.fps_cap);
         }
@@ -95,18 +81,14 @@ fn main() -> ExitCode {
         if !(cli.tick_rate.is_finite() && (10.0..=1000.0).contains(&cli.tick_rate)) {
             bail!("--tick-rate {} must be between 10 and 1000", cli.tick_rate);
         }
+        if let Some(shot) = &cli.screenshot {
+            sightline::atomic::check_destination(shot)?;
+        }
         let script = cli.script.as_deref().map(script::WalkScript::load).transpose()?;
         let (level, name, leak) = load(&cli)?;
         // Things are drawn as sprites where the level has them, else as boxes (O toggles boxes).
         let sprites = level.surfaces.as_ref().is_some_and(|s| !s.sprites.is_empty());
-        let options = RenderOptions {
-            method,
-            objects: !sprites,
-            shading: cli.light,
-            overbright: !cli.no_overbright,
-            prop_shading: cli.prop_shading,
-            ..RenderOptions::default()
-        };
+        let options = cli.look.apply(RenderOptions { objects: !sprites, ..RenderOptions::default() });
         let scene = Scene::new(level);
         let tick_rate = script.as_ref().map_or(cli.tick_rate, |s| s.tick_rate);
         let mut game = game::Game::new(scene, options, cli.fov, tick_rate, cli.noclip);
@@ -119,7 +101,10 @@ fn main() -> ExitCode {
         }
         if std::env::var_os("DISPLAY").is_none() && std::env::var_os("WAYLAND_DISPLAY").is_none() {
             no_display_fallback(&game.scene, &game.camera(1.0), &name);
-            bail!("no display: neither DISPLAY nor WAYLAND_DISPLAY is set, so no window can open (try `xvfb-run cargo run --release` for a virtual one, or --headless)");
+            bail!(
+                "no display: neither DISPLAY nor WAYLAND_DISPLAY is set, so no window can open (try `{}` for a virtual one, or --headless)",
+                virtual_display_hint()
+            );
         }
         app::run(app::Config {
             game,
@@ -129,14 +114,33 @@ fn main() -> ExitCode {
             frames: cli.frames,
             screenshot: cli.screenshot.clone(),
             fps_cap: cli.fps_cap,
+            policy: cli.force.policy(),
         })
     })
+}
+
+/// The command that runs this one under a virtual display: `xvfb-run` and the same arguments
+/// (`cargo run --release` when run through cargo with none, as the README says).
+fn virtual_display_hint() -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.is_empty() && std::env::var_os("CARGO").is_some() {
+        return "xvfb-run cargo run --release".to_string();
+    }
+    let exe = std::env::args().next().unwrap_or_else(|| "walk".to_string());
+    let quote = |a: &str| {
+        if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_./,:=+@%".contains(c)) {
+            a.to_string()
+        } else {
+            format!("'{}'", a.replace('\'', "'\\''"))
+        }
+    };
+    std::iter::once(exe).chain(args).map(|a| quote(&a)).fold("xvfb-run".to_string(), |s, a| s + " " + &a)
 }
 
 /// The level, its display name, and the pointfile of a leak the in-memory compile went past.
 fn load(cli: &Cli) -> Result<(Level, String, Option<String>)> {
     // A leaking map is still shown, with its leak path drawn, as in Quake's engines.
-    let options = CompileOptions { allow_leak: true, ..CompileOptions::default() };
+    let options = CompileOptions { allow_leak: true, ..cli::viewing_compile() };
     match &cli.input {
         Some(path) => {
             let (level, report) = cli::load_level(path, cli.map.as_deref(), &cli.import.options(), &options)?;
@@ -148,7 +152,7 @@ fn load(cli: &Cli) -> Result<(Level, String, Option<String>)> {
         }
         None => {
             let path = std::path::Path::new(DEFAULT_MAP_NAME);
-            let (source, warnings) = sightline::source::load_ron(DEFAULT_MAP, path)?;
+            let (source, warnings) = sightline::source::parse_ron(DEFAULT_MAP, path)?;
             let (level, _) = sightline::compile::compile(&source, path, &options, warnings)?;
             Ok((level, DEFAULT_MAP_NAME.to_string(), None))
         }
@@ -195,7 +199,7 @@ fn headless(mut game: game::Game, script: Option<script::WalkScript>, cli: &Cli,
         frames += 1;
     }
     if let Some(path) = &cli.screenshot {
-        fb.save_png(path).with_context(|| format!("saving {}", path.display()))?;
+        fb.save_png(path, cli.force.policy()).with_context(|| format!("saving {}", path.display()))?;
     }
     println!("{}", game.summary(frames));
     Ok(())

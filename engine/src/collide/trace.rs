@@ -4,7 +4,8 @@
 //! fraction of the move it can make before touching a blocking brush (stopping
 //! [`SURFACE_EPSILON`] short of it), the normal of the plane it hit, and whether it started (or
 //! stayed) in solid. Two implementations share one box-vs-brush routine and one interface:
-//! [`BspTracer`] walks the BSP and tests only the brushes of the leaves the sweep touches;
+//! [`BspTracer`] walks the BSP and tests only the brushes of the leaves the sweep touches (and
+//! the brush models' brushes, which are in no leaf, by their bounds);
 //! [`BruteForceTracer`] tests every brush (the reference).
 
 use glam::DVec3;
@@ -277,6 +278,17 @@ impl Tracer for BspTracer<'_> {
         let mut s = Sweep::new(start, end, shape);
         let (a, b) = (s.start, s.end);
         self.walk(&mut s, self.level.root, a, b);
+        // The brush models' brushes are in no leaf: each is tested where the sweep can reach it.
+        let level = self.level;
+        let reach = sweep_bounds(start, end, shape);
+        for i in level.world_brushes()..level.brushes.len() {
+            let brush = &level.brushes[i];
+            if brush.bounds.min.cmpgt(reach.1).any() || brush.bounds.max.cmplt(reach.0).any() {
+                continue;
+            }
+            self.brushes_tested += 1;
+            s.brush(level, i as u32, brush);
+        }
         s.finish(start, end)
     }
 }

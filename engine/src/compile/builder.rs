@@ -6,13 +6,13 @@ use std::path::Path;
 
 use glam::{DVec2, DVec3};
 
-use super::materials::{colour_for_name, is_liquid_name, is_sky_name};
 use super::CompileError;
 use crate::geom::{Aabb, Plane};
 use crate::level::{
     BuildStats, ChildRef, Face, FaceKind, Family, Leaf, Level, Material, MaterialFlags, Node, PlayerStart, Portal,
     Thing,
 };
+use crate::materials::{colour_for_name, is_liquid_name, is_sky_name};
 
 /// Accumulates a level's arrays while stages run, deduplicating planes, vertices and materials.
 pub struct LevelBuilder {
@@ -40,6 +40,10 @@ pub struct LevelBuilder {
     pub(crate) pending_portals: Vec<(u32, u32, u32, Vec<u32>)>,
     /// Textures and per-face texinfo, when the source has textures (kept in face order).
     pub surfaces: Option<crate::level::surfaces::Surfaces>,
+    /// The source's entities, as the level keeps them.
+    pub entities: Vec<crate::level::entities::Entity>,
+    /// Brush models, their faces and brushes appended after the world's.
+    pub models: Vec<crate::level::Model>,
     plane_ids: HashMap<[u64; 4], u32>,
     vertex_ids: HashMap<(u32, u64), u32>,
     vertex_grid: HashMap<(i64, i64, i64), Vec<u32>>,
@@ -75,6 +79,8 @@ impl LevelBuilder {
             leaf_brushes: Vec::new(),
             pending_portals: Vec::new(),
             surfaces: None,
+            entities: Vec::new(),
+            models: Vec::new(),
             plane_ids: HashMap::new(),
             vertex_ids: HashMap::new(),
             vertex_grid: HashMap::new(),
@@ -220,6 +226,8 @@ impl LevelBuilder {
             surfaces: self.surfaces,
             lightmaps: None,
             light_grid: None,
+            entities: self.entities,
+            models: self.models,
         }
     }
 

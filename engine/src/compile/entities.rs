@@ -1,4 +1,5 @@
-//! Point entities of a brush map become the level's things, and the player start its eye:
+//! The level keeps a brush map's entities as they are; its point entities also become the
+//! level's things, and the player start its eye:
 //! `info_player*` starts, `monster_*`, `item_*`/`weapon_*`, `light*`, anything else a
 //! decoration. Detail entities (`prop`, `terrain`) are built by [`super::detail`] instead.
 //! Entry point: [`place`].
@@ -32,6 +33,7 @@ pub(crate) fn kind_of(classname: &str) -> ThingKind {
 
 /// Add the point entities as things and set the player start. Returns the things added.
 pub(crate) fn place(map: &Map3D, lb: &mut LevelBuilder) -> usize {
+    lb.entities = map.entities.clone();
     let before = lb.things.len();
     for e in map.entities.iter().skip(1) {
         if e.classname == "prop" || e.classname == "terrain" {
@@ -47,9 +49,16 @@ pub(crate) fn place(map: &Map3D, lb: &mut LevelBuilder) -> usize {
             doom_type: 0,
         });
     }
-    if let Some(ps) = map.player_start() {
+    // No info_player_start (a `.map` may lack one; its parse warned): the first point entity,
+    // else the middle of the brushes.
+    let start = map.player_start().or_else(|| map.entities.iter().skip(1).find(|e| e.origin.is_some()));
+    if let Some(ps) = start {
         let o = ps.origin.unwrap_or_default();
         lb.player_start = PlayerStart { eye: o + DVec3::Z * EYE_ABOVE_ORIGIN, yaw: ps.angle };
+    } else {
+        let b = map.brushes.iter().filter_map(|brush| crate::source::map3d::polytope_bounds(&brush.sides));
+        let b = b.fold(crate::geom::Aabb::EMPTY, |a, b| a.union(&b));
+        lb.player_start = PlayerStart { eye: if b.is_empty() { DVec3::ZERO } else { b.center() }, yaw: 0.0 };
     }
     lb.things.len() - before
 }

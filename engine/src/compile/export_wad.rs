@@ -390,8 +390,12 @@ fn child_boxes(bsp: &PartitionTree) -> Vec<[(DVec2, DVec2); 2]> {
     out
 }
 
-/// Write a PWAD of the given lumps atomically.
-pub fn write_pwad(path: &Path, lumps: &[(String, Vec<u8>)]) -> Result<(), WadError> {
+/// Write a PWAD of the given lumps atomically, as `policy` allows.
+pub fn write_pwad(
+    path: &Path,
+    lumps: &[(String, Vec<u8>)],
+    policy: crate::atomic::WritePolicy,
+) -> Result<(), WadError> {
     let mut data = Vec::new();
     data.extend_from_slice(b"PWAD");
     data.extend_from_slice(&(lumps.len() as i32).to_le_bytes());
@@ -409,6 +413,6 @@ pub fn write_pwad(path: &Path, lumps: &[(String, Vec<u8>)]) -> Result<(), WadErr
     let dir_offset = data.len() as i32;
     data[8..12].copy_from_slice(&dir_offset.to_le_bytes());
     data.extend_from_slice(&dir);
-    crate::atomic::write(path, &data)
+    crate::atomic::write(path, &data, policy)
         .map_err(|e| WadError { file: path.to_path_buf(), kind: WadErrorKind::Io(e.to_string()) })
 }

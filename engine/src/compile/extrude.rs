@@ -280,6 +280,34 @@ pub(crate) fn extrude(
             doom_type: t.doom_type.unwrap_or(0),
         });
     }
+    // The entities: a WAD map's own (things, special lines, tagged sectors); a native map's
+    // things, as entities of class `thing`.
+    lb.entities = if map.entities.is_empty() {
+        map.things
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let keys = [
+                    ("thing", i.to_string()),
+                    ("kind", format!("{:?}", t.kind)),
+                    ("x", t.x.to_string()),
+                    ("y", t.y.to_string()),
+                    ("angle", t.angle.to_string()),
+                ];
+                let location = crate::diag::Location::file(file).element(format!("things[{i}]"));
+                let mut e = crate::level::entities::Entity::with_keys(
+                    "thing",
+                    keys.into_iter().map(|(k, v)| (k.to_string(), v)),
+                    location,
+                );
+                e.origin = Some(DVec3::new(t.x, t.y, 0.0));
+                e.angle = t.angle;
+                e
+            })
+            .collect()
+    } else {
+        map.entities.clone()
+    };
     if let Some(t) = map.player_start() {
         let z = map.sector_at(DVec2::new(t.x, t.y)).map_or(0.0, |s| map.sectors[s].floor);
         lb.player_start =
@@ -387,7 +415,7 @@ fn procedural_art(map: &Map2D) -> crate::source::wad::textures::WadArt {
     walls.extend(flats.iter().cloned());
     let colours: HashMap<String, [u8; 3]> =
         map.materials.iter().map(|(k, c)| (k.to_ascii_uppercase(), [c.r, c.g, c.b])).collect();
-    let colour = |n: &str| colours.get(n).copied().unwrap_or_else(|| super::materials::colour_for_name(n));
+    let colour = |n: &str| colours.get(n).copied().unwrap_or_else(|| crate::materials::colour_for_name(n));
     crate::source::procedural::art(&walls, &flats, &colour)
 }
 

@@ -55,7 +55,7 @@ fn side_material(brushes: &[Brush], list: &[u32], want: u32, at: glam::DVec3) ->
 
 /// The brush sides that border open space: `(brush, plane)` for every brush side lying on a
 /// portal between an open leaf and a more closed one (skip sides included: they still bound the
-/// open space).
+/// open space), and the sides of sky brushes against the void.
 #[must_use]
 pub(crate) fn exposed_sides(
     tree: &Tree,
@@ -71,14 +71,22 @@ pub(crate) fn exposed_sides(
             }
         }
     };
+    // Filled by the outside flood: solid with no brush in it.
+    let is_void = |l: u32| contents[l as usize] == Contents::Solid && tree.leaves[l as usize].brushes.is_empty();
     for p in &portals.portals {
         let [PortalSide::Leaf(a), PortalSide::Leaf(b)] = p.sides else { continue };
         if p.plane_id == u32::MAX {
             continue;
         }
         for (k, (x, y)) in [(a, b), (b, a)].into_iter().enumerate() {
-            let Some(rx) = open_rank(contents[x as usize]) else { continue };
             let into_x = if k == 0 { p.plane_id } else { p.plane_id ^ 1 };
+            // A sky brush's side against the void bounds the sky too: kept for the rebuild, so
+            // that the void beyond the sky stays solid (as qbsp: only a sky brush's inside is sky).
+            if contents[x as usize] == Contents::Sky && is_void(y) {
+                mark(&tree.leaves[x as usize].brushes, into_x ^ 1);
+                continue;
+            }
+            let Some(rx) = open_rank(contents[x as usize]) else { continue };
             match open_rank(contents[y as usize]) {
                 None => mark(&tree.leaves[y as usize].brushes, into_x),
                 Some(ry) if ry > rx => mark(&tree.leaves[y as usize].brushes, into_x),

@@ -24,7 +24,7 @@ pub mod export_wad;
 mod extrude;
 mod faces3d;
 pub mod light;
-mod materials;
+mod models;
 pub mod nodes2d;
 pub mod outside;
 mod pipeline2d;
@@ -42,9 +42,9 @@ use std::time::Instant;
 use glam::DVec3;
 use serde::Serialize;
 
+pub use crate::materials::{colour_for_name, is_sky_name};
 pub use builder::LevelBuilder;
 pub use detail::LodStats;
-pub use materials::{colour_for_name, is_sky_name};
 pub use nodes2d::NodeOptions;
 
 use crate::diag::{Location, Warning};
@@ -187,7 +187,8 @@ impl CompileReport {
         out
     }
 
-    fn fill_level_counts(&mut self, level: &Level) {
+    /// Record the level's own counts (nodes, leaves, faces, portals, vertices).
+    pub fn fill_level_counts(&mut self, level: &Level) {
         self.level_nodes = level.nodes.len();
         self.level_leaves = level.leaves.len();
         self.level_depth_max = level.depth().0;
@@ -260,45 +261,78 @@ pub fn compile_with(
     report.warning_list = warnings;
     report.time_ms = t0.elapsed().as_secs_f64() * 1e3;
     if options.vis != crate::vis::VisMode::None {
-        let progress = |done, total| observer.progress("vis", done, total);
-        in_pool(options.threads, || run_vis(&mut level, &mut report, options.vis, options.vis_budget, &progress));
-        if let Some(message) = report.vis.as_ref().and_then(crate::vis::VisStats::budget_warning) {
-            let w = Warning { location: Location::file(file), message };
-            observer.warning(&w);
-            report.warnings += 1;
-            report.warning_list.push(w);
-        }
+        run_vis_stage(&mut level, &mut report, options, file, observer);
     }
-    if let Source::Map3D(map) = source {
-        let mut light_warnings = Vec::new();
-        let baked = in_pool(options.threads, || light::bake(&level, map, &options.light, &mut light_warnings, file));
-        for w in light_warnings {
-            observer.warning(&w);
-            report.warnings += 1;
-            report.warning_list.push(w);
-        }
-        if let Some((lightmaps, stats)) = baked {
-            level.lightmaps = Some(lightmaps);
-            level.validate().map_err(|e| CompileError::Internal {
-                file: file.to_path_buf(),
-                message: format!("the light stage wrote lightmaps the loader refuses: {e}"),
-            })?;
-            report.stages_ms.insert("light".into(), stats.time_ms);
-            report.time_ms += stats.time_ms;
-            report.light = Some(stats);
-        }
-        if let Some((grid, stats)) = in_pool(options.threads, || light::grid::bake(&level, map, &options.light)) {
-            level.light_grid = Some(grid);
-            level.validate().map_err(|e| CompileError::Internal {
-                file: file.to_path_buf(),
-                message: format!("the light stage wrote a light grid the loader refuses: {e}"),
-            })?;
-            report.stages_ms.insert("light grid".into(), stats.time_ms);
-            report.time_ms += stats.time_ms;
-            report.light_grid = Some(stats);
-        }
+    if matches!(source, Source::Map3D(_)) {
+        run_light(&mut level, &mut report, &options.light, options.threads, file, observer)?;
     }
     Ok((level, report))
+}
+
+/// The PVS stage as a compile runs it: `options.vis` within `options.vis_budget` on
+/// `options.threads`, its progress told to `observer` and a budget warning recorded. The same
+/// for a level just compiled and for one loaded from a file (`mapc vis`).
+pub fn run_vis_stage(
+    level: &mut Level,
+    report: &mut CompileReport,
+    options: &CompileOptions,
+    file: &Path,
+    observer: &dyn CompileObserver,
+) {
+    let progress = |done, total| observer.progress("vis", done, total);
+    in_pool(options.threads, || run_vis(level, report, options.vis, options.vis_budget, &progress));
+    if let Some(message) = report.vis.as_ref().and_then(crate::vis::VisStats::budget_warning) {
+        let w = Warning { location: Location::file(file), message };
+        observer.warning(&w);
+        report.warnings += 1;
+        report.warning_list.push(w);
+    }
+}
+
+/// The light stage: bake a brush level's lightmaps and light grid from the lights among its
+/// entities, replacing any it had (`--light none` removes them), with the warnings told to
+/// `observer` and recorded in `report`. The same for a level just compiled and for one loaded
+/// from a file (`mapc light`): the bytes depend only on the level and the options.
+pub fn run_light(
+    level: &mut Level,
+    report: &mut CompileReport,
+    options: &light::LightOptions,
+    threads: Option<usize>,
+    file: &Path,
+    observer: &dyn CompileObserver,
+) -> Result<(), CompileError> {
+    level.lightmaps = None;
+    level.light_grid = None;
+    let mut light_warnings = Vec::new();
+    let baked = in_pool(threads, || light::bake(level, options, &mut light_warnings, file));
+    for w in light_warnings {
+        observer.warning(&w);
+        report.warnings += 1;
+        report.warning_list.push(w);
+    }
+    if let Some((lightmaps, stats)) = baked {
+        level.lightmaps = Some(lightmaps);
+        loadable(level, file, "lightmaps")?;
+        report.stages_ms.insert("light".into(), stats.time_ms);
+        report.time_ms += stats.time_ms;
+        report.light = Some(stats);
+    }
+    if let Some((grid, stats)) = in_pool(threads, || light::grid::bake(level, options)) {
+        level.light_grid = Some(grid);
+        loadable(level, file, "a light grid")?;
+        report.stages_ms.insert("light grid".into(), stats.time_ms);
+        report.time_ms += stats.time_ms;
+        report.light_grid = Some(stats);
+    }
+    Ok(())
+}
+
+/// The light stage's output must be what the loader accepts: an internal error if not.
+fn loadable(level: &Level, file: &Path, what: &str) -> Result<(), CompileError> {
+    level.validate().map_err(|e| CompileError::Internal {
+        file: file.to_path_buf(),
+        message: format!("the light stage wrote {what} the loader refuses: {e}"),
+    })
 }
 
 /// Run `work` in a pool of `threads` workers, or in the current pool when `None` (or when the
@@ -323,10 +357,4 @@ pub fn run_vis(
     report.stages_ms.insert("vis".into(), stats.time_ms);
     report.time_ms += stats.time_ms;
     report.vis = Some(stats);
-}
-
-/// Read and compile any supported input in memory (a convenience for tools and tests).
-pub fn compile_file(path: &Path, options: &CompileOptions) -> Result<(Level, CompileReport), crate::Error> {
-    let (source, warnings) = crate::source::load_file(path)?;
-    Ok(compile(&source, path, options, warnings)?)
 }

@@ -2,7 +2,9 @@
 //! leaf that is not sealed (sealing solid or sky). If the flood reaches a leaf holding an
 //! entity, the map leaks: the compile stops with the entity, the leak's coordinates and a
 //! pointfile (the path from the entity to the void through portal centres, as Quake tools write
-//! `NAME.pts`). Otherwise every leaf reached is outside and becomes solid. Entry point: [`flood`].
+//! `NAME.pts`). Otherwise every leaf reached is outside and becomes solid, and so, as qbsp fills
+//! it, does open space that no entity can reach (a sealed room without an entity, a pocket
+//! inside the brushes). Entry point: [`flood`].
 
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -111,6 +113,38 @@ pub(crate) fn flood(
         }
         let stats = OutsideStats { outside_leaves: 0, time_ms: t0.elapsed().as_secs_f64() * 1e3 };
         return (Err(Leak { entity: i, classname: e.classname.clone(), origin: o, opening, path }), stats);
+    }
+    // As qbsp's fill: open space no entity can reach (a closed room without an entity, a sealed
+    // pocket inside the brushes) is filled too, so its faces are not built. Unless no entity
+    // stands in open space at all (qbsp: "no entities in empty space"), when nothing is filled.
+    let mut reached = vec![false; n];
+    let mut queue: VecDeque<u32> = map.entities[1..]
+        .iter()
+        .filter_map(|e| e.origin)
+        .map(|o| tree.point_leaf(planes, o))
+        .filter(|&l| passable(l))
+        .collect();
+    for &l in &queue {
+        reached[l as usize] = true;
+    }
+    if !queue.is_empty() {
+        while let Some(l) = queue.pop_front() {
+            for &pid in &portals.leaf_portals[l as usize] {
+                let p = &portals.portals[pid as usize];
+                let other = if p.sides[0] == PortalSide::Leaf(l) { p.sides[1] } else { p.sides[0] };
+                if let PortalSide::Leaf(o) = other {
+                    if passable(o) && !reached[o as usize] {
+                        reached[o as usize] = true;
+                        queue.push_back(o);
+                    }
+                }
+            }
+        }
+        for (l, out) in outside.iter_mut().enumerate() {
+            if !reached[l] && passable(l as u32) {
+                *out = true;
+            }
+        }
     }
     let stats = OutsideStats {
         outside_leaves: outside.iter().filter(|&&x| x).count(),

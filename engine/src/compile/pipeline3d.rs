@@ -1,12 +1,13 @@
-//! The brush-map driver, one line per stage, as ericw-tools' `ProcessEntity` reads: brushes →
-//! BSP → portals → outside flood (leak check) → the rebuild from exposed sides → faces → the
-//! level's arrays → T-junctions → collision → detail geometry → entities.
+//! The brush-map driver, one line per stage, as ericw-tools' `ProcessEntity` reads: the world's
+//! brushes → BSP → portals → outside flood (leak check) → the rebuild from exposed sides → faces
+//! → the level's arrays → T-junctions → collision → the brush models → textures → detail
+//! geometry → entities.
 
 use std::path::Path;
 
 use super::{
-    brushes, bsp3d, collision, detail, emit3d, entities, faces3d, outside, portals3d, skins3d, tjunc, CompileError,
-    CompileOptions, CompileReport, LevelBuilder,
+    brushes, bsp3d, collision, detail, emit3d, entities, faces3d, models, outside, portals3d, skins3d, tjunc,
+    CompileError, CompileOptions, CompileReport, LevelBuilder,
 };
 use crate::diag::{Location, Warning};
 use crate::level::{BuildStats, Contents, Family, Level};
@@ -25,13 +26,15 @@ pub(super) fn compile(
     }
     let mut planes = brushes::PlaneSet::default();
 
-    let (mut brushes, _) = report.stage("brushes", || brushes::make_brushes(map, &mut planes, &mut lb, warnings));
+    // The world is built without the brush models (see `models`), which follow it.
+    let world = Map3D { brushes: map.brushes.iter().filter(|b| !b.model).cloned().collect(), ..map.clone() };
+    let (mut brushes, _) = report.stage("brushes", || brushes::make_brushes(&world, &mut planes, &mut lb, warnings));
     if brushes.iter().all(|b| b.contents == BrushContents::Clip || b.contents.is_liquid()) {
         return Err(CompileError::NoSolidBrushes { file: file.to_path_buf() });
     }
     let (tree, _) = report.stage("bsp", || bsp3d::build_tree(&brushes, &planes));
     let (portals, first_portals) = report.stage("portals", || portals3d::make_portals(&tree, &planes));
-    let (flood, _) = report.stage("outside", || outside::flood(&tree, &planes, &portals, map));
+    let (flood, _) = report.stage("outside", || outside::flood(&tree, &planes, &portals, &world));
     let outside = match flood {
         Ok(o) => o,
         Err(leak) if options.allow_leak => {
@@ -41,7 +44,7 @@ pub(super) fn compile(
         }
         Err(leak) => return Err(leak_error(file, &leak)),
     };
-    for i in outside::entities_in_solid(&tree, &planes, map) {
+    for i in outside::entities_in_solid(&tree, &planes, &world) {
         let e = &map.entities[i];
         warnings.push(crate::diag::Warning {
             location: e.location.clone(),
@@ -62,7 +65,7 @@ pub(super) fn compile(
     }
     let (tree, tree_stats) = report.stage("rebuild bsp", || bsp3d::build_tree(&brushes, &planes));
     let (portals, _) = report.stage("rebuild portals", || portals3d::make_portals(&tree, &planes));
-    let (flood, _) = report.stage("rebuild outside", || outside::flood(&tree, &planes, &portals, map));
+    let (flood, _) = report.stage("rebuild outside", || outside::flood(&tree, &planes, &portals, &world));
     let outside = if report.leak_pointfile.is_some() {
         vec![false; tree.leaves.len()]
     } else {
@@ -78,9 +81,22 @@ pub(super) fn compile(
 
     let (faces, _) = report.stage("faces", || faces3d::make_faces(&tree, &portals, &brushes, &contents));
     report.stage("level", || emit3d::emit(&tree, &portals, faces, &contents, &planes, &mut lb));
-    report.stage("textures", || skins3d::build(map, &mut lb));
     let tj = report.stage("tjunctions", || tjunc::fix_tjunctions(&mut lb));
     report.stage("collision", || collision::build_3d(&brushes, &planes, &tree, &mut lb));
+    let model_stats = report.stage("models", || models::build(map, &mut planes, &mut lb, warnings));
+    if model_stats.fence_faces > 0 {
+        warnings.push(Warning {
+            location: crate::diag::Location::file(file),
+            message: format!(
+                "{} brush-model face(s) with an alpha-masked (`{{`) texture not drawn: fence textures on brush faces are not supported yet",
+                model_stats.fence_faces
+            ),
+        });
+    }
+    if model_stats.models == 0 {
+        report.stages_ms.remove("models");
+    }
+    report.stage("textures", || skins3d::build(map, &mut lb));
     let lod = report.stage("lod", || detail::build(map, file, &mut lb.meshes, &mut lb.props))?;
     if lod.is_none() {
         report.stages_ms.remove("lod");

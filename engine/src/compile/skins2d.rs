@@ -264,6 +264,9 @@ impl Skins {
             mips: Vec::new(),
             anims: if self.anims.iter().any(|a| a.1 > 1) { self.anims } else { Vec::new() },
             masked: self.masked,
+            // A 2D map's faces without a picture keep no texture (TexInfo::NONE): `mapc info`
+            // finds those from the faces.
+            missing: Vec::new(),
         }
     }
 }

@@ -97,6 +97,7 @@ pub(crate) fn build(map: &Map3D, lb: &mut LevelBuilder) -> SkinStats {
         mips,
         anims: Vec::new(),
         masked: Vec::new(),
+        missing: art.missing.iter().cloned().collect(),
     });
     stats
 }

@@ -5,6 +5,9 @@
 //! A luxel's value is Quake's light level per channel, 0–255: 128 shows the texture as drawn, 255
 //! nearly twice as bright (the renderer's overbright setting caps it at 128).
 
+/// Texture units a luxel covers (Quake's 16).
+pub const LUXEL: f64 = 16.0;
+
 /// Where a face's lightmap lies on it and in [`Lightmaps::data`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaceLightmap {

@@ -14,6 +14,7 @@
 //! - every portal joins two distinct empty leaves and is listed by both; its plane's normal points
 //!   into `leaves[0]`.
 
+pub mod entities;
 pub mod io;
 pub mod lightgrid;
 pub mod lightmap;
@@ -215,6 +216,34 @@ pub struct Face {
     pub leaf: u32,
 }
 
+impl Face {
+    /// The `leaf` of a brush model's face: it belongs to no leaf of the world's tree.
+    pub const MODEL_LEAF: u32 = u32::MAX;
+}
+
+/// A brush model: a brush entity's own geometry (Quake's `models` lump past the world), kept out
+/// of the world's tree, drawn and collided at its place through the depth buffer and its own
+/// brushes. A model never seals the world. Its faces are `Level::faces[first_face..][..face_count]`
+/// (after every world face, `leaf` [`Face::MODEL_LEAF`]), its collision brushes
+/// `Level::brushes[first_brush..][..brush_count]` (after the world's, in no leaf's list).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    /// The entity that owns it (an index into `Level::entities`).
+    pub entity: u32,
+    pub first_face: u32,
+    pub face_count: u32,
+    pub first_brush: u32,
+    pub brush_count: u32,
+    pub bounds: Aabb,
+    /// Its origin (the centre of its `origin` brush, or its `origin` key; else zero), about
+    /// which it moves.
+    pub origin: DVec3,
+    /// Drawn (a trigger's brushes are not).
+    pub drawn: bool,
+    /// Stops movement (a trigger's brushes do not).
+    pub solid: bool,
+}
+
 /// An opening between two empty leaves.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Portal {
@@ -386,6 +415,10 @@ pub struct Level {
     /// Light in the open, for props, patches and terrain (`None`: they are lit by a fixed
     /// directional light).
     pub light_grid: Option<lightgrid::LightGrid>,
+    /// The source's entities (see [`entities`]), in the source's order.
+    pub entities: Vec<entities::Entity>,
+    /// Brush models (see [`Model`]), in entity order.
+    pub models: Vec<Model>,
 }
 
 impl Level {
@@ -421,7 +454,21 @@ impl Level {
             surfaces: None,
             lightmaps: None,
             light_grid: None,
+            entities: Vec::new(),
+            models: Vec::new(),
         }
+    }
+
+    /// How many faces belong to the world's tree (the rest are the models').
+    #[must_use]
+    pub fn world_faces(&self) -> usize {
+        self.models.first().map_or(self.faces.len(), |m| m.first_face as usize)
+    }
+
+    /// How many collision brushes belong to the world's tree (the rest are the models').
+    #[must_use]
+    pub fn world_brushes(&self) -> usize {
+        self.models.first().map_or(self.brushes.len(), |m| m.first_brush as usize)
     }
 
     /// The vertices of a face.

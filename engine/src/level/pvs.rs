@@ -7,15 +7,19 @@ use serde::Serialize;
 use super::Level;
 pub use crate::bits::BitSet;
 
-/// How the PVS is computed.
+/// How the PVS is computed. The default is [`VisMode::Full`], the one default of the engine and
+/// the tools (`mapc build`, `mapc vis` and `vischeck pvs` take theirs from here): the PVS a
+/// finished level ships with, as Quake's vis runs its full pass unless told `-fast`. Its cost is
+/// bounded by [`crate::compile::CompileOptions::vis_budget`]; `Fast` is for quick iteration
+/// (`walk` and `vischeck render` on a map source ask for it by name).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize)]
 pub enum VisMode {
     /// Every cluster sees every cluster (no vis run).
     None = 0,
     /// Portal flood with plane tests: conservative and loose, seconds on any map.
-    #[default]
     Fast = 1,
     /// Portal flow with separating-plane clipping: conservative and tight.
+    #[default]
     Full = 2,
 }
 
@@ -23,7 +27,7 @@ impl VisMode {
     pub const ALL: [VisMode; 3] = [VisMode::None, VisMode::Fast, VisMode::Full];
 
     #[must_use]
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             VisMode::None => "none",
             VisMode::Fast => "fast",

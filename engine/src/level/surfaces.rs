@@ -149,6 +149,9 @@ pub struct Surfaces {
     pub anims: Vec<(u8, u8)>,
     /// Two-sided lines' middle textures, drawn masked after the world.
     pub masked: Vec<MaskedWall>,
+    /// The texture names no texture source held, sorted: they are drawn as named checkerboards
+    /// (`mapc info` lists them as `textures_missing`).
+    pub missing: Vec<String>,
 }
 
 /// Largest texture side the format accepts (vanilla's limit is 1024 wide; tall patches go

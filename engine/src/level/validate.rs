@@ -4,7 +4,7 @@
 //! reaches a file.
 
 use super::io::LoadError;
-use super::{ChildRef, Contents, Level};
+use super::{ChildRef, Contents, Face, Level};
 
 fn check(what: &'static str, index: usize, field: &'static str, value: u64, limit: u64) -> Result<(), LoadError> {
     if value >= limit {
@@ -142,9 +142,40 @@ pub(crate) fn validate(level: &Level) -> Result<(), LoadError> {
             }
         }
     }
+    // Models: their faces are the tail of the face list and their brushes the tail of the brush
+    // list, in order, each model's contiguous.
+    let world_faces = level.world_faces();
+    let world_brushes = level.world_brushes();
+    let (mut next_face, mut next_brush) = (world_faces, world_brushes);
+    for (i, m) in level.models.iter().enumerate() {
+        check("model", i, "entity", u64::from(m.entity), level.entities.len() as u64)?;
+        if m.first_face as usize != next_face || m.first_brush as usize != next_brush {
+            return bad("model", i, "its faces or brushes do not follow the previous model's");
+        }
+        check_range("model", i, "faces", m.first_face, m.face_count, nf)?;
+        check_range("model", i, "brushes", m.first_brush, m.brush_count, level.brushes.len())?;
+        if !(m.origin.is_finite() && (m.bounds.is_empty() || m.bounds.min.is_finite() && m.bounds.max.is_finite())) {
+            return bad("model", i, "has a non-finite origin or bounds");
+        }
+        next_face += m.face_count as usize;
+        next_brush += m.brush_count as usize;
+    }
+    if next_face != level.faces.len() || next_brush != level.brushes.len() {
+        return bad("model", level.models.len(), "faces or brushes past the last model belong to nothing");
+    }
     for (i, f) in level.faces.iter().enumerate() {
         check("face", i, "plane", u64::from(f.plane), np)?;
         check("face", i, "material", u64::from(f.material), level.materials.len() as u64)?;
+        if i >= world_faces {
+            if f.leaf != Face::MODEL_LEAF {
+                return bad("face", i, "is a model's but names a leaf of the world");
+            }
+            if f.vertex_count < 3 {
+                return bad("face", i, "has fewer than 3 vertices");
+            }
+            check_range("face", i, "vertices", f.first_vertex, f.vertex_count, level.face_vertices.len())?;
+            continue;
+        }
         check("face", i, "leaf", u64::from(f.leaf), nl)?;
         if f.leaf == 0
             || !level.leaves[f.leaf as usize].contents.is_open()
@@ -193,7 +224,7 @@ pub(crate) fn validate(level: &Level) -> Result<(), LoadError> {
         check_range("leaf", i, "brushes", l.first_brush, l.brush_count, level.leaf_brushes.len())?;
     }
     for (i, &b) in level.leaf_brushes.iter().enumerate() {
-        check("leaf brush", i, "brush", u64::from(b), level.brushes.len() as u64)?;
+        check("leaf brush", i, "brush", u64::from(b), world_brushes as u64)?;
     }
     for (i, b) in level.brushes.iter().enumerate() {
         check_range("brush", i, "planes", b.first_plane, b.plane_count, level.brush_planes.len())?;

@@ -3,27 +3,12 @@
 //! of front-to-back.
 
 use super::camera::View;
+pub(crate) use super::frame::Frame;
 use super::framebuffer::Framebuffer;
-use super::options::{FrameStats, RenderOptions};
+use super::options::FrameStats;
+use super::paint::Paint;
 use super::raster::{Coverage, FaceShade, RasterScratch, SpanSink};
-use super::scene::Scene;
-use super::surfcache::SurfaceCache;
-use super::texture::Paint;
-use super::visible::LeafFilter;
 use crate::geom::Aabb;
-
-/// What every pass of a frame reads: the scene, the view, the options and the leaves admitted.
-pub(crate) struct Frame<'a> {
-    pub scene: &'a Scene,
-    pub view: &'a View,
-    pub options: &'a RenderOptions,
-    pub filter: &'a LeafFilter,
-    /// The sky's texture column per screen column (empty: no sky), computed when a sky face
-    /// is first painted this frame (a view that shows no sky computes none).
-    pub sky_cols: &'a std::cell::OnceCell<Vec<i32>>,
-    /// Lightmapped faces' lit surfaces, built as they are first drawn.
-    pub surfaces: &'a SurfaceCache,
-}
 
 /// Pixels some face covers (depth set), for the methods that may write a pixel more than once.
 pub(crate) fn covered_pixels(fb: &Framebuffer) -> u64 {

@@ -106,10 +106,10 @@ impl Framebuffer {
         encode_png_rgb(&self.rgb_bytes(), self.width, self.height)
     }
 
-    /// Write a PNG atomically.
-    pub fn save_png(&self, path: &Path) -> Result<(), crate::Error> {
+    /// Write a PNG atomically, as `policy` allows.
+    pub fn save_png(&self, path: &Path, policy: crate::atomic::WritePolicy) -> Result<(), crate::Error> {
         let bytes = self.encode_png().map_err(|e| crate::Error::Image(e.to_string()))?;
-        crate::atomic::write(path, &bytes)?;
+        crate::atomic::write(path, &bytes, policy)?;
         Ok(())
     }
 }

@@ -10,7 +10,8 @@
 //! 3. the method: the z-buffer and painter's over every face, the tree methods over one BSP walk
 //!    (`walk`) in their order, the ray cast per pixel (`methods`), each face back-face and
 //!    frustum tested, clipped, projected and scan-converted into the method's writer;
-//! 4. things as boxes (`objects`) and LOD props (`props`) through the depth buffer.
+//! 4. the brush models (`models`), things as boxes (`objects`) and LOD props (`props`) through
+//!    the depth buffer.
 //!
 //! Where things go: a new method is a file in `methods/` with a `render` entry and a line in
 //! [`Renderer::render`]; a new way of writing pixels is a writer in `writers`; a new pass after
@@ -20,21 +21,29 @@ pub mod camera;
 pub mod cameras;
 pub mod debug;
 mod faces;
+mod fixed;
+mod frame;
 pub mod framebuffer;
 pub mod golden;
+mod lit;
 pub mod lod_path;
 mod methods;
+mod models;
 mod objects;
 mod options;
 pub mod overlay;
+mod paint;
 mod portals;
 mod props;
 pub mod raster;
+mod rows;
 mod scene;
 pub mod shade;
+mod skin;
+mod sky;
 mod sprites;
 mod surfcache;
-pub mod texture;
+mod texel;
 mod visible;
 mod walk;
 mod writers;
@@ -50,7 +59,7 @@ pub use options::{
 };
 pub use scene::Scene;
 
-use faces::Frame;
+use frame::Frame;
 
 /// Reusable per-frame buffers. One per thread that renders.
 #[derive(Default)]
@@ -115,9 +124,9 @@ impl Renderer {
         // 2. The leaves this frame may draw.
         self.filter.decide(&scene.level, &view, options, &mut stats);
         self.sky_cols = std::cell::OnceCell::new();
+        let look = surfcache::SurfaceLook::of(options);
         if let Some(skin) = scene.skin().filter(|_| options.shading.textured()) {
-            let cap = if options.overbright { 255 } else { 128 };
-            self.surfaces.begin(skin.id(), scene.level.faces.len(), options.shading == Shading::Lightmap, cap);
+            self.surfaces.begin(skin.id(), scene.level.faces.len(), look);
         }
         let frame = Frame {
             scene,
@@ -126,6 +135,7 @@ impl Renderer {
             filter: &self.filter,
             sky_cols: &self.sky_cols,
             surfaces: &self.surfaces,
+            look,
         };
         // 3. The world, by the chosen method.
         let scratch = &mut self.methods;
@@ -135,6 +145,10 @@ impl Renderer {
             Method::Raycast => methods::raycast::render(&frame, fb, &mut stats),
             Method::Painter => methods::painter::render(&frame, scratch, fb, &mut stats),
             Method::BspPainter => methods::bsp_painter::render(&frame, scratch, fb, &mut stats),
+        }
+        // The brush models through the depth buffer (the ray cast met them itself).
+        if options.method != Method::Raycast && !scene.level.models.is_empty() {
+            models::draw(&frame, &mut self.props.raster, fb, &mut stats);
         }
         stats.world_ms = t0.elapsed().as_secs_f64() * 1e3;
         let cache = self.surfaces.stats();

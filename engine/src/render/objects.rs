@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use super::faces::Frame;
+use super::frame::Frame;
 use super::framebuffer::Framebuffer;
 use super::options::FrameStats;
 use super::raster::{FaceShade, RasterScratch};
@@ -68,7 +68,7 @@ fn boxes<const COUNT: bool>(frame: &Frame, raster: &mut RasterScratch, fb: &mut 
             }
             let Some((a, b, cc)) = view.inverse_depth_gradient(&plane) else { continue };
             let shade =
-                FaceShade { a: a as f32, b: b as f32, c: cc as f32, ramp, id: 0, paint: super::texture::Paint::Ramp };
+                FaceShade { a: a as f32, b: b as f32, c: cc as f32, ramp, id: 0, paint: super::paint::Paint::Ramp };
             stats.spans += raster.draw(view, pts.iter().copied(), &shade, &mut sink) as u64;
         }
     }

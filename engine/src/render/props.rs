@@ -5,7 +5,7 @@
 use glam::DVec3;
 
 use super::camera::View;
-use super::faces::Frame;
+use super::frame::Frame;
 use super::framebuffer::Framebuffer;
 use super::options::PropShading;
 use super::options::{FrameStats, RenderOptions, PROP_ID};
@@ -207,7 +207,7 @@ fn each_triangle<S: SpanSink>(
                 c: gc as f32,
                 ramp: &bands[0],
                 id: PROP_ID | pi as u32,
-                paint: super::texture::Paint::Ramp,
+                paint: super::paint::Paint::Ramp,
             };
             let spans = r.raster.draw(view, [a, b, c].into_iter(), &fs, sink);
             stats.spans += spans as u64;

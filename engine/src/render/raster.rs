@@ -10,8 +10,9 @@
 use glam::DVec3;
 
 use super::camera::View;
+use super::paint::Paint;
+use super::rows::RowColour;
 use super::shade::RAMP_LEN;
-use super::texture::{Paint, RowColour};
 
 /// What a span writer needs to know about the face being drawn.
 #[derive(Clone, Copy, Debug)]
@@ -33,68 +34,68 @@ pub struct FaceShade<'a> {
 macro_rules! with_row_colour {
     ($face:expr, $y:expr, |$row:ident| $body:expr) => {
         match &$face.paint {
-            $crate::render::texture::Paint::Ramp => {
-                let $row = $crate::render::texture::RampRow($face.ramp);
+            $crate::render::paint::Paint::Ramp => {
+                let $row = $crate::render::rows::RampRow($face.ramp);
                 $body
             }
-            $crate::render::texture::Paint::Texture(t) => {
+            $crate::render::paint::Paint::Texture(t) => {
                 let w_row = $face.row($y);
                 match (t.wrap(), $face.a == 0.0, $face.column_texture().is_some()) {
-                    ($crate::render::texture::WRAP_MASKS, true, _) if t.shifts_rows() => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_SHIFT }, true, false>($y, w_row);
+                    ($crate::render::texel::WRAP_MASKS, true, _) if t.shifts_rows() => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_SHIFT }, true, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_MASKS, true, _) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, true, false>($y, w_row);
+                    ($crate::render::texel::WRAP_MASKS, true, _) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_MASKS }, true, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_MASKS, false, true) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false, true>($y, w_row);
+                    ($crate::render::texel::WRAP_MASKS, false, true) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_MASKS }, false, true>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_MASKS, false, false) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false, false>($y, w_row);
+                    ($crate::render::texel::WRAP_MASKS, false, false) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_MASKS }, false, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_ROWS, true, _) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, true, false>($y, w_row);
+                    ($crate::render::texel::WRAP_ROWS, true, _) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_ROWS }, true, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_ROWS, false, true) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false, true>($y, w_row);
+                    ($crate::render::texel::WRAP_ROWS, false, true) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_ROWS }, false, true>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_ROWS, false, false) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false, false>($y, w_row);
+                    ($crate::render::texel::WRAP_ROWS, false, false) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_ROWS }, false, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_BOTH, true, _) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, true, false>($y, w_row);
+                    ($crate::render::texel::WRAP_BOTH, true, _) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_BOTH }, true, false>($y, w_row);
                         $body
                     }
-                    ($crate::render::texture::WRAP_BOTH, false, true) => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false, true>($y, w_row);
+                    ($crate::render::texel::WRAP_BOTH, false, true) => {
+                        let $row = t.row::<{ $crate::render::texel::WRAP_BOTH }, false, true>($y, w_row);
                         $body
                     }
                     _ => {
-                        let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false, false>($y, w_row);
+                        let $row = t.row::<{ $crate::render::texel::WRAP_BOTH }, false, false>($y, w_row);
                         $body
                     }
                 }
             }
-            $crate::render::texture::Paint::Sky(s) => {
+            $crate::render::paint::Paint::Sky(s) => {
                 let $row = s.row($y);
                 $body
             }
-            $crate::render::texture::Paint::QuakeSky(s) => {
+            $crate::render::paint::Paint::QuakeSky(s) => {
                 let $row = s.row($y);
                 $body
             }
-            $crate::render::texture::Paint::Warp(t) => {
+            $crate::render::paint::Paint::Warp(t) => {
                 let $row = t.warp_row($y);
                 $body
             }
-            $crate::render::texture::Paint::Surface(s) => {
+            $crate::render::paint::Paint::Surface(s) => {
                 let w_row = $face.row($y);
                 if $face.a == 0.0 {
                     let $row = s.row::<true>($y, w_row);
@@ -104,29 +105,29 @@ macro_rules! with_row_colour {
                     $body
                 }
             }
-            $crate::render::texture::Paint::Lit(t) => match (t.wrap(), t.grey()) {
-                ($crate::render::texture::WRAP_MASKS, false) => {
-                    let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, false>($y);
+            $crate::render::paint::Paint::Lit(t) => match (t.wrap(), t.grey()) {
+                ($crate::render::texel::WRAP_MASKS, false) => {
+                    let $row = t.row::<{ $crate::render::texel::WRAP_MASKS }, false>($y);
                     $body
                 }
-                ($crate::render::texture::WRAP_MASKS, true) => {
-                    let $row = t.row::<{ $crate::render::texture::WRAP_MASKS }, true>($y);
+                ($crate::render::texel::WRAP_MASKS, true) => {
+                    let $row = t.row::<{ $crate::render::texel::WRAP_MASKS }, true>($y);
                     $body
                 }
-                ($crate::render::texture::WRAP_ROWS, false) => {
-                    let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, false>($y);
+                ($crate::render::texel::WRAP_ROWS, false) => {
+                    let $row = t.row::<{ $crate::render::texel::WRAP_ROWS }, false>($y);
                     $body
                 }
-                ($crate::render::texture::WRAP_ROWS, true) => {
-                    let $row = t.row::<{ $crate::render::texture::WRAP_ROWS }, true>($y);
+                ($crate::render::texel::WRAP_ROWS, true) => {
+                    let $row = t.row::<{ $crate::render::texel::WRAP_ROWS }, true>($y);
                     $body
                 }
-                ($crate::render::texture::WRAP_BOTH, false) => {
-                    let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, false>($y);
+                ($crate::render::texel::WRAP_BOTH, false) => {
+                    let $row = t.row::<{ $crate::render::texel::WRAP_BOTH }, false>($y);
                     $body
                 }
                 _ => {
-                    let $row = t.row::<{ $crate::render::texture::WRAP_BOTH }, true>($y);
+                    let $row = t.row::<{ $crate::render::texel::WRAP_BOTH }, true>($y);
                     $body
                 }
             },
@@ -137,11 +138,11 @@ pub(crate) use with_row_colour;
 
 impl<'a> FaceShade<'a> {
     /// The texture of a face whose screen columns share `1/w`, the texture column and the light
-    /// row (a wall seen level, see [`ColumnCache`](super::texture::ColumnCache)), which the span
+    /// row (a wall seen level, see [`ColumnCache`](super::texel::ColumnCache)), which the span
     /// writers draw by columns; `None` for every other face.
     #[inline(always)]
     #[must_use]
-    pub fn column_texture(&self) -> Option<&super::texture::TexShade<'a>> {
+    pub fn column_texture(&self) -> Option<&super::texel::TexShade<'a>> {
         match &self.paint {
             Paint::Texture(t) if self.b == 0.0 && self.a != 0.0 && t.columns_constant() => Some(t),
             _ => None,

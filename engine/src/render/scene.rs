@@ -3,7 +3,7 @@
 
 use super::options::{LIT_PROP_BANDS, PROP_BANDS};
 use super::shade::{build_ramp, pack, RAMP_LEN};
-use super::texture::Skin;
+use super::skin::Skin;
 use crate::geom::Aabb;
 use crate::level::{FaceKind, Level, MaterialFlags, ThingKind};
 

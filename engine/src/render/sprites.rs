@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 
-use super::faces::Frame;
+use super::frame::Frame;
 use super::framebuffer::Framebuffer;
 use super::options::FrameStats;
 use super::raster::{FaceShade, RasterScratch, SpanSink};
@@ -91,7 +91,7 @@ fn masked_wall(m: &crate::level::surfaces::MaskedWall) -> (crate::geom::Plane, c
 fn masked(
     frame: &Frame,
     surf: &Surfaces,
-    skin: &super::texture::Skin,
+    skin: &super::skin::Skin,
     mi: usize,
     raster: &mut RasterScratch,
     columns: &mut Vec<MaskedColumn>,
@@ -109,8 +109,8 @@ fn masked(
     let sp = &surf.sprites[m.texinfo.texture as usize];
     let wrap = u32::from(sp.width.max(1));
     let mask_w = (1u32 << (31 - wrap.leading_zeros())) - 1;
-    let u = super::texture::screen_axis(view, &m.texinfo.s, 1.0, f64::from(mask_w + 1), g);
-    let v = super::texture::screen_axis(view, &m.texinfo.t, 1.0, f64::INFINITY, g);
+    let u = super::paint::screen_axis(view, &m.texinfo.s, 1.0, f64::from(mask_w + 1), g);
+    let v = super::paint::screen_axis(view, &m.texinfo.t, 1.0, f64::INFINITY, g);
     let (light, lut) = skin.wall_light(m.light);
     columns.resize(fb.width, MaskedColumn::default());
     let mut sink = MaskedSink {
@@ -138,7 +138,7 @@ fn masked(
         c: g.2 as f32,
         ramp: frame.scene.ramp(0),
         id: 0,
-        paint: super::texture::Paint::Ramp,
+        paint: super::paint::Paint::Ramp,
     };
     raster.draw(view, pts.iter().copied(), &shade, &mut sink);
     sink.written
@@ -190,7 +190,7 @@ impl MaskedPic<'_> {
     /// The picture column of a pixel whose `u·w` is `uw`, given `1/w`.
     #[inline(always)]
     fn column(&self, uw: f32, inv: f32) -> usize {
-        let col = (super::texture::floor_i(uw * inv) as u32 & self.mask_w) as usize;
+        let col = (super::fixed::floor_i(uw * inv) as u32 & self.mask_w) as usize;
         col.min(usize::from(self.pic.width) - 1)
     }
 }
@@ -246,7 +246,7 @@ impl SpanSink for MaskedSink<'_> {
                 if !(e.w > *d) {
                     continue;
                 }
-                let r = super::texture::floor_i(vw * e.inv);
+                let r = super::fixed::floor_i(vw * e.inv);
                 if let Some(colour) = pic.texel(r, e.col as usize, e.lrow as usize) {
                     (*c, *d) = (colour, e.w);
                     written += 1;
@@ -266,7 +266,7 @@ impl SpanSink for MaskedSink<'_> {
                 continue;
             }
             let inv = 1.0 / w;
-            let r = super::texture::floor_i(vw * inv);
+            let r = super::fixed::floor_i(vw * inv);
             if let Some(colour) = pic.texel(r, pic.column(uw, inv), pic.light_row(w)) {
                 (*c, *d) = (colour, w);
                 written += 1;
@@ -282,7 +282,7 @@ impl SpanSink for MaskedSink<'_> {
 /// height in `ThingReach::top`: if a box around those is outside a side plane of the frustum
 /// (a pixel outside the screen), so is the rectangle, and it has no pixel to draw. Only the side
 /// planes: the rectangle's rows are not a projection of the box when the view is pitched.
-fn beside_the_view(view: &super::View, skin: &super::texture::Skin, ti: usize, at: DVec3) -> Option<bool> {
+fn beside_the_view(view: &super::View, skin: &super::skin::Skin, ti: usize, at: DVec3) -> Option<bool> {
     let r = skin.thing_reach(ti)?;
     let b = crate::geom::Aabb::new(
         DVec3::new(at.x - r.side, at.y - r.side, r.top.0),
@@ -303,7 +303,7 @@ fn picked_up_at_start(level: &crate::level::Level, t: &crate::level::Thing) -> b
 fn one(
     frame: &Frame,
     surf: &Surfaces,
-    skin: &super::texture::Skin,
+    skin: &super::skin::Skin,
     ti: usize,
     cols: &mut Vec<usize>,
     fb: &mut Framebuffer,
@@ -376,8 +376,8 @@ fn one(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::render::paint::Paint;
     use crate::render::shade::RAMP_LEN;
-    use crate::render::texture::Paint;
 
     /// A wall seen level drawn from its cached columns gives the per-pixel path's pixels:
     /// the same colours and depths, the same pixels left alone (transparent, outside the

@@ -15,6 +15,24 @@
 
 use std::cell::{Cell, OnceCell};
 
+use super::options::{RenderOptions, Shading};
+
+/// How a lit surface's texels are made, derived once per frame from the options: the cache's
+/// key and the surface build's parameters alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct SurfaceLook {
+    /// Mid grey instead of the texture (the lightmap look).
+    pub grey: bool,
+    /// The light's cap: 255 with overbright light, 128 without.
+    pub cap: u32,
+}
+
+impl SurfaceLook {
+    pub(crate) fn of(options: &RenderOptions) -> Self {
+        Self { grey: options.shading == Shading::Lightmap, cap: if options.overbright { 255 } else { 128 } }
+    }
+}
+
 /// Mip levels a surface may be built at (Quake's four).
 pub(crate) const MIPS: usize = 4;
 
@@ -60,7 +78,7 @@ pub(crate) struct CacheStats {
 pub struct SurfaceCache {
     slots: Vec<Slot>,
     /// The skin (level) and look (lightmap only, light cap) the surfaces were built for.
-    key: (u64, bool, u32),
+    key: (u64, SurfaceLook),
     frame: u32,
     bytes: Cell<usize>,
     built: Cell<u64>,
@@ -68,10 +86,10 @@ pub struct SurfaceCache {
 }
 
 impl SurfaceCache {
-    /// Before a frame of `faces` faces drawn from skin `skin` in look `(grey, cap)`: forget
-    /// surfaces of another level or look, and evict down to half the budget when over it.
-    pub(crate) fn begin(&mut self, skin: u64, faces: usize, grey: bool, cap: u32) {
-        let key = (skin, grey, cap);
+    /// Before a frame of `faces` faces drawn from skin `skin` in `look`: forget surfaces of
+    /// another level or look, and evict down to half the budget when over it.
+    pub(crate) fn begin(&mut self, skin: u64, faces: usize, look: SurfaceLook) {
+        let key = (skin, look);
         if self.key != key || self.slots.len() != faces * MIPS {
             self.slots.clear();
             self.slots.resize_with(faces * MIPS, Slot::default);
@@ -131,20 +149,20 @@ mod tests {
     #[test]
     fn surfaces_are_built_once_and_the_oldest_evicted_over_budget() {
         let mut c = SurfaceCache::default();
-        c.begin(1, 4, false, 255);
+        c.begin(1, 4, SurfaceLook { grey: false, cap: 255 });
         let n = BUDGET_BYTES / 4 / 3 + 1; // three of these are over budget
         for f in 0..3 {
             assert!(c.get(f, 0, || surface(n)).is_some());
         }
         assert_eq!(c.stats().built, 3);
         assert!(c.get(0, 0, || panic!("cached")).is_some());
-        c.begin(1, 4, false, 255);
+        c.begin(1, 4, SurfaceLook { grey: false, cap: 255 });
         // Face 0 was read last frame after 1 and 2, but all in the same frame: ties by slot.
         assert!(c.stats().bytes <= BUDGET_BYTES / 2);
         let kept = (0..3).filter(|&f| c.get(f, 0, || surface(1)).is_some_and(|s| s.pixels.len() == n)).count();
         assert_eq!(kept, 1, "evicted down to half the budget");
         // Another look forgets everything.
-        c.begin(1, 4, true, 255);
+        c.begin(1, 4, SurfaceLook { grey: true, cap: 255 });
         assert_eq!(c.stats().bytes, 0);
         assert!(c.get(9, 0, || surface(1)).is_none(), "no such face");
     }

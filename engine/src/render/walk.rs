@@ -5,7 +5,7 @@
 //! stop the walk or prune a subtree (front-to-back's occlusion test).
 
 use super::camera::View;
-use super::faces::Frame;
+use super::frame::Frame;
 use super::options::FrameStats;
 use crate::geom::Aabb;
 use crate::level::{ChildRef, Level, Node};

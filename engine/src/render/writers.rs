@@ -6,8 +6,9 @@
 
 use super::framebuffer::Framebuffer;
 use super::raster::{with_row_colour, Coverage, FaceShade, SpanSink};
+use super::rows::RowColour;
 use super::shade::{ramp_index, RAMP_LEN};
-use super::texture::{ColumnCache, RowColour, TexShade, WRAP_BOTH, WRAP_MASKS, WRAP_ROWS, WRAP_SHIFT};
+use super::texel::{ColumnCache, TexShade, WRAP_BOTH, WRAP_MASKS, WRAP_ROWS, WRAP_SHIFT};
 
 /// Call `$f::<IDS, COUNT>` with the options' id and write-count flags as constants.
 macro_rules! with_sink_flags {

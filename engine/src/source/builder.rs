@@ -220,6 +220,7 @@ impl MapBuilder {
             materials: self.materials.clone(),
             textures: Vec::new(),
             art: None,
+            entities: Vec::new(),
         }
     }
 }

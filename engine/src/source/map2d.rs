@@ -43,7 +43,12 @@ pub struct Map2D {
     /// Pictures for the material names (a WAD's textures, flats, palette and light tables), when
     /// the source has them; not part of the RON format.
     #[serde(skip)]
-    pub art: Option<std::sync::Arc<crate::source::wad::textures::WadArt>>,
+    pub art: Option<std::sync::Arc<crate::source::art::WadArt>>,
+    /// The entities a game runs the map by (a WAD map's things, special lines and tagged
+    /// sectors, see `level::entities`); not part of the RON format, whose things become
+    /// entities at compile time.
+    #[serde(skip)]
+    pub entities: Vec<crate::level::entities::Entity>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

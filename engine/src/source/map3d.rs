@@ -138,24 +138,20 @@ pub struct BrushDef {
     pub contents: BrushContents,
     /// Detail brushes do not split the visibility (cluster) tree.
     pub detail: bool,
-    /// Solid and sky brushes that seal the map against the void (structural and `func_detail`
-    /// brushes do; brush entities such as doors, separate models in Quake, do not).
+    /// Solid and sky brushes that seal the map against the void (structural brushes do;
+    /// `func_detail` does not, as in ericw-tools, nor do brush models).
     pub seals: bool,
+    /// A brush model's brush (a brush entity's that is not part of the world: doors, triggers,
+    /// `func_wall`, …), built as a model of its own rather than into the world's tree.
+    pub model: bool,
     /// Entity the brush came from (0 = the world).
     pub entity: usize,
     /// Where it was defined.
     pub location: Location,
 }
 
-/// An entity: its class, origin (for point entities) and every key/value as written.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Entity {
-    pub classname: String,
-    pub origin: Option<DVec3>,
-    pub angle: f64,
-    pub keys: BTreeMap<String, String>,
-    pub location: Location,
-}
+/// An entity (the level keeps them as the source has them: `level::entities`).
+pub use crate::level::entities::Entity;
 
 /// A curved patch: a grid of `width` × `height` control points (both odd, at least 3), read as
 /// biquadratic Bézier pieces sharing their edge rows, as Quake III's curves. Detail geometry:
@@ -182,7 +178,24 @@ pub struct Map3D {
     /// Colours given to material names (others get one derived from the name).
     pub colours: BTreeMap<String, [u8; 3]>,
     /// The textures the map's `wad` key names, when they were found (see `source::wad2`).
-    pub art: Option<std::sync::Arc<crate::source::wad2::QuakeArt>>,
+    pub art: Option<std::sync::Arc<crate::source::art::QuakeArt>>,
+}
+
+/// The bounds of the volume behind every side's plane (None when it is empty).
+pub(crate) fn polytope_bounds(sides: &[SideDef]) -> Option<crate::geom::Aabb> {
+    let mut bounds = crate::geom::Aabb::EMPTY;
+    for (i, s) in sides.iter().enumerate() {
+        let mut w = Some(crate::geom::Winding::base_for_plane(&s.plane, 1.0e6));
+        for (j, o) in sides.iter().enumerate() {
+            if i != j {
+                w = w.and_then(|w| w.split(&o.plane).1);
+            }
+        }
+        if let Some(w) = w {
+            bounds = bounds.union(&w.bounds());
+        }
+    }
+    (!bounds.is_empty()).then_some(bounds)
 }
 
 impl Map3D {
@@ -441,6 +454,7 @@ impl RonMap3D {
                 contents: b.contents,
                 detail: b.detail,
                 seals: b.seals,
+                model: false,
                 entity: 0,
                 location: loc,
             });
@@ -518,7 +532,7 @@ impl RonMap3D {
         if map.player_start().is_none() {
             let mut loc = Location::file(path).element("entities");
             loc.line_col = index.field("entities");
-            return err(loc, Invalid::NoPlayerStart);
+            return err(loc, Invalid::NoPlayerStartEntity);
         }
         Ok((map, Vec::new()))
     }

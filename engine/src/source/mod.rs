@@ -1,6 +1,7 @@
 //! Map sources: the formats a level is compiled from, parsed and validated, every error with a
 //! location (file:line:col and the element index).
 
+pub mod art;
 pub mod builder;
 pub mod map2d;
 pub mod map3d;
@@ -74,19 +75,55 @@ impl SourceError {
 pub enum Invalid {
     Syntax(String),
     UnknownFormat(String),
-    UnsupportedVersion { found: u32, supported: u32 },
+    UnsupportedVersion {
+        found: u32,
+        supported: u32,
+    },
     Empty,
-    BadCoordinate { value: f64, limit: f64 },
-    FloorAboveCeiling { floor: f64, ceiling: f64 },
-    DanglingVertex { vertex: u32, count: usize },
-    DanglingSector { side: &'static str, sector: u32, count: usize },
-    ZeroLength { v1: u32, v2: u32 },
-    SameSectorSameFacing { sector: u32 },
-    SideFacesAway { side: &'static str, sector: u32 },
+    BadCoordinate {
+        value: f64,
+        limit: f64,
+    },
+    FloorAboveCeiling {
+        floor: f64,
+        ceiling: f64,
+    },
+    DanglingVertex {
+        vertex: u32,
+        count: usize,
+    },
+    DanglingSector {
+        side: &'static str,
+        sector: u32,
+        count: usize,
+    },
+    ZeroLength {
+        v1: u32,
+        v2: u32,
+    },
+    SameSectorSameFacing {
+        sector: u32,
+    },
+    SideFacesAway {
+        side: &'static str,
+        sector: u32,
+    },
     SectorUnused,
-    SectorNotClosed { vertex: u32, x: f64, y: f64, leaving: u32, arriving: u32, lines: Vec<usize> },
+    SectorNotClosed {
+        vertex: u32,
+        x: f64,
+        y: f64,
+        leaving: u32,
+        arriving: u32,
+        lines: Vec<usize>,
+    },
     NoPlayerStart,
-    PlayerStartOutside { x: f64, y: f64 },
+    /// A 3D RON map without an `info_player_start` entity (a Quake `.map` only warns, as qbsp).
+    NoPlayerStartEntity,
+    PlayerStartOutside {
+        x: f64,
+        y: f64,
+    },
     Picture(String),
 }
 
@@ -131,6 +168,9 @@ impl fmt::Display for Invalid {
                  but leaves {leaving} time(s) (lines touching it: {lines:?}; a wall is missing or points the wrong way)"
             ),
             Invalid::NoPlayerStart => write!(f, "the map has no player start (a thing with kind: PlayerStart)"),
+            Invalid::NoPlayerStartEntity => {
+                write!(f, "the map has no player start (an entity with classname: \"info_player_start\" and an origin)")
+            }
             Invalid::PlayerStartOutside { x, y } => write!(f, "the player start ({x}, {y}) is outside every sector"),
             Invalid::Picture(m) => write!(f, "{m}"),
         }
@@ -140,8 +180,9 @@ impl fmt::Display for Invalid {
 /// The result of reading a source: the map and any warnings.
 pub type Loaded = (Source, Vec<Warning>);
 
-/// Read a native RON map (2D), dispatching on the leading struct name.
-pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
+/// Parse a native RON map held in memory (2D or 3D), dispatching on the leading struct name
+/// (files are read with [`load`]).
+pub fn parse_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
     match leading_ident(text) {
         Some("Map2D") => {
             let (m, w) = Map2D::from_ron(text, path)?;
@@ -149,7 +190,7 @@ pub fn load_ron(text: &str, path: &Path) -> Result<Loaded, SourceError> {
         }
         Some("Map3D") => {
             let (mut m, w) = map3d::from_ron(text, path)?;
-            // Without texture WADs (see `load_file_with`), procedural pictures, as the 2D maps.
+            // Without texture WADs (see `load`), procedural pictures, as the 2D maps.
             if !names_wads(&m) {
                 m.art = Some(std::sync::Arc::new(procedural::quake_art(&m)));
             }
@@ -188,13 +229,9 @@ pub struct ImportOptions {
     pub wad_paths: Vec<std::path::PathBuf>,
 }
 
-/// Read a map source: a native RON map, or map `map` of a WAD (default import options).
-pub fn load_map(path: &Path, map: Option<&str>) -> Result<Loaded, SourceError> {
-    load_map_with(path, map, &ImportOptions::default())
-}
-
-/// [`load_map`] with import options.
-pub fn load_map_with(path: &Path, map: Option<&str>, import: &ImportOptions) -> Result<Loaded, SourceError> {
+/// Read a map source file, the one way in: a native RON map (2D or 3D), a Quake `.map` (its
+/// texture WADs looked for in its own folder and `import.wad_paths`), or map `map` of a Doom WAD.
+pub fn load(path: &Path, map: Option<&str>, import: &ImportOptions) -> Result<Loaded, SourceError> {
     if is_wad(path) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("wad")) {
         let wad = wad::Wad::open(path)?;
         let Some(name) = map else {
@@ -204,17 +241,11 @@ pub fn load_map_with(path: &Path, map: Option<&str>, import: &ImportOptions) -> 
         let (m, w) = wad::import::import_with(&wad, &dm, import.doors)?;
         return Ok((Source::Map2D(m), w));
     }
-    load_file_with(path, import)
+    load_text_file(path, import)
 }
 
-/// Read a map source file: native RON (2D or 3D) or a Quake `.map` (its texture WADs looked
-/// for in its own folder).
-pub fn load_file(path: &Path) -> Result<Loaded, SourceError> {
-    load_file_with(path, &ImportOptions::default())
-}
-
-/// [`load_file`] with import options (the folders of a Quake map's texture WADs).
-pub fn load_file_with(path: &Path, import: &ImportOptions) -> Result<Loaded, SourceError> {
+/// A RON or `.map` file (no WAD).
+fn load_text_file(path: &Path, import: &ImportOptions) -> Result<Loaded, SourceError> {
     let bytes = crate::input::read(path, crate::input::Kind::Map)
         .map_err(|source| SourceError::Io { path: path.to_path_buf(), source })?;
     if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("map")) {
@@ -229,7 +260,7 @@ pub fn load_file_with(path: &Path, import: &ImportOptions) -> Result<Loaded, Sou
         location: Box::new(Location::file(path)),
         kind: Invalid::Syntax(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())),
     })?;
-    let (mut source, mut w) = load_ron(&crate::input::strip_bom(text), path)?;
+    let (mut source, mut w) = parse_ron(&crate::input::strip_bom(text), path)?;
     match &mut source {
         // A native 3D map names its texture WADs (and PNG folders) as a Quake map does
         // (worldspawn `wad`).

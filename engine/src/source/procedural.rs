@@ -194,11 +194,11 @@ pub fn art(walls: &BTreeSet<String>, flats: &BTreeSet<String>, colour: &dyn Fn(&
 #[must_use]
 pub fn quake_art(map: &crate::source::map3d::Map3D) -> crate::source::wad2::QuakeArt {
     let names: BTreeSet<String> = (map.brushes.iter().flat_map(|b| &b.sides))
-        .filter(|s| s.visible && !crate::compile::is_sky_name(&s.material))
+        .filter(|s| s.visible && !crate::materials::is_sky_name(&s.material))
         .map(|s| s.material.to_ascii_uppercase())
         .collect();
     let colours: BTreeMap<String, [u8; 3]> = map.colours.iter().map(|(k, &c)| (k.to_ascii_uppercase(), c)).collect();
-    let colour = |n: &str| colours.get(n).copied().unwrap_or_else(|| crate::compile::colour_for_name(n));
+    let colour = |n: &str| colours.get(n).copied().unwrap_or_else(|| crate::materials::colour_for_name(n));
     let art = art(&names, &BTreeSet::new(), &colour);
     crate::source::wad2::QuakeArt {
         palette: art.palette,

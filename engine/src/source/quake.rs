@@ -1,12 +1,16 @@
 //! Quake `.map` files, standard and Valve 220 formats, read into the [`Map3D`] model.
 //!
 //! Entities: the world and `func_group` are structural; `func_detail` and `func_detail_wall`
-//! are detail (they seal, but do not split the visibility tree); other brush entities
-//! (`func_door`, `func_wall`, `func_plat`, `func_button`, ...) are merged into the world as
-//! detail brushes, static where the map places them (drawn and solid, but, being separate models
-//! in Quake, they do not seal the map); `trigger_*`,
-//! `func_illusionary` and `func_detail_illusionary` brushes are not kept. Special textures:
-//! `clip` (blocks, not drawn), `skip` (side not drawn), `hint*`/`origin` brushes (dropped),
+//! are detail (they do not split the visibility tree; as in ericw-tools `func_detail` does not
+//! seal and `func_detail_wall` does); other brush entities
+//! (`func_door`, `func_wall`, `func_plat`, `func_button`, `trigger_*`, ...) keep their brushes,
+//! marked as not sealing: the compiler makes each such entity a brush model of its own
+//! (`compile::models`); `func_illusionary`, `func_detail_illusionary` and
+//! `func_illusionary_visblocker` are models that are drawn and not solid, as in Quake.
+//! Entities and keys ericw-tools honours and this reader does not are named in a warning.
+//! Special textures:
+//! `clip` (blocks, not drawn), `skip` (side not drawn), `hint*` brushes (dropped), `origin` brushes
+//! (a brush entity's sets its `origin` key to the brush's centre, as qbsp; dropped),
 //! `sky*` (solid sky), `*` liquids (`*lava*`, `*slime*`, others water: non-solid volumes).
 
 use std::collections::BTreeMap;
@@ -143,15 +147,51 @@ impl Cursor<'_> {
     }
 }
 
-/// How an entity's brushes are kept: `Some((detail, seals))`, or `None` if they are not.
-fn entity_role(classname: &str) -> Option<(bool, bool)> {
+/// How an entity's brushes are kept: `(detail, seals, model)`.
+fn entity_role(classname: &str) -> (bool, bool, bool) {
     match classname {
-        "worldspawn" | "func_group" => Some((false, true)),
-        "func_detail" | "func_detail_wall" => Some((true, true)),
-        "func_illusionary" | "func_detail_illusionary" => None,
-        c if c.starts_with("trigger_") => None,
-        _ => Some((true, false)),
+        "worldspawn" | "func_group" => (false, true, false),
+        // Detail: in the world's tree but not its clusters. As in ericw-tools, `func_detail`
+        // does not seal (the outside flood passes through it) and `func_detail_wall` does (the
+        // shared map lq_e4m4 is sealed by one, and compiles there).
+        "func_detail" => (true, false, false),
+        "func_detail_wall" => (true, true, false),
+        // Brush models (triggers among them: neither drawn nor solid; illusionary ones drawn,
+        // not solid).
+        _ => (true, false, true),
     }
+}
+
+/// Entities and keys ericw-tools' qbsp honours that this compiler does not: each is named in a
+/// warning (what qbsp does with it, what happens here) rather than silently ignored.
+fn not_honoured(classname: &str, keys: &BTreeMap<String, String>) -> Vec<String> {
+    const CLASSES: [(&str, &str); 2] = [
+        (
+            "func_illusionary_visblocker",
+            "qbsp draws it, does not collide with it and lets it block visibility; here it is drawn and not solid, as func_illusionary, but does not block visibility",
+        ),
+        (
+            "misc_external_map",
+            "qbsp copies the brushes of the map its _external_map key names; here it is a point entity and adds no brushes",
+        ),
+    ];
+    const KEYS: [(&str, &str); 3] = [
+        ("_mirrorinside", "qbsp also draws the brushes' faces from inside; here they are drawn from outside only"),
+        ("_noclipfaces", "qbsp keeps the faces between this entity's touching brushes; here they are removed"),
+        ("_hulls", "qbsp leaves out the clip hulls it names; here the brushes collide as every brush does"),
+    ];
+    let mut out = Vec::new();
+    for (name, what) in CLASSES {
+        if classname == name {
+            out.push(format!("{name} is not honoured: {what}"));
+        }
+    }
+    for (key, what) in KEYS {
+        if keys.get(key).is_some_and(|v| !v.trim().is_empty() && v.trim() != "0") {
+            out.push(format!("key {key} on {classname} is not honoured: {what}"));
+        }
+    }
+    out
 }
 
 /// A side's texture numbers as written: Valve 220 (two axes with offsets, scales) or standard
@@ -274,7 +314,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                 kind: Invalid::Syntax(format!("the first entity must be worldspawn, not {classname:?}")),
             });
         }
-        let origin = match keys.get("origin") {
+        let mut origin = match keys.get("origin") {
             Some(o) => {
                 let v: Vec<f64> = o.split_whitespace().filter_map(|t| t.parse().ok()).collect();
                 if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
@@ -296,66 +336,81 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                 kind: Invalid::Syntax(format!("bad angle {:?}: it must be a finite number of degrees", keys["angle"])),
             });
         }
-        if let Some((detail, seals)) = entity_role(&classname) {
-            for (bloc, faces) in raw_brushes {
-                let mut sides = Vec::with_capacity(faces.len());
-                let mut roles = Vec::with_capacity(faces.len());
-                for (p0, p1, p2, tex, floc, raw_axes) in faces {
-                    let Some(plane) = plane_from_points(p0, p1, p2) else {
-                        warnings.push(Warning {
-                            location: floc,
-                            message: "degenerate side (its three points are collinear); dropped".into(),
-                        });
-                        continue;
-                    };
-                    let role = material_role(&tex);
-                    roles.push(role);
-                    let axes = raw_axes.map(|a| match a {
-                        RawAxes::Valve(u, v, k) => TexAxes::valve(u, v, k),
-                        RawAxes::Standard(shift, rot, k) => TexAxes::standard(plane.normal, shift, rot, k),
-                    });
-                    sides.push(SideDef {
-                        plane,
-                        visible: !matches!(role, MaterialRole::Invisible | MaterialRole::Clip),
-                        material: tex,
-                        axes,
-                    });
-                }
-                // Hint and origin brushes are not structure. A `trigger` side is only a texture:
-                // trigger brushes are left out with their trigger entities, not by their sides.
-                if sides.iter().any(|s| {
-                    let n = s.material.to_ascii_lowercase();
-                    n.starts_with("hint") || n == "origin"
-                }) {
-                    *dropped.entry("hint or origin").or_default() += 1;
-                    continue;
-                }
-                let Some(&first) = roles.first() else { continue };
-                // A brush's contents are its first side's, as id's qbsp reads them.
-                let contents_of = |r: MaterialRole| match r {
-                    MaterialRole::Liquid(l) => l,
-                    MaterialRole::Clip => BrushContents::Clip,
-                    MaterialRole::Sky => BrushContents::Sky,
-                    MaterialRole::Normal | MaterialRole::Invisible => BrushContents::Solid,
-                };
-                let contents = contents_of(first);
-                if let Some(k) = roles.iter().position(|&r| contents_of(r) != contents) {
+        for message in not_honoured(&classname, &keys) {
+            warnings.push(Warning { location: ent_loc.clone(), message });
+        }
+        let mut brush_origin = None;
+        let (detail, seals, model) = entity_role(&classname);
+        for (bloc, faces) in raw_brushes {
+            let mut sides = Vec::with_capacity(faces.len());
+            let mut roles = Vec::with_capacity(faces.len());
+            for (p0, p1, p2, tex, floc, raw_axes) in faces {
+                let Some(plane) = plane_from_points(p0, p1, p2) else {
                     warnings.push(Warning {
-                        location: bloc.clone(),
-                        message: format!(
-                            "mixed contents: the first side is {} ({}) but side {k} is {} ({}); the brush is {} as the first side says",
-                            contents.name(),
-                            sides[0].material,
-                            contents_of(roles[k]).name(),
-                            sides[k].material,
-                            contents.name()
-                        ),
+                        location: floc,
+                        message: "degenerate side (its three points are collinear); dropped".into(),
                     });
-                }
-                map.brushes.push(BrushDef { sides, contents, detail, seals, entity: e, location: bloc });
+                    continue;
+                };
+                let role = material_role(&tex);
+                roles.push(role);
+                let axes = raw_axes.map(|a| match a {
+                    RawAxes::Valve(u, v, k) => TexAxes::valve(u, v, k),
+                    RawAxes::Standard(shift, rot, k) => TexAxes::standard(plane.normal, shift, rot, k),
+                });
+                sides.push(SideDef {
+                    plane,
+                    visible: !matches!(role, MaterialRole::Invisible | MaterialRole::Clip),
+                    material: tex,
+                    axes,
+                });
             }
-        } else if !raw_brushes.is_empty() {
-            *dropped.entry("trigger and illusionary").or_default() += raw_brushes.len();
+            // Hint and origin brushes are not structure. A `trigger` side is only a texture:
+            // trigger brushes are left out with their trigger entities, not by their sides.
+            let hint = sides.iter().any(|s| s.material.to_ascii_lowercase().starts_with("hint"));
+            let origin_brush = sides.iter().any(|s| s.material.eq_ignore_ascii_case("origin"));
+            if origin_brush && !hint && e != 0 {
+                // As qbsp: a brush entity's origin brush sets its origin to the brush's centre.
+                match super::map3d::polytope_bounds(&sides) {
+                    Some(b) => brush_origin = Some(b.center()),
+                    None => warnings.push(Warning {
+                        location: bloc.clone(),
+                        message: "origin brush encloses no volume; dropped".into(),
+                    }),
+                }
+                continue;
+            }
+            if hint || origin_brush {
+                *dropped.entry("hint or origin").or_default() += 1;
+                continue;
+            }
+            let Some(&first) = roles.first() else { continue };
+            // A brush's contents are its first side's, as id's qbsp reads them.
+            let contents_of = |r: MaterialRole| match r {
+                MaterialRole::Liquid(l) => l,
+                MaterialRole::Clip => BrushContents::Clip,
+                MaterialRole::Sky => BrushContents::Sky,
+                MaterialRole::Normal | MaterialRole::Invisible => BrushContents::Solid,
+            };
+            let contents = contents_of(first);
+            if let Some(k) = roles.iter().position(|&r| contents_of(r) != contents) {
+                warnings.push(Warning {
+                    location: bloc.clone(),
+                    message: format!(
+                        "mixed contents: the first side is {} ({}) but side {k} is {} ({}); the brush is {} as the first side says",
+                        contents.name(),
+                        sides[0].material,
+                        contents_of(roles[k]).name(),
+                        sides[k].material,
+                        contents.name()
+                    ),
+                });
+            }
+            map.brushes.push(BrushDef { sides, contents, detail, seals, model, entity: e, location: bloc });
+        }
+        if let Some(o) = brush_origin {
+            origin = Some(o);
+            keys.insert("origin".into(), format!("{} {} {}", o.x, o.y, o.z));
         }
         if e == 0 {
             if let Some(m) = keys.get("message") {
@@ -372,9 +427,14 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         });
     }
     if map.player_start().is_none() {
-        return Err(SourceError::Invalid {
-            location: Box::new(Location::file(path).element("entities")),
-            kind: Invalid::NoPlayerStart,
+        // qbsp warns and goes on; the view starts at the first point entity, else the middle.
+        let from = match map.entities.iter().enumerate().skip(1).find(|(_, e)| e.origin.is_some()) {
+            Some((i, e)) => format!("at entity {i} ({})", e.classname),
+            None => "in the middle of the brushes".to_string(),
+        };
+        warnings.push(Warning {
+            location: Location::file(path).element("entities"),
+            message: format!("the map has no info_player_start: the view starts {from}"),
         });
     }
     Ok((map, warnings))

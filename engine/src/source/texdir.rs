@@ -261,7 +261,7 @@ fn names_2d(map: &Map2D) -> (BTreeSet<String>, BTreeSet<String>, BTreeSet<String
     let mut sky = false;
     for sec in &map.sectors {
         for n in [&sec.floor_material, &sec.ceiling_material] {
-            if crate::compile::is_sky_name(n) {
+            if crate::materials::is_sky_name(n) {
                 sky = true;
             } else {
                 flats.insert(n.to_ascii_uppercase());

@@ -12,15 +12,7 @@ use super::{texdir, SourceError};
 use crate::diag::{Location, Warning};
 use crate::level::surfaces::Texture;
 
-/// The textures of one map, ready for the compile.
-#[derive(Clone, Debug, PartialEq)]
-pub struct QuakeArt {
-    pub palette: Vec<[u8; 3]>,
-    /// Each used texture's mip levels (1 to 4; level 0 full size), by upper-case name.
-    pub textures: BTreeMap<String, Vec<Texture>>,
-    /// Names the map uses that no WAD holds (drawn as checkerboards).
-    pub missing: BTreeSet<String>,
-}
+pub use super::art::QuakeArt;
 
 /// One entry of the `wad` key, read: a WAD2's miptex by name, or a folder's pictures.
 enum Entry {
@@ -154,7 +146,9 @@ pub fn load(
         warnings.push(texdir::not_found_warning(&here, "texture WADs", &not_found, names.len(), dirs));
     }
     if found.is_empty() {
-        return Ok(None);
+        // No texture source at all: every texture is missing, and is drawn as its named
+        // checkerboard on a grey palette, so the level still shows its faces apart and its light.
+        return Ok(placeholders(&used, grey_palette(), &here, warnings));
     }
     let mut palette: Option<Vec<[u8; 3]>> = std::iter::once(map_dir)
         .chain(dirs.iter().map(PathBuf::as_path))
@@ -212,20 +206,42 @@ pub fn load(
     }
     let Some(palette) = palette else {
         warnings.push(Warning {
-            location: here,
-            message: "no palette (palette.lmp beside the map or the WADs, or a PALETTE lump): drawn untextured".into(),
+            location: here.clone(),
+            message: "no palette (palette.lmp beside the map or the WADs, or a PALETTE lump): every texture is \
+                      drawn as a checkerboard on a grey palette"
+                .into(),
         });
-        return Ok(None);
+        return Ok(placeholders(&used, grey_palette(), &here, warnings));
     };
+    let mut art = QuakeArt { palette, textures, missing: BTreeSet::new() };
+    add_checkerboards(&mut art, &used, &here, warnings);
+    Ok(Some(art))
+}
+
+/// The art of a map none of whose textures can be found: only checkerboards.
+fn placeholders(
+    used: &BTreeSet<String>,
+    palette: Vec<[u8; 3]>,
+    here: &Location,
+    warnings: &mut Vec<Warning>,
+) -> Option<QuakeArt> {
+    let mut art = QuakeArt { palette, textures: BTreeMap::new(), missing: BTreeSet::new() };
+    add_checkerboards(&mut art, used, here, warnings);
+    (!art.textures.is_empty()).then_some(art)
+}
+
+/// Give every used name that `art` lacks (sky and `skip` aside) its checkerboard, list it in
+/// `art.missing`, and say so in one counted warning.
+fn add_checkerboards(art: &mut QuakeArt, used: &BTreeSet<String>, here: &Location, warnings: &mut Vec<Warning>) {
     let missing: BTreeSet<String> = used
         .iter()
-        .filter(|n| !textures.contains_key(*n) && !crate::compile::is_sky_name(n) && !n.starts_with("SKIP"))
+        .filter(|n| !art.textures.contains_key(*n) && !crate::materials::is_sky_name(n) && !n.starts_with("SKIP"))
         .cloned()
         .collect();
     if !missing.is_empty() {
         let list: Vec<&str> = missing.iter().take(10).map(String::as_str).collect();
         warnings.push(Warning {
-            location: here,
+            location: here.clone(),
             message: format!(
                 "{} texture(s) in no WAD, drawn as checkerboards: {}{}",
                 missing.len(),
@@ -235,9 +251,21 @@ pub fn load(
         });
     }
     for n in &missing {
-        textures.insert(n.clone(), checkerboard(n, &palette));
+        art.textures.insert(n.clone(), checkerboard(n, &art.palette));
     }
-    Ok(Some(QuakeArt { palette, textures, missing }))
+    art.missing = missing;
+}
+
+/// A palette for a map without one: 224 greys from dark to light (a checkerboard's two colours
+/// are its darkest and lightest, about a quarter and three quarters of white, so light drawn
+/// over them reads as light on mid grey), then 32 greys as the full-bright entries.
+fn grey_palette() -> Vec<[u8; 3]> {
+    (0..256)
+        .map(|i: u32| {
+            let g = if i < 224 { 64 + i * 128 / 223 } else { 64 + (i - 224) * 4 };
+            [g as u8; 3]
+        })
+        .collect()
 }
 
 #[cfg(test)]

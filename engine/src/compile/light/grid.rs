@@ -16,7 +16,6 @@ use super::{dome_dirs, Ctx, LightMode, LightOptions, Stacks};
 use crate::diag::Warning;
 use crate::level::lightgrid::{GridCell, LightGrid, GRID_CELL, MAX_GRID_CELLS};
 use crate::level::Level;
-use crate::source::map3d::Map3D;
 
 /// Shadow and sky rays a grid may cast in all; past it the cells grow (the grid gets coarser)
 /// rather than the compile getting longer.
@@ -39,13 +38,13 @@ pub struct GridStats {
 
 /// Build the light grid for a level that has props, patches or terrain and at least one light.
 /// `None` when the mode is `none`, the level has nothing the grid lights, or the map has no light.
-pub fn bake(level: &Level, map: &Map3D, options: &LightOptions) -> Option<(LightGrid, GridStats)> {
+pub fn bake(level: &Level, options: &LightOptions) -> Option<(LightGrid, GridStats)> {
     if options.mode == LightMode::None || level.props.is_empty() {
         return None;
     }
     let t0 = std::time::Instant::now();
     // The light stage has already warned about these lights: read them quietly.
-    let lights = lights::read(map, &mut Vec::<Warning>::new());
+    let lights = lights::read(&level.entities, &mut Vec::<Warning>::new());
     if !lights.any() {
         return None;
     }

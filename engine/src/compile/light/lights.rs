@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use glam::DVec3;
 
 use crate::diag::Warning;
-use crate::source::map3d::{Entity, Map3D};
+use crate::level::entities::Entity;
 
 /// Distance unit of the inverse falloffs (ericw-tools' `LF_SCALE`).
 pub const LF_SCALE: f64 = 128.0;
@@ -224,10 +224,11 @@ impl Keys<'_> {
     }
 }
 
-/// Read the lights of `map`, with a warning for every key that cannot be used.
-pub fn read(map: &Map3D, warnings: &mut Vec<Warning>) -> Lights {
+/// Read the lights of a map's `entities` (0 the worldspawn), with a warning for every key that
+/// cannot be used.
+pub fn read(entities: &[Entity], warnings: &mut Vec<Warning>) -> Lights {
     let mut out = Lights { min_colour: [1.0; 3], anglescale: 0.5, ..Lights::default() };
-    let Some(world) = map.entities.first() else { return out };
+    let Some(world) = entities.first() else { return out };
     let mut k = Keys { e: world, index: 0, warnings };
     out.minlight = k.number(&["light", "_minlight"], 0.0).max(0.0);
     out.min_colour = k.colour(&["_minlight_color", "_mincolor"]);
@@ -245,8 +246,8 @@ pub fn read(map: &Map3D, warnings: &mut Vec<Warning>) -> Lights {
         out.dome = Some((dome, k.colour(&["_sunlight2_color", "_sunlight_color2"])));
     }
     let targets: HashMap<&str, DVec3> =
-        map.entities.iter().filter_map(|e| Some((e.keys.get("targetname")?.as_str(), e.origin?))).collect();
-    for (index, e) in map.entities.iter().enumerate().skip(1) {
+        entities.iter().filter_map(|e| Some((e.keys.get("targetname")?.as_str(), e.origin?))).collect();
+    for (index, e) in entities.iter().enumerate().skip(1) {
         if !e.classname.starts_with("light") {
             continue;
         }

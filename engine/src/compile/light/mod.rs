@@ -21,11 +21,11 @@ use crate::diag::{Location, Warning};
 use crate::level::lightmap::{FaceLightmap, Lightmaps, MAX_LIGHTMAP_SIDE};
 use crate::level::surfaces::TexInfo;
 use crate::level::{Level, MaterialFlags};
-use crate::source::map3d::{Map3D, TexAxes};
+use crate::source::map3d::TexAxes;
 use lights::{Falloff, Lights, PointLight, GATE};
 
-/// Texture units a luxel covers.
-pub const LUXEL: f64 = 16.0;
+/// Texture units a luxel covers (the stored format's, defined with it).
+pub use crate::level::lightmap::LUXEL;
 /// How far in front of its face a luxel is sampled.
 const SAMPLE_OFFSET: f64 = 1.0;
 /// Directions of the `_sunlight2` dome, at most.
@@ -116,11 +116,11 @@ struct Layout {
     lights: Vec<u32>,
 }
 
-/// Bake the level's lightmaps from `map`'s lights. `None` when the mode is `none` or the work
+/// Bake the level's lightmaps from the lights among its entities (the source's, which the level
+/// keeps: so a level relights without its source). `None` when the mode is `none` or the work
 /// exceeds [`MAX_SAMPLES`] (then a warning says so with the numbers).
 pub fn bake(
     level: &Level,
-    map: &Map3D,
     options: &LightOptions,
     warnings: &mut Vec<Warning>,
     file: &std::path::Path,
@@ -129,7 +129,7 @@ pub fn bake(
         return None;
     }
     let t0 = std::time::Instant::now();
-    let lights = lights::read(map, warnings);
+    let lights = lights::read(&level.entities, warnings);
     if !lights.any() {
         // No light entity, minimum light, sun or dome: Quake's light would bake a black level;
         // left unlit, it is drawn as it is without the stage.
@@ -144,10 +144,10 @@ pub fn bake(
         let l = &level.leaves[leaf as usize];
         if leaf == 0 || !l.contents.is_open() {
             warnings.push(Warning {
-                location: map.entities[p.entity].location.clone(),
+                location: level.entities[p.entity].location.clone(),
                 message: format!(
                     "entity {} ({}) at ({:.0}, {:.0}, {:.0}) is inside a solid brush: it lights nothing",
-                    p.entity, map.entities[p.entity].classname, p.origin.x, p.origin.y, p.origin.z
+                    p.entity, level.entities[p.entity].classname, p.origin.x, p.origin.y, p.origin.z
                 ),
             });
             continue;

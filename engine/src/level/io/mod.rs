@@ -19,17 +19,19 @@ use std::path::{Path, PathBuf};
 use bytes::{Reader, Writer};
 use records::{read_list, write_list, LeafBrushes};
 
+use super::entities::Entity;
 use super::lightgrid::{GridCell, LightGrid, MAX_GRID_CELLS};
 use super::lightmap::{FaceLightmap, Lightmaps};
 use super::pvs::{Pvs, VisMode};
 use super::surfaces::{LightModel, MaskedWall, Palette, Sprite, Surfaces, TexInfo, Texture, ThingSprite};
-use super::{BuildStats, ChildRef, Family, Level, PlayerStart, Prop};
+use super::{BuildStats, ChildRef, Family, Level, Model, PlayerStart, Prop};
 use crate::lod::{LodChain, LodLevel};
 
 pub const MAGIC: &[u8; 4] = b"SLVL";
 /// 5: the build statistics in `META` are binary fields (were RON text); 6: the optional `TEXS`
-/// section (textures, palette, texinfo).
-pub const VERSION: u32 = 6;
+/// section (textures, palette, texinfo); 7: `TEXS` ends with the missing textures' names, and
+/// the optional `ENTS` and `MODL` sections hold the source's entities and the brush models.
+pub const VERSION: u32 = 7;
 const HEADER_LEN: usize = 20;
 /// Bytes of one directory entry: tag, offset, length.
 const DIRECTORY_ENTRY: usize = 20;
@@ -132,6 +134,14 @@ pub fn to_bytes(level: &Level) -> Vec<u8> {
     if let Some(grid) = &level.light_grid {
         write_light_grid(&mut o, grid);
         sections.push((*b"LGRD", o.take()));
+    }
+    if !level.entities.is_empty() {
+        write_entities(&mut o, &level.entities);
+        sections.push((*b"ENTS", o.take()));
+    }
+    if !level.models.is_empty() {
+        write_models(&mut o, &level.models);
+        sections.push((*b"MODL", o.take()));
     }
 
     // Directory, then payloads; the checksum covers everything after the header.
@@ -274,6 +284,10 @@ fn write_surfaces(o: &mut Writer, surf: &Surfaces) {
         o.u32(m.texinfo.texture);
         o.u8(m.light);
     }
+    o.u32(surf.missing.len() as u32);
+    for n in &surf.missing {
+        o.str(n);
+    }
 }
 
 /// The `LMAP` section's own format version (the section is optional: a reader that predates it
@@ -387,9 +401,104 @@ fn read_light_grid(r: &mut Reader<'_>) -> Result<LightGrid, LoadError> {
     Ok(LightGrid { origin: glam::Vec3::new(v[0], v[1], v[2]), cell: glam::Vec3::new(v[3], v[4], v[5]), dims, cells })
 }
 
-/// Save a level atomically.
-pub fn save(level: &Level, path: &Path) -> Result<(), crate::atomic::WriteError> {
-    crate::atomic::write(path, &to_bytes(level))
+fn write_entities(o: &mut Writer, entities: &[Entity]) {
+    o.u32(entities.len() as u32);
+    for e in entities {
+        o.str(&e.classname);
+        o.u8(u8::from(e.origin.is_some()));
+        o.vec3(e.origin.unwrap_or_default());
+        o.f64(e.angle);
+        o.u32(e.keys.len() as u32);
+        for (k, v) in &e.keys {
+            o.str(k);
+            o.str(v);
+        }
+        o.str(&e.location.file.to_string_lossy());
+        let (line, col) = e.location.line_col.unwrap_or((0, 0));
+        o.u32(line as u32);
+        o.u32(col as u32);
+        o.str(e.location.element.as_deref().unwrap_or(""));
+    }
+}
+
+fn read_entities(r: &mut Reader<'_>) -> Result<Vec<Entity>, LoadError> {
+    // Least bytes of one entity: the empty strings, the flags and numbers.
+    const ENTITY: usize = 2 + 1 + 24 + 8 + 4 + 2 + 8 + 2;
+    let n = r.count(ENTITY)?;
+    let mut out = Vec::with_capacity(n);
+    for index in 0..n {
+        let classname = r.str()?;
+        let has_origin = r.u8()?;
+        let origin = r.vec3()?;
+        let angle = r.f64()?;
+        if has_origin > 1 || !origin.is_finite() || !angle.is_finite() {
+            return Err(LoadError::BadValue {
+                what: "entity",
+                index,
+                reason: "its origin flag, origin or angle is not a finite value".into(),
+            });
+        }
+        let k = r.count(4)?;
+        let mut keys = std::collections::BTreeMap::new();
+        for _ in 0..k {
+            let key = r.str()?;
+            keys.insert(key, r.str()?);
+        }
+        let file = r.str()?;
+        let (line, col) = (r.u32()? as usize, r.u32()? as usize);
+        let element = r.str()?;
+        let location = crate::diag::Location {
+            file: PathBuf::from(file),
+            line_col: (line > 0).then_some((line, col)),
+            element: (!element.is_empty()).then_some(element),
+        };
+        out.push(Entity { classname, origin: (has_origin == 1).then_some(origin), angle, keys, location });
+    }
+    Ok(out)
+}
+
+/// Bytes of one `MODL` record.
+const MODEL_RECORD: usize = 4 * 5 + 48 + 24 + 1;
+
+fn write_models(o: &mut Writer, models: &[Model]) {
+    o.u32(models.len() as u32);
+    for m in models {
+        for v in [m.entity, m.first_face, m.face_count, m.first_brush, m.brush_count] {
+            o.u32(v);
+        }
+        o.aabb(&m.bounds);
+        o.vec3(m.origin);
+        o.u8(u8::from(m.drawn) | u8::from(m.solid) << 1);
+    }
+}
+
+fn read_models(r: &mut Reader<'_>) -> Result<Vec<Model>, LoadError> {
+    let n = r.count(MODEL_RECORD)?;
+    (0..n)
+        .map(|_| {
+            let [entity, first_face, face_count, first_brush, brush_count] =
+                [r.u32()?, r.u32()?, r.u32()?, r.u32()?, r.u32()?];
+            let bounds = r.aabb()?;
+            let origin = r.vec3()?;
+            let flags = r.u8()?;
+            Ok(Model {
+                entity,
+                first_face,
+                face_count,
+                first_brush,
+                brush_count,
+                bounds,
+                origin,
+                drawn: flags & 1 != 0,
+                solid: flags & 2 != 0,
+            })
+        })
+        .collect()
+}
+
+/// Save a level atomically, as `policy` allows.
+pub fn save(level: &Level, path: &Path, policy: crate::atomic::WritePolicy) -> Result<(), crate::atomic::WriteError> {
+    crate::atomic::write(path, &to_bytes(level), policy)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -473,6 +582,12 @@ pub fn from_bytes(data: &[u8]) -> Result<Level, LoadError> {
     }
     if has(b"LGRD") {
         level.light_grid = Some(read_light_grid(&mut section("LGRD")?)?);
+    }
+    if has(b"ENTS") {
+        level.entities = read_entities(&mut section("ENTS")?)?;
+    }
+    if has(b"MODL") {
+        level.models = read_models(&mut section("MODL")?)?;
     }
     level.validate()?;
     Ok(level)
@@ -581,6 +696,8 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
         let texinfo = TexInfo { s: [v[6], v[7], v[8], v[9]], t: [v[10], v[11], v[12], v[13]], texture: r.u32()? };
         masked.push(MaskedWall { a: [v[0], v[1]], b: [v[2], v[3]], z0: v[4], z1: v[5], texinfo, light: r.u8()? });
     }
+    let n = r.count(2)?;
+    let missing = (0..n).map(|_| r.str()).collect::<Result<Vec<_>, _>>()?;
     Ok(Surfaces {
         light,
         palette: Palette { rgb, colormap },
@@ -592,6 +709,7 @@ fn read_surfaces(r: &mut Reader<'_>) -> Result<Surfaces, LoadError> {
         mips,
         anims,
         masked,
+        missing,
     })
 }
 

@@ -18,7 +18,7 @@ pub(crate) struct Scratch {
     pub raster: RasterScratch,
     pub coverage: Coverage,
     /// Front-to-back's wall columns (see `texture::ColumnCache`).
-    pub columns: crate::render::texture::ColumnCache,
+    pub columns: crate::render::texel::ColumnCache,
     /// The painter's sort list.
     pub sort: Vec<(f64, u32)>,
     /// The BSP walk's stack.

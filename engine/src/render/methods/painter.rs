@@ -22,7 +22,7 @@ fn sorted<const IDS: bool, const COUNT: bool>(
     let (level, view) = (&frame.scene.level, frame.view);
     let mut sort = std::mem::take(&mut scratch.sort);
     sort.clear();
-    for fi in 0..level.faces.len() {
+    for fi in 0..level.world_faces() {
         if !frame.filter.admits(level, level.faces[fi].leaf as usize, stats, 1) {
             continue;
         }

@@ -72,7 +72,7 @@ fn keyed<K: DepthKey, const IDS: bool, const COUNT: bool>(
 /// The traversal: every face in level order, whatever the sink.
 fn faces<S: SpanSink>(frame: &Frame, scratch: &mut Scratch, sink: &mut S, stats: &mut FrameStats) {
     let level = &frame.scene.level;
-    for fi in 0..level.faces.len() {
+    for fi in 0..level.world_faces() {
         if !frame.filter.admits(level, level.faces[fi].leaf as usize, stats, 1) {
             continue;
         }

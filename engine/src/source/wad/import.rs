@@ -11,6 +11,7 @@ use std::path::Path;
 use super::textures::{average_colours, load_art, sky_texture_name};
 use super::{DoomMap, Wad, WadError, WadErrorKind, NO_SIDE};
 use crate::diag::{Location, Warning};
+use crate::level::entities::Entity;
 use crate::source::map2d::{Linedef, Map2D, MaterialColour, Sector, Sidedef, Thing, ThingKind, MAP2D_VERSION};
 
 /// Kind and size (radius, height) of a Doom thing type.
@@ -74,7 +75,7 @@ pub fn import_with(wad: &Wad, map: &DoomMap, doors: Doors) -> Result<(Map2D, Vec
             warnings.push(Warning {
                 location: Location::file(&wad.path).element(map.name.clone()),
                 message: format!(
-                    "{opened} door sector(s) drawn open (static geometry; import the doors as drawn to keep them shut)"
+                    "{opened} door sector(s) drawn open (static geometry; pass --closed-doors to keep them shut as the map draws them)"
                 ),
             });
         }
@@ -249,6 +250,7 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
         materials: BTreeMap::new(),
         textures: Vec::new(),
         art: None,
+        entities: doom_entities(map, file),
     };
 
     let (sx, sy) = (m.things[start].x, m.things[start].y);
@@ -292,6 +294,57 @@ pub fn import_geometry(wad: &Wad, map: &DoomMap) -> Result<Geometry, WadError> {
     }
     let _ = dropped;
     Ok((m, origin, warnings))
+}
+
+/// What a game runs a Doom map by, as entities (see `level::entities`), with the WAD's own
+/// indices: every thing (`doom_thing`), every line with a special (`doom_line`) and every sector
+/// with a tag or a special (`doom_sector`).
+fn doom_entities(map: &DoomMap, file: &Path) -> Vec<Entity> {
+    let at = |what: String| Location::file(file).element(format!("{} {what}", map.name));
+    let kv = |pairs: Vec<(&str, String)>| pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect::<Vec<_>>();
+    let mut out = Vec::new();
+    for (i, t) in map.things.iter().enumerate() {
+        let keys = kv(vec![
+            ("thing", i.to_string()),
+            ("type", t.kind.to_string()),
+            ("x", t.x.to_string()),
+            ("y", t.y.to_string()),
+            ("angle", t.angle.to_string()),
+            ("flags", t.flags.to_string()),
+        ]);
+        let mut e = Entity::with_keys("doom_thing", keys, at(format!("thing {i}")));
+        e.origin = Some(glam::DVec3::new(f64::from(t.x), f64::from(t.y), 0.0));
+        e.angle = f64::from(t.angle);
+        out.push(e);
+    }
+    let side_sector = |s: u16| -> String {
+        map.sidedefs.get(usize::from(s)).map_or_else(|| "-1".to_string(), |d| d.sector.to_string())
+    };
+    for (i, l) in map.linedefs.iter().enumerate().filter(|(_, l)| l.special != 0) {
+        let keys = kv(vec![
+            ("linedef", i.to_string()),
+            ("special", l.special.to_string()),
+            ("tag", l.tag.to_string()),
+            ("flags", l.flags.to_string()),
+            ("v1", l.v1.to_string()),
+            ("v2", l.v2.to_string()),
+            ("front_sector", side_sector(l.right)),
+            ("back_sector", if l.left == NO_SIDE { "-1".to_string() } else { side_sector(l.left) }),
+        ]);
+        out.push(Entity::with_keys("doom_line", keys, at(format!("linedef {i}"))));
+    }
+    for (i, s) in map.sectors.iter().enumerate().filter(|(_, s)| s.tag != 0 || s.special != 0) {
+        let keys = kv(vec![
+            ("sector", i.to_string()),
+            ("tag", s.tag.to_string()),
+            ("special", s.special.to_string()),
+            ("floor", s.floor.to_string()),
+            ("ceiling", s.ceiling.to_string()),
+            ("light", s.light.to_string()),
+        ]);
+        out.push(Entity::with_keys("doom_sector", keys, at(format!("sector {i}"))));
+    }
+    out
 }
 
 /// Raise every shut door's ceiling to 4 below the lowest ceiling around it; returns how many.

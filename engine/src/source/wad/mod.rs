@@ -8,6 +8,7 @@
 //! refused, not misread.
 
 pub mod import;
+mod patch;
 pub mod sprites;
 pub mod textures;
 

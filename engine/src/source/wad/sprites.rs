@@ -128,9 +128,7 @@ pub fn spawn_sprite(doom_type: u16) -> Option<(&'static str, u8, bool, bool)> {
     Some((s, f, bright, hang))
 }
 
-/// A thing type's eight rotations of its spawn frame: (sprite lump name, mirrored), by
-/// rotation 1–8 (index 0–7), or `None` when the WAD lacks them.
-pub type Rotations = [(String, bool); 8];
+pub use crate::source::art::Rotations;
 
 /// The WAD's sprite lumps (`S_START`/`SS_START` .. `S_END`/`SS_END`) by name.
 #[must_use]
@@ -186,6 +184,6 @@ pub fn read_sprite(name: &str, d: &[u8]) -> Option<Sprite> {
     let (wu, hu) = (w as usize, h as usize);
     let mut pixels = vec![0u8; wu * hu];
     let mut mask = vec![0u8; wu * hu];
-    super::textures::draw_patch_masked(d, 0, 0, &mut pixels, Some(&mut mask), wu, hu);
+    super::patch::draw_masked(d, 0, 0, &mut pixels, Some(&mut mask), wu, hu);
     Some(Sprite { name: name.to_string(), width: w as u16, height: h as u16, left, top, pixels, mask })
 }

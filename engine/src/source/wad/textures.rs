@@ -4,15 +4,8 @@
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
+use super::patch::{rd_i16, rd_i32};
 use super::Wad;
-
-fn rd_i16(b: &[u8], o: usize) -> Option<i16> {
-    Some(i16::from_le_bytes([*b.get(o)?, *b.get(o + 1)?]))
-}
-
-fn rd_i32(b: &[u8], o: usize) -> Option<i32> {
-    Some(i32::from_le_bytes([*b.get(o)?, *b.get(o + 1)?, *b.get(o + 2)?, *b.get(o + 3)?]))
-}
 
 fn name8(b: &[u8]) -> String {
     let end = b.iter().position(|&c| c == 0).unwrap_or(b.len());
@@ -142,28 +135,7 @@ fn patch_sum(d: &[u8], pal: &[u8]) -> Sum {
     s
 }
 
-/// A map's pictures from its WAD: the palette, the light tables, and the wall textures and
-/// flats it names, composed as vanilla Doom composes them.
-#[derive(Clone, Debug, PartialEq)]
-pub struct WadArt {
-    pub palette: Vec<[u8; 3]>,
-    /// `COLORMAP`'s 32 light rows (row 0 brightest), 256 bytes each.
-    pub colormap: Vec<u8>,
-    pub walls: BTreeMap<String, Texture>,
-    pub flats: BTreeMap<String, Texture>,
-    /// The sky texture's name (in `walls`) when the map has sky and the WAD the texture.
-    pub sky: Option<String>,
-    /// Each placed thing type's spawn frame: rotations, full bright, hanging.
-    pub things: BTreeMap<u16, (super::sprites::Rotations, bool, bool)>,
-    /// The sprite pictures those rotations name.
-    pub sprites: BTreeMap<String, crate::level::surfaces::Sprite>,
-    /// Animated wall textures and flats the map uses (vanilla's `animdefs`): every frame's
-    /// name in order; every frame is in `walls` or `flats`.
-    pub wall_anims: Vec<Vec<String>>,
-    pub flat_anims: Vec<Vec<String>>,
-    /// Two-sided lines' middle textures, with their transparency.
-    pub masked: BTreeMap<String, Sprite>,
-}
+pub use crate::source::art::WadArt;
 
 /// Vanilla's animated flats (`animdefs`, first and last frame; the frames are the lumps between).
 const FLAT_ANIMS: [(&str, &str); 9] = [
@@ -370,7 +342,7 @@ fn compose(wad: &Wad, d: &[u8], o: usize, name: &str, pnames: &[String]) -> Opti
         let (ox, oy, pi) = (rd_i16(d, b)?, rd_i16(d, b + 2)?, rd_i16(d, b + 4)?);
         let Some(lump) = pnames.get(pi.max(0) as usize).and_then(|n| wad.find(n)) else { continue };
         let data = wad.lump_data(lump);
-        draw_patch(data, i32::from(ox), i32::from(oy), &mut pixels, w, h);
+        super::patch::draw(data, i32::from(ox), i32::from(oy), &mut pixels, w, h);
         let pw = i32::from(rd_i16(data, 0).unwrap_or(0));
         for x in i32::from(ox).max(0)..(i32::from(ox) + pw).min(w as i32) {
             count[x as usize] += 1;
@@ -406,56 +378,15 @@ fn compose_masked(wad: &Wad, d: &[u8], o: usize, name: &str, pnames: &[String]) 
         let b = o + 22 + 10 * p;
         let (ox, oy, pi) = (rd_i16(d, b)?, rd_i16(d, b + 2)?, rd_i16(d, b + 4)?);
         let Some(lump) = pnames.get(pi.max(0) as usize).and_then(|n| wad.find(n)) else { continue };
-        draw_patch_masked(wad.lump_data(lump), i32::from(ox), i32::from(oy), &mut pixels, Some(&mut mask), w, h);
+        super::patch::draw_masked(
+            wad.lump_data(lump),
+            i32::from(ox),
+            i32::from(oy),
+            &mut pixels,
+            Some(&mut mask),
+            w,
+            h,
+        );
     }
     Some(Sprite { name: name.to_string(), width: width as u16, height: height as u16, left: 0, top: 0, pixels, mask })
-}
-
-/// Draw a picture-format patch at `(ox, oy)` into a `w`×`h` canvas, clipped. Tall patches (a
-/// post's top not below the previous one's: the offset is relative) are read as the ports do.
-fn draw_patch(d: &[u8], ox: i32, oy: i32, canvas: &mut [u8], w: usize, h: usize) {
-    draw_patch_masked(d, ox, oy, canvas, None, w, h);
-}
-
-/// [`draw_patch`], marking the pixels drawn in `mask` when given.
-pub(super) fn draw_patch_masked(
-    d: &[u8],
-    ox: i32,
-    oy: i32,
-    canvas: &mut [u8],
-    mut mask: Option<&mut [u8]>,
-    w: usize,
-    h: usize,
-) {
-    let Some(pw) = rd_i16(d, 0) else { return };
-    for x in 0..pw.max(0) as usize {
-        let cx = ox + x as i32;
-        let Some(col) = rd_i32(d, 8 + 4 * x) else { break };
-        if cx < 0 || cx >= w as i32 {
-            continue;
-        }
-        let mut p = col.max(0) as usize;
-        let mut top = -1i32;
-        let mut posts = 0;
-        while let Some(&delta) = d.get(p) {
-            if delta == 0xFF || posts > 1024 {
-                break;
-            }
-            let delta = i32::from(delta);
-            top = if delta <= top { top + delta } else { delta };
-            let Some(&len) = d.get(p + 1) else { break };
-            let Some(px) = d.get(p + 3..p + 3 + len as usize) else { break };
-            for (i, &c) in px.iter().enumerate() {
-                let y = oy + top + i as i32;
-                if y >= 0 && (y as usize) < h {
-                    canvas[y as usize * w + cx as usize] = c;
-                    if let Some(m) = mask.as_deref_mut() {
-                        m[y as usize * w + cx as usize] = 1;
-                    }
-                }
-            }
-            p += len as usize + 4;
-            posts += 1;
-        }
-    }
 }

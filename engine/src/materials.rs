@@ -1,5 +1,6 @@
-//! Materials by name: which names mean sky or liquid (Doom's `F_SKY1`, `NUKAGE`; Quake's `sky*`,
-//! `*water`), and a stable colour for a name that has none of its own.
+//! Materials by name, below both `source` and `compile`: which names mean sky or liquid (Doom's
+//! `F_SKY1`, `NUKAGE`; Quake's `sky*`, `*water`), and a stable colour for a name that has none of
+//! its own.
 
 /// True for material names that mean "sky" (Doom's `F_SKY1`, Quake's `sky*`).
 #[must_use]
@@ -8,6 +9,7 @@ pub fn is_sky_name(name: &str) -> bool {
     u.starts_with("F_SKY") || u.starts_with("SKY")
 }
 
+#[must_use]
 pub fn is_liquid_name(name: &str) -> bool {
     let u = name.to_ascii_uppercase();
     ["NUKAGE", "FWATER", "LAVA", "BLOOD", "SLIME", "WATER", "*"].iter().any(|k| u.starts_with(k) || u.contains("WATER"))
