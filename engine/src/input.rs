@@ -16,6 +16,8 @@ pub enum Kind {
     Wad,
     /// A compiled level.
     Level,
+    /// A Quake BSP (BSP29 or BSP2).
+    Bsp,
     /// An OBJ prop model.
     Model,
     /// A heightmap PNG.
@@ -34,7 +36,7 @@ impl Kind {
     pub const fn limit(self) -> u64 {
         match self {
             Kind::Map => 64 << 20,
-            Kind::Wad | Kind::Level => 1 << 30,
+            Kind::Wad | Kind::Level | Kind::Bsp => 1 << 30,
             Kind::Model | Kind::Heightmap => 256 << 20,
             Kind::Picture => 64 << 20,
             Kind::Script => 16 << 20,
@@ -47,6 +49,7 @@ impl Kind {
             Kind::Map => "a map source",
             Kind::Wad => "a WAD",
             Kind::Level => "a level",
+            Kind::Bsp => "a Quake BSP",
             Kind::Model => "a model",
             Kind::Heightmap => "a heightmap",
             Kind::Picture => "a texture picture",

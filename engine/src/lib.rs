@@ -25,6 +25,7 @@ pub use glam;
 
 pub mod atomic;
 pub mod bits;
+pub mod bspfile;
 pub mod collide;
 pub mod compile;
 pub mod diag;

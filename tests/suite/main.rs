@@ -1,6 +1,7 @@
 //! The end-to-end suite: one test binary (so it links once) with a module per concern.
 
 mod brushmaps;
+mod bsp;
 mod chocolate;
 mod collide;
 mod docs;

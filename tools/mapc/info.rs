@@ -123,3 +123,98 @@ pub(crate) fn info(path: &Path, json: bool) -> Result<()> {
     }
     Ok(())
 }
+
+/// `mapc info X.bsp [--json]`: a Quake BSP's lumps, each count against what BSP29, vanilla
+/// Quake and BSP2 allow, and what its entities, visibility and lighting hold.
+pub(crate) fn bsp_info(path: &Path, json: bool) -> Result<()> {
+    use sightline::bspfile::{self, contents, LUMP_NAMES};
+    let t0 = std::time::Instant::now();
+    let bsp = bspfile::load(path)?;
+    let load_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let entities = bspfile::parse_entities(&bsp.entities).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let limits = bspfile::limits();
+    let counts = bsp.counts();
+    let lumps: Vec<_> = (0..15)
+        .map(|i| {
+            json!({
+                "lump": LUMP_NAMES[i],
+                "count": counts[i],
+                "bytes": bsp.lumps[i].length,
+                "bsp29_limit": limits.bsp29[i],
+                "vanilla_limit": limits.vanilla[i],
+                "bsp2_limit": limits.bsp2[i],
+            })
+        })
+        .collect();
+    // Which limits the file passes, by name, so a mapper sees why a map needs BSP2.
+    let over = |table: &[Option<u64>; 15]| -> Vec<&str> {
+        (0..15).filter(|&i| table[i].is_some_and(|l| counts[i] as u64 > l)).map(|i| LUMP_NAMES[i]).collect()
+    };
+    let mut leaf_contents = std::collections::BTreeMap::<&str, usize>::new();
+    for l in &bsp.leafs {
+        *leaf_contents.entry(contents::name(l.contents).unwrap_or("?")).or_default() += 1;
+    }
+    // Visibility as ericw-tools' vis reports it: the average number of leaves each leaf's row
+    // marks visible, over the world's leaves that have a row.
+    let visleafs = bsp.models[0].visleafs as usize;
+    let (mut rows, mut visible) = (0usize, 0usize);
+    for leaf in 1..=visleafs.min(bsp.leafs.len().saturating_sub(1)) {
+        if let Some(row) = bsp.pvs_row(leaf) {
+            rows += 1;
+            visible += row.iter().map(|b| b.count_ones() as usize).sum::<usize>();
+        }
+    }
+    let lit = path.with_extension("lit");
+    let textures_with_pixels = bsp.textures.iter().flatten().filter(|t| t.mips.is_some()).count();
+    let mut classes = std::collections::BTreeMap::<&str, usize>::new();
+    for e in &entities {
+        *classes.entry(e.classname()).or_default() += 1;
+    }
+    let v = json!({
+        "bsp": path.display().to_string(),
+        "format": bsp.version.name(),
+        "lumps": lumps,
+        "over_bsp29": over(&limits.bsp29),
+        "over_vanilla": over(&limits.vanilla),
+        "over_bsp2": over(&limits.bsp2),
+        "models": bsp.models.len(),
+        "entities": entities.len(),
+        "entity_classes": classes,
+        "leaf_contents": leaf_contents,
+        "visleafs": visleafs,
+        "vis_rows": rows,
+        "average_leafs_visible": if rows == 0 { 0.0 } else { visible as f64 / rows as f64 },
+        "textures_with_pixels": textures_with_pixels,
+        "lit_file": lit.is_file().then(|| lit.display().to_string()),
+        "load_ms": load_ms,
+    });
+    if json {
+        println!("{v}");
+        return Ok(());
+    }
+    println!("{} ({})", path.display(), bsp.version.name());
+    println!(
+        "  {:<13} {:>10} {:>10} {:>12} {:>12} {:>12}",
+        "lump", "count", "bytes", "bsp29 limit", "vanilla", "bsp2 limit"
+    );
+    let show = |l: Option<u64>| l.map_or_else(|| "-".to_string(), |l| l.to_string());
+    for i in 0..15 {
+        let mark = if limits.bsp29[i].is_some_and(|l| counts[i] as u64 > l) { "  over BSP29" } else { "" };
+        println!(
+            "  {:<13} {:>10} {:>10} {:>12} {:>12} {:>12}{mark}",
+            LUMP_NAMES[i],
+            counts[i],
+            bsp.lumps[i].length,
+            show(limits.bsp29[i]),
+            show(limits.vanilla[i]),
+            show(limits.bsp2[i])
+        );
+    }
+    println!("  (entities, visibility, lighting: bytes; textures: directory entries)");
+    for (k, val) in v.as_object().into_iter().flatten() {
+        if !matches!(k.as_str(), "bsp" | "format" | "lumps") {
+            println!("  {k:<22} {val}");
+        }
+    }
+    Ok(())
+}

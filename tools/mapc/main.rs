@@ -87,8 +87,10 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Print the statistics of a compiled level.
+    /// Print the statistics of a compiled level, or of a Quake BSP (BSP29, 2PSB or BSP2: each
+    /// lump's count against the BSP29, vanilla Quake and BSP2 limits).
     Info {
+        /// A `.lvl` level or a Quake `.bsp` (told apart by the file's first bytes).
         level: PathBuf,
         #[arg(long)]
         json: bool,
@@ -193,7 +195,14 @@ fn main() -> ExitCode {
             Emit { json, prt: false, policy },
             Stage::Light(&light.options(), threads.count("mapc")),
         ),
-        Command::Info { level, json } => info(&level, json),
+        Command::Info { level, json } => {
+            // A `.bsp` name or a BSP's first bytes: a broken BSP gets the BSP reader's message.
+            if sightline::bspfile::is_bsp(&level) || level.extension().is_some_and(|e| e.eq_ignore_ascii_case("bsp")) {
+                info::bsp_info(&level, json)
+            } else {
+                info(&level, json)
+            }
+        }
     })
 }
 

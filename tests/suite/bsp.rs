@@ -1,0 +1,163 @@
+//! Quake BSP files read (issue 31 §2): ericw-tools' own BSPs of the shared maps, read by
+//! `mapc info`, hold the lump counts, visibility size and average visible leaves that their
+//! compiler's logs print; a broken BSP is refused with the lump and record named, never a panic.
+
+use std::path::{Path, PathBuf};
+
+use super::brushmaps::shared_maps;
+use super::helpers::{run, scratch};
+
+/// ericw-tools' BSPs beside the shared maps (`../ericw-bsp`), or `None` when the shared maps
+/// are skipped (loudly, by `shared_maps`).
+fn ericw_bsps() -> Option<Vec<PathBuf>> {
+    let maps = shared_maps()?;
+    let dir = maps[0].parent().and_then(Path::parent).map(|d| d.join("ericw-bsp")).unwrap();
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e} (ericw-tools' BSPs sit beside the shared maps)", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "bsp"))
+        .collect();
+    v.sort();
+    assert_eq!(v.len(), 11, "{}: expected ericw-tools' 11 BSPs", dir.display());
+    Some(v)
+}
+
+fn info_json(path: &Path) -> serde_json::Value {
+    let out = run("mapc", &["info", "--json", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The table qbsp prints after writing (`count   lump name    byte size`): name → count.
+fn log_table(log: &str) -> Vec<(String, u64)> {
+    let mut lines = log.lines().skip_while(|l| !l.starts_with("count   lump name")).skip(1);
+    let mut out = Vec::new();
+    for l in lines.by_ref() {
+        let w: Vec<&str> = l.split_whitespace().collect();
+        if w.len() != 3 {
+            break;
+        }
+        out.push((w[1].to_string(), w[0].parse().unwrap()));
+    }
+    out
+}
+
+fn log_number(log: &str, prefix: &str) -> u64 {
+    let l = log.lines().find(|l| l.starts_with(prefix)).unwrap_or_else(|| panic!("no {prefix:?} line"));
+    l[prefix.len()..].split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn ericw_tools_bsps_read_with_the_counts_their_logs_print() {
+    let Some(bsps) = ericw_bsps() else { return };
+    for bsp in &bsps {
+        let name = bsp.file_stem().unwrap().to_string_lossy().into_owned();
+        let log = std::fs::read_to_string(bsp.with_extension("log")).unwrap();
+        let v = info_json(bsp);
+        assert_eq!(v["format"], "bsp29", "{name}");
+        let count = |lump: &str| -> u64 {
+            v["lumps"].as_array().unwrap().iter().find(|l| l["lump"] == lump).unwrap()["count"].as_u64().unwrap()
+        };
+        let table = log_table(&log);
+        assert!(table.len() >= 12, "{name}: qbsp's table has {} rows", table.len());
+        for (log_name, n) in &table {
+            let ours = match log_name.as_str() {
+                "texinfos" => "texinfo",
+                // Written before vis and light filled them, and light rewrites the entities.
+                "lightdata" | "visdata" | "entdata" => continue,
+                other => other,
+            };
+            assert_eq!(count(ours), *n, "{name}: {ours}");
+        }
+        assert_eq!(count("visibility"), log_number(&log, "visdatasize:"), "{name}: visibility bytes");
+        // vis prints the mean rounded down; ours is the same mean over the decompressed rows.
+        let mean = v["average_leafs_visible"].as_f64().unwrap();
+        assert_eq!(mean.floor() as u64, log_number(&log, "average leafs visible:"), "{name}: {mean}");
+        assert_eq!(v["vis_rows"], v["visleafs"], "{name}: every world leaf has a row");
+        assert!(v["entities"].as_u64().unwrap() > 0 && v["entity_classes"]["worldspawn"] == 1, "{name}");
+        // `.lit` files sit beside the maps with coloured light.
+        assert_eq!(v["lit_file"].is_string(), bsp.with_extension("lit").is_file(), "{name}");
+    }
+    // lq_e4m4 passes vanilla Quake's limits (a limit-removing map) and BSP29 still holds it:
+    // its clip node children are read unsigned, as quakespasm reads them.
+    let e4m4 = info_json(bsps.iter().find(|p| p.ends_with("lq_e4m4.bsp")).unwrap());
+    let over: Vec<&str> = e4m4["over_vanilla"].as_array().unwrap().iter().map(|x| x.as_str().unwrap()).collect();
+    assert_eq!(over, ["texinfo", "clipnodes", "leafs"]);
+    assert_eq!(e4m4["over_bsp29"].as_array().unwrap().len(), 0);
+}
+
+/// Bytes of a small real BSP with one field changed.
+fn patched(bytes: &[u8], at: usize, value: &[u8]) -> Vec<u8> {
+    let mut b = bytes.to_vec();
+    b[at..at + value.len()].copy_from_slice(value);
+    b
+}
+
+#[test]
+fn broken_bsps_are_refused_with_the_lump_named() {
+    let Some(bsps) = ericw_bsps() else { return };
+    let good = std::fs::read(bsps.iter().find(|p| p.ends_with("lq_start.bsp")).unwrap()).unwrap();
+    let lump = |i: usize| -> (usize, usize) {
+        let at = 4 + 8 * i;
+        let w = |o: usize| u32::from_le_bytes(good[o..o + 4].try_into().unwrap()) as usize;
+        (w(at), w(at + 4))
+    };
+    let (faces_at, _) = lump(7);
+    let (edges_len_at, planes_len) = (4 + 8 * 12 + 4, lump(1).1);
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("truncated", good[..100].to_vec(), "shorter than the 124-byte header"),
+        ("cut", good[..good.len() / 2].to_vec(), "outside the file"),
+        ("version", patched(&good, 0, &30u32.to_le_bytes()), "version 0x0000001e"),
+        ("funny", patched(&good, edges_len_at, &(lump(12).1 as u32 - 1).to_le_bytes()), "funny lump size: edges"),
+        // Face 0's plane number (a short) past the planes.
+        ("index", patched(&good, faces_at, &((planes_len / 20) as i16).to_le_bytes()), "face 0: plane"),
+        ("empty", Vec::new(), "shorter than the 124-byte header"),
+    ];
+    let dir = scratch("broken-bsps");
+    for (name, bytes, want) in cases {
+        let path = dir.join(format!("{name}.bsp"));
+        std::fs::write(&path, &bytes).unwrap();
+        let out = run("mapc", &["info", path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert!(err.contains(want) && err.contains(&path.display().to_string()), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+    }
+}
+
+/// Random damage to a real BSP (bytes anywhere, lump offsets and lengths) is an error or a BSP
+/// whose every face and visibility row can be walked: never a panic.
+#[test]
+fn damaged_bsps_never_panic_the_reader() {
+    let Some(bsps) = ericw_bsps() else { return };
+    let good = std::fs::read(bsps.iter().find(|p| p.ends_with("lq_start.bsp")).unwrap()).unwrap();
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    };
+    let (mut refused, mut read) = (0, 0);
+    for round in 0..3000 {
+        let mut b = good.clone();
+        for _ in 0..1 + next() % 4 {
+            // Half the damage lands in the header, where it moves whole lumps.
+            let at = if round % 2 == 0 { (next() % 124) as usize } else { (next() as usize) % b.len() };
+            b[at] = next() as u8;
+        }
+        match sightline::bspfile::read(&b) {
+            Err(_) => refused += 1,
+            Ok(bsp) => {
+                read += 1;
+                for f in &bsp.faces {
+                    assert!(bsp.face_vertices(f).all(|v| (v as usize) < bsp.vertexes.len()));
+                }
+                for leaf in 0..bsp.leafs.len() {
+                    let _ = bsp.pvs_row(leaf);
+                }
+            }
+        }
+    }
+    assert!(refused > 100 && read > 100, "{refused} refused, {read} read");
+}
