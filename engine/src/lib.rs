@@ -51,6 +51,8 @@ pub enum Error {
     #[error(transparent)]
     Level(#[from] level::io::LoadError),
     #[error(transparent)]
+    Bsp(#[from] bspfile::BspError),
+    #[error(transparent)]
     Write(#[from] atomic::WriteError),
     #[error("image: {0}")]
     Image(String),
@@ -69,6 +71,13 @@ pub fn load_level(
     let is_level = input::magic::<4>(path).is_some_and(|m| &m == level::io::MAGIC);
     if is_level || path.extension().is_some_and(|e| e == "lvl") {
         return Ok((level::io::load(path)?, None));
+    }
+    // A Quake BSP (by its first bytes or its name): read, not compiled.
+    if bspfile::is_bsp(path) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("bsp")) {
+        let bsp = bspfile::load(path)?;
+        let level = compile::from_bsp::level_from_bsp(&bsp, path)
+            .map_err(|e| level::io::LoadError::InFile { path: path.to_path_buf(), error: Box::new(e) })?;
+        return Ok((level, None));
     }
     let (source, warnings) = source::load(path, map, import)?;
     let (level, report) = compile::compile_with(&source, path, options, warnings, observer)?;

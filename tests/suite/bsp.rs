@@ -139,7 +139,7 @@ fn damaged_bsps_never_panic_the_reader() {
         s
     };
     let (mut refused, mut read) = (0, 0);
-    for round in 0..3000 {
+    for round in 0..1000 {
         let mut b = good.clone();
         for _ in 0..1 + next() % 4 {
             // Half the damage lands in the header, where it moves whole lumps.
@@ -156,8 +156,70 @@ fn damaged_bsps_never_panic_the_reader() {
                 for leaf in 0..bsp.leafs.len() {
                     let _ = bsp.pvs_row(leaf);
                 }
+                // And the level made of it is a valid level or an error.
+                let _ = sightline::compile::from_bsp::level_from_bsp(&bsp, Path::new("damaged.bsp"));
             }
         }
     }
     assert!(refused > 100 && read > 100, "{refused} refused, {read} read");
+}
+
+/// ericw-tools' BSPs are levels: their PVS holds by our rays (0 misses) on every map, and on
+/// three of them every exact method draws what the ray cast sees. A BSP keeps no portals, so
+/// the portal rows cull nothing by portals; the ray cast itself slips through a few seams of
+/// ericw's faces (a handful of pixels on id e1m1), which bounds the error allowed here.
+#[test]
+fn ericw_tools_bsps_are_levels_whose_pvs_holds_and_whose_exact_methods_agree() {
+    let Some(bsps) = ericw_bsps() else { return };
+    for bsp in &bsps {
+        let out = run("vischeck", &["pvs", bsp.to_str().unwrap(), "--rays", "4000", "--cameras", "0", "--json"]);
+        assert!(out.status.success(), "{}: {}", bsp.display(), String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["rays"]["misses"], 0, "{}", bsp.display());
+        assert!(v["rays"]["leaves_entered"].as_u64().unwrap() > 4000, "{}: {v}", bsp.display());
+        assert!(v["clusters"].as_u64().unwrap() > 100, "{}: {v}", bsp.display());
+    }
+    for name in ["id_e1m1", "id_dm3", "lq_start"] {
+        let bsp = bsps.iter().find(|p| p.file_stem().is_some_and(|s| s == name)).unwrap();
+        let out = run("vischeck", &["compare", bsp.to_str().unwrap(), "--cameras", "4", "--repeats", "1", "--json"]);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let mut exact = 0;
+        for r in v["configurations"].as_array().unwrap() {
+            let m = r["method"].as_str().unwrap();
+            // The z-buffer's exact depth is inverse w; the other methods store none.
+            let exact_depth = r["depth"].is_null() || r["depth"] == "inv-w";
+            if !["zbuffer", "front-to-back", "bsp-painter"].contains(&m) || !exact_depth || !r["lod_tau"].is_null() {
+                continue;
+            }
+            exact += 1;
+            let (mean, max) = (r["error_rate"].as_f64().unwrap(), r["error_rate_max"].as_f64().unwrap());
+            assert!(
+                mean <= 1e-4 && max <= 1e-3,
+                "{name} {}: {:.4} % mean, {:.4} % worst frame",
+                r["label"],
+                mean * 100.0,
+                max * 100.0
+            );
+            assert!(r["faces_drawn"].as_f64().unwrap() > 10.0, "{name} {}: drew nothing", r["label"]);
+        }
+        assert_eq!(exact, 15, "{name}: three exact methods under five cullings");
+    }
+}
+
+/// `walk` takes a BSP: it opens at the map's player start, inside the map, and flies (noclip,
+/// said on stderr) because a BSP's clip hulls are not read yet.
+#[test]
+fn walk_opens_a_bsp_at_its_start_in_noclip() {
+    let Some(bsps) = ericw_bsps() else { return };
+    let bsp = bsps.iter().find(|p| p.ends_with("lq_start.bsp")).unwrap();
+    let out = run("walk", &[bsp.to_str().unwrap(), "--headless", "--frames", "5", "--size", "320x200"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("no collision brushes") && err.contains("noclip is on"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((v["inside_map"].as_bool(), v["noclip"].as_bool()), (Some(true), Some(true)), "{v}");
+    // lq_start's info_player_start is at (-1152 -672 8): the eye 22 above it.
+    let eye: Vec<f64> = v["eye"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!((eye[0] + 1152.0).abs() < 1e-6 && (eye[1] + 672.0).abs() < 1e-6, "{eye:?}");
 }

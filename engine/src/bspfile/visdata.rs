@@ -24,10 +24,9 @@ pub fn decompress_row(data: &[u8], row_bytes: usize) -> Vec<u8> {
     out
 }
 
-/// Compress one row as Quake's vis does.
-#[must_use]
-pub fn compress_row(row: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(row.len());
+/// Compress one row as Quake's vis does, appending it to `out` (our level's PVS rows are
+/// coded the same way).
+pub fn compress_row(row: &[u8], out: &mut Vec<u8>) {
     let mut i = 0;
     while i < row.len() {
         if row[i] != 0 {
@@ -35,15 +34,14 @@ pub fn compress_row(row: &[u8]) -> Vec<u8> {
             i += 1;
             continue;
         }
-        let mut run = 0;
+        let mut run = 0u8;
         while i < row.len() && row[i] == 0 && run < 255 {
             run += 1;
             i += 1;
         }
         out.push(0);
-        out.push(run as u8);
+        out.push(run);
     }
-    out
 }
 
 #[cfg(test)]
@@ -66,7 +64,9 @@ mod tests {
                     }
                 })
                 .collect();
-            assert_eq!(decompress_row(&compress_row(&row), len), row);
+            let mut packed = Vec::new();
+            compress_row(&row, &mut packed);
+            assert_eq!(decompress_row(&packed, len), row);
         }
     }
 

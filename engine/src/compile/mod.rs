@@ -23,6 +23,7 @@ mod entities;
 pub mod export_wad;
 mod extrude;
 mod faces3d;
+pub mod from_bsp;
 pub mod light;
 mod models;
 pub mod nodes2d;

@@ -131,7 +131,7 @@ impl Pvs {
                 continue;
             }
             let o = data.len() as u32;
-            compress_row(&bytes, &mut data);
+            crate::bspfile::compress_row(&bytes, &mut data);
             seen.insert(bytes, o);
             offsets.push(o);
         }
@@ -162,24 +162,6 @@ impl Pvs {
             }
         }
         Ok(())
-    }
-}
-
-fn compress_row(bytes: &[u8], out: &mut Vec<u8>) {
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] != 0 {
-            out.push(bytes[i]);
-            i += 1;
-            continue;
-        }
-        let mut run = 0usize;
-        while i < bytes.len() && bytes[i] == 0 && run < 255 {
-            run += 1;
-            i += 1;
-        }
-        out.push(0);
-        out.push(run as u8);
     }
 }
 

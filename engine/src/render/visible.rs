@@ -29,12 +29,15 @@ impl LeafFilter {
                 let c = level.leaves[leaf].cluster;
                 c != u32::MAX && pvs.row_into(c, &mut self.row)
             });
-        self.portals_on = options.cull.portals && level.leaves[leaf].contents.is_open() && {
-            let t = std::time::Instant::now();
-            portals::flood(level, view, leaf, &mut self.rects, &mut self.stack, stats);
-            stats.portal_ms = t.elapsed().as_secs_f64() * 1e3;
-            true
-        };
+        // A level without portals (one read from a Quake BSP, which keeps none) is not portal
+        // culled: the flood would stop at the camera's leaf.
+        self.portals_on =
+            options.cull.portals && !level.portals.is_empty() && level.leaves[leaf].contents.is_open() && {
+                let t = std::time::Instant::now();
+                portals::flood(level, view, leaf, &mut self.rects, &mut self.stack, stats);
+                stats.portal_ms = t.elapsed().as_secs_f64() * 1e3;
+                true
+            };
     }
 
     /// Is cluster `c` in the camera's PVS (true when PVS culling is off)?

@@ -1,0 +1,298 @@
+//! A Quake BSP (ours or another compiler's) as a [`Level`], so that every tool that takes a
+//! level — `vischeck pvs`, `vischeck render`, `walk` — takes a BSP too.
+//!
+//! The BSP's hull-0 tree is the level's tree (renumbered in pre-order, leaf 0 the shared solid
+//! leaf as in both formats), its leaves the level's leaves, and the PVS its visibility: Quake's
+//! row bit `j` is leaf `j + 1`, so leaf `i`'s cluster is `i − 1` and the rows carry over bit for
+//! bit. Quake keeps a face on the node whose plane it lies on and lists it in every leaf it
+//! touches (mark surfaces); a level's face belongs to one leaf, so each marked face is clipped
+//! to each leaf's region (the half-spaces on its path from the root) and the pieces become that
+//! leaf's faces: they partition the face, so nothing is drawn twice. The clipping makes
+//! T-junctions where one leaf's pieces meet another's, and the compiler's own T-junction stage
+//! removes them, so rays and rasterizers meet the same watertight faces.
+//!
+//! Read so far: the world's geometry, contents, PVS, entities and player start. Not yet: brush
+//! models (doors and lifts are absent), textures, lightmaps and the clip hulls.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::LevelBuilder;
+use crate::bits::BitSet;
+use crate::bspfile::{self, contents, Bsp, Child};
+use crate::diag::Location;
+use crate::geom::Winding;
+use crate::geom::{Aabb, Plane};
+use crate::level::entities::Entity;
+use crate::level::io::LoadError;
+use crate::level::pvs::{Pvs, VisMode};
+use crate::level::{
+    ChildRef, Contents, Face, FaceKind, Family, Leaf, Level, Material, MaterialFlags, Node, PlayerStart,
+};
+
+/// The light of a face in the flat look (as the compiler gives brush faces before light).
+const FACE_LIGHT: u8 = 200;
+/// A Quake entity's eye is this far above its origin (the middle of the player's box).
+const EYE_ABOVE_ORIGIN: f64 = 22.0;
+/// The deepest tree read. ericw-tools' trees of the shared maps are 17–56 deep (lq_e1m5 deepest);
+/// a damaged file's chain of thousands would cost memory quadratic in its depth.
+const MAX_DEPTH: usize = 1024;
+
+fn bad(what: &'static str, index: usize, reason: String) -> LoadError {
+    LoadError::BadValue { what, index, reason }
+}
+
+fn level_contents(c: i32) -> Contents {
+    match c {
+        contents::EMPTY => Contents::Empty,
+        contents::WATER => Contents::Water,
+        contents::SLIME => Contents::Slime,
+        contents::LAVA => Contents::Lava,
+        contents::SKY => Contents::Sky,
+        _ => Contents::Solid,
+    }
+}
+
+fn aabb(mins: [f32; 3], maxs: [f32; 3]) -> Aabb {
+    Aabb::new(DVec3::from(mins.map(f64::from)), DVec3::from(maxs.map(f64::from)))
+}
+
+/// Build the level of `bsp`; `path` names it in the level and in messages.
+pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
+    let name = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    let mut level = Level::empty(name, Family::Quake);
+    level.build.source = path.display().to_string();
+    let world = bsp.models[0];
+
+    // Planes: the file's, then flipped copies for faces on their back side.
+    level.planes = bsp
+        .planes
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let n = DVec3::from(p.normal.map(f64::from));
+            let len = n.length();
+            if (len - 1.0).abs() > 1e-3 {
+                return Err(bad("plane", i, format!("normal {:?} is not unit length", p.normal)));
+            }
+            Ok(Plane::new(n / len, f64::from(p.dist) / len))
+        })
+        .collect::<Result<_, _>>()?;
+    let mut flipped: HashMap<u32, u32> = HashMap::new();
+
+    // The tree, renumbered in pre-order from the world's head node; each leaf's path (the
+    // half-spaces that bound it: plane, front side?).
+    let mut order: Vec<u32> = Vec::new();
+    let mut new_index: HashMap<u32, u32> = HashMap::new();
+    let mut paths: Vec<Option<Vec<(u32, bool)>>> = vec![None; bsp.leafs.len()];
+    let head = u32::try_from(world.headnode[0]).map_err(|_| bad("model", 0, "negative head node".into()))?;
+    let mut stack: Vec<(Child, Vec<(u32, bool)>)> = vec![(Child::Node(head), Vec::new())];
+    while let Some((c, path)) = stack.pop() {
+        match c {
+            Child::Leaf(l) => {
+                if paths[l as usize].is_some() && l != 0 {
+                    return Err(bad("leaf", l as usize, "is the child of two nodes".into()));
+                }
+                paths[l as usize] = Some(path);
+            }
+            Child::Node(n) => {
+                if new_index.contains_key(&n) {
+                    return Err(bad(
+                        "node",
+                        n as usize,
+                        "is reached twice (the tree has a cycle or a shared subtree)".into(),
+                    ));
+                }
+                new_index.insert(n, order.len() as u32);
+                order.push(n);
+                if path.len() >= MAX_DEPTH {
+                    return Err(bad("node", n as usize, format!("lies deeper than {MAX_DEPTH} levels in the tree")));
+                }
+                let node = &bsp.nodes[n as usize];
+                let mut back = path.clone();
+                back.push((node.plane, false));
+                let mut front = path;
+                front.push((node.plane, true));
+                // Popped front first, so the front subtree follows its parent in pre-order.
+                stack.push((node.children[1], back));
+                stack.push((node.children[0], front));
+            }
+        }
+    }
+    let child_ref = |c: Child| match c {
+        Child::Node(n) => ChildRef::node(new_index[&n]),
+        Child::Leaf(l) => ChildRef::leaf(l),
+    };
+    level.nodes = order
+        .iter()
+        .map(|&n| {
+            let node = &bsp.nodes[n as usize];
+            Node {
+                plane: node.plane,
+                children: [child_ref(node.children[0]), child_ref(node.children[1])],
+                bounds: aabb(node.mins, node.maxs),
+            }
+        })
+        .collect();
+    level.root = ChildRef::node(0);
+
+    // Leaves and their faces: each marked face clipped to the leaf's region.
+    let mut vertex_ids: HashMap<[u64; 3], u32> = HashMap::new();
+    let mut vertex = |level: &mut Level, p: DVec3| -> u32 {
+        let key = p.to_array().map(f64::to_bits);
+        *vertex_ids.entry(key).or_insert_with(|| {
+            level.vertices.push(p);
+            (level.vertices.len() - 1) as u32
+        })
+    };
+    let mut materials: HashMap<String, u32> = HashMap::new();
+    let visleafs = world.visleafs as usize;
+    for (li, l) in bsp.leafs.iter().enumerate() {
+        // A leaf the world's tree does not reach is a brush model's: solid to the world.
+        let path = paths[li].as_deref();
+        let contents = if li == 0 || path.is_none() { Contents::Solid } else { level_contents(l.contents) };
+        let mut leaf = Leaf::solid();
+        leaf.contents = contents;
+        leaf.bounds = aabb(l.mins, l.maxs);
+        leaf.first_face = level.faces.len() as u32;
+        if contents.is_open() && li >= 1 && li <= visleafs {
+            leaf.cluster = (li - 1) as u32;
+        }
+        if contents.is_open() && li != 0 {
+            let marks = &bsp.marksurfaces[l.first_marksurface as usize..][..l.num_marksurfaces as usize];
+            for &fi in marks {
+                let f = &bsp.faces[fi as usize];
+                let points: Vec<DVec3> =
+                    bsp.face_vertices(f).map(|v| DVec3::from(bsp.vertexes[v as usize].map(f64::from))).collect();
+                let plane_id = if f.back {
+                    *flipped.entry(f.plane).or_insert_with(|| {
+                        level.planes.push(level.planes[f.plane as usize].flipped());
+                        (level.planes.len() - 1) as u32
+                    })
+                } else {
+                    f.plane
+                };
+                let plane = level.planes[plane_id as usize];
+                let mut w = Some(Winding::new(points));
+                for &(p, front) in path.unwrap_or(&[]) {
+                    let Some(cur) = w else { break };
+                    let split = level.planes[p as usize];
+                    // The face's own plane (either way round) bounds nothing of it.
+                    let along = split.normal.dot(plane.normal);
+                    if along.abs() > 1.0 - 1e-9 && (split.dist - along * plane.dist).abs() < 1e-3 {
+                        w = Some(cur);
+                        continue;
+                    }
+                    w = cur.clip_front(&if front { split } else { split.flipped() });
+                }
+                let Some(mut w) = w else { continue };
+                w.remove_duplicates();
+                if w.len() < 3 || w.area() < 1e-6 {
+                    continue;
+                }
+                // Counterclockwise seen from the front, as the level's faces are.
+                if w.area_vector().dot(plane.normal) < 0.0 {
+                    w = w.reversed();
+                }
+                let ti = &bsp.texinfo[f.texinfo as usize];
+                let tex_name = bsp.textures[ti.miptex as usize].as_ref().map_or("", |t| t.name.as_str()).to_string();
+                let material = *materials.entry(tex_name.clone()).or_insert_with(|| {
+                    let mut flags = 0;
+                    if crate::materials::is_sky_name(&tex_name) {
+                        flags |= MaterialFlags::SKY;
+                    }
+                    if crate::materials::is_liquid_name(&tex_name) {
+                        flags |= MaterialFlags::LIQUID;
+                    }
+                    level.materials.push(Material {
+                        colour: crate::materials::colour_for_name(&tex_name),
+                        name: tex_name.clone(),
+                        flags: MaterialFlags(flags),
+                    });
+                    (level.materials.len() - 1) as u32
+                });
+                let first_vertex = level.face_vertices.len() as u32;
+                for &p in &w.points {
+                    let v = vertex(&mut level, p);
+                    level.face_vertices.push(v);
+                }
+                level.faces.push(Face {
+                    plane: plane_id,
+                    first_vertex,
+                    vertex_count: w.len() as u32,
+                    material,
+                    light: FACE_LIGHT,
+                    kind: FaceKind::Brush,
+                    leaf: li as u32,
+                });
+            }
+        }
+        leaf.face_count = level.faces.len() as u32 - leaf.first_face;
+        level.leaves.push(leaf);
+    }
+    // The pieces' T-junctions, removed as the compiler removes its own.
+    let mut lb = LevelBuilder::new(String::new(), Family::Quake);
+    lb.vertices = std::mem::take(&mut level.vertices);
+    lb.faces = std::mem::take(&mut level.faces);
+    lb.face_vertices = std::mem::take(&mut level.face_vertices);
+    let tj = super::tjunc::fix_tjunctions(&mut lb);
+    (level.vertices, level.faces, level.face_vertices) = (lb.vertices, lb.faces, lb.face_vertices);
+    level.build.tjunctions_fixed = tj.inserted as u64;
+    if level.leaves.is_empty() {
+        level.leaves.push(Leaf::solid());
+    }
+    level.leaves[0] = Leaf::solid();
+    level.bounds = aabb(world.mins, world.maxs);
+
+    // The PVS: Quake's rows are already per cluster (leaf − 1). A leaf without a row sees all.
+    // The clusters end at the last open leaf (vis leaves past it are solid detail).
+    let clusters = crate::level::pvs::cluster_count(&level);
+    if !bsp.visibility.is_empty() && clusters > 0 {
+        let rows: Vec<BitSet> = (1..=clusters)
+            .map(|leaf| {
+                let mut set = BitSet::new(clusters);
+                match bsp.pvs_row(leaf) {
+                    Some(bytes) => set.set_from_bytes(&bytes),
+                    None => (0..clusters).for_each(|c| set.insert(c)),
+                }
+                set
+            })
+            .collect();
+        level.pvs = Some(Pvs::from_rows(VisMode::Full, &rows));
+    }
+
+    // Entities and the player start.
+    let ents = bspfile::parse_entities(&bsp.entities).map_err(|e| bad("entities", 0, e.to_string()))?;
+    for e in &ents {
+        let classname = e.classname().to_string();
+        let mut entity = Entity::with_keys(
+            &classname,
+            e.keys.iter().cloned(),
+            Location::file(path).at(e.line, 1).element(format!("entity {}", level.entities.len())),
+        );
+        entity.origin = e.get("origin").and_then(parse_vec3);
+        entity.angle =
+            e.get("angle").and_then(|a| a.trim().parse::<f64>().ok()).filter(|a| a.is_finite()).unwrap_or(0.0);
+        level.entities.push(entity);
+    }
+    let start = level
+        .entities
+        .iter()
+        .find(|e| e.classname == "info_player_start")
+        .or_else(|| level.entities.iter().find(|e| e.classname.starts_with("info_player")));
+    level.player_start = match start.and_then(|e| e.origin.map(|o| (o, e.angle))) {
+        Some((o, angle)) => PlayerStart { eye: o + DVec3::Z * EYE_ABOVE_ORIGIN, yaw: angle },
+        None => PlayerStart { eye: level.bounds.center(), yaw: 0.0 },
+    };
+    level.build.tree_nodes = level.nodes.len() as u64;
+    level.build.tree_leaves = level.leaves.len() as u64;
+    level.validate()?;
+    Ok(level)
+}
+
+fn parse_vec3(s: &str) -> Option<DVec3> {
+    let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
+    (v.len() == 3 && v.iter().all(|x| x.is_finite())).then(|| DVec3::new(v[0], v[1], v[2]))
+}
