@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use sightline::compile::{compile, run_vis, CompileOptions};
 use sightline::source::{load, Source};
-use sightline::vis::check::tightness;
+use sightline::vis::check::{check_rays, tightness};
 use sightline::vis::{Budget, VisMode};
 
 /// ericw-tools on the issue's machine, 2 threads: (map, brushes, qbsp s, vis full s).
@@ -92,6 +92,15 @@ fn main() {
     );
     let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let (mut sum_bsp, mut sum_qbsp, mut sum_vis, mut sum_ericw) = (0.0, 0.0, 0.0, 0.0);
+    // ericw-tools' own BSPs of the same maps, beside them: their PVS and ours held to the same
+    // rays and measured by the same cameras, in this run.
+    let ericw_dir = dir.parent().map(|d| d.join("ericw-bsp"));
+    let mut ericw_table = String::new();
+    let _ = writeln!(
+        ericw_table,
+        "| map | ericw leaves in the PVS | ericw misses | ericw tightness | our clusters | our misses | our tightness | ours / theirs |"
+    );
+    let _ = writeln!(ericw_table, "|---|---:|---:|---:|---:|---:|---:|---:|");
     for path in &paths {
         let name = stem(path);
         eprintln!("{name} ...");
@@ -159,6 +168,30 @@ fn main() {
             "{name}: bsp {bsp_ms:.0} ms, fast {fast_s:.2} s, full {full_s:.2} s, tightness {:.3} / {:.3}",
             tf.ratio, tt.ratio
         );
+        let theirs = ericw_dir.as_ref().map(|d| d.join(format!("{name}.bsp"))).filter(|p| p.is_file());
+        if let Some(bsp) = theirs {
+            let (theirs, _) = sightline::load_level(
+                &bsp,
+                None,
+                &Default::default(),
+                &CompileOptions::default(),
+                &sightline::compile::Quiet,
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+            let (rt, ro) = (check_rays(&theirs, 10_000, 1), check_rays(&full, 10_000, 1));
+            let te = tightness(&theirs, 8, 11, 64, 32);
+            let _ = writeln!(
+                ericw_table,
+                "| {name} | {} | {} | {:.3} | {} | {} | {:.3} | {:.2} |",
+                sightline::level::pvs::cluster_count(&theirs),
+                rt.misses,
+                te.ratio,
+                v.clusters,
+                ro.misses,
+                tt.ratio,
+                tt.ratio / te.ratio
+            );
+        }
     }
     let mut doc = String::new();
     let _ = writeln!(doc, "# PVS benchmark\n");
@@ -187,6 +220,18 @@ fn main() {
          misses tiny faces, so it slightly understates). Clusters differ from qbsp's leaves (our rebuilt tree \
          has fewer, larger leaves), so cluster counts do not compare across compilers; tightness does.\n",
     );
+    if ericw_table.lines().count() > 2 {
+        let _ = writeln!(doc, "\n## Our PVS against ericw-tools' on its own BSPs\n");
+        doc.push_str(&ericw_table);
+        doc.push_str(
+            "\nericw-tools 2.0.0-alpha9's BSPs of the same maps (`../shared/quake3d/ericw-bsp/`, read as levels: their \
+             tree, leaves and visdata as they are), checked in this run by the same check as ours: 10,000 seeded rays \
+             (`vischeck pvs`: a leaf a ray enters that the PVS excludes is a miss) and the tightness above at the same \
+             8 seeded cameras. Their PVS is per leaf (Quake's visdata has no clusters); ours per cluster. Each side's \
+             tightness counts its own faces (theirs split by their leaves, ours by our tree), so the ratio compares \
+             how much each PVS admits beyond what is seen, not face for face.\n",
+        );
+    }
     doc.push_str(&doom_section(a.quick));
     match &a.out {
         Some(p) => {
