@@ -165,9 +165,9 @@ fn damaged_bsps_never_panic_the_reader() {
 }
 
 /// ericw-tools' BSPs are levels: their PVS holds by our rays (0 misses) on every map, and on
-/// three of them every exact method draws what the ray cast sees. A BSP keeps no portals, so
-/// the portal rows cull nothing by portals; the ray cast itself slips through a few seams of
-/// ericw's faces (a handful of pixels on id e1m1), which bounds the error allowed here.
+/// three of them every exact method draws what the ray cast sees, portal culling (portals made
+/// from their tree) included. The ray cast itself slips through a few seams of ericw's faces (a
+/// handful of pixels on id e1m1), which bounds the error allowed here.
 #[test]
 fn ericw_tools_bsps_are_levels_whose_pvs_holds_and_whose_exact_methods_agree() {
     let Some(bsps) = ericw_bsps() else { return };
@@ -202,6 +202,9 @@ fn ericw_tools_bsps_are_levels_whose_pvs_holds_and_whose_exact_methods_agree() {
                 max * 100.0
             );
             assert!(r["faces_drawn"].as_f64().unwrap() > 10.0, "{name} {}: drew nothing", r["label"]);
+            if r["cull"].as_str().unwrap().contains("portals") {
+                assert!(r["culled_portals"].as_f64().unwrap() > 0.0, "{name} {}: portals culled nothing", r["label"]);
+            }
         }
         assert_eq!(exact, 15, "{name}: three exact methods under five cullings");
     }
@@ -222,4 +225,32 @@ fn walk_opens_a_bsp_at_its_start_in_noclip() {
     // lq_start's info_player_start is at (-1152 -672 8): the eye 22 above it.
     let eye: Vec<f64> = v["eye"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     assert!((eye[0] + 1152.0).abs() < 1e-6 && (eye[1] + 672.0).abs() < 1e-6, "{eye:?}");
+}
+
+/// `mapc vis X.bsp -o OUT.lvl` runs our full vis on another compiler's tree (portals made from
+/// it): the PVS holds by the rays and admits no more leaves than ericw-tools' own vis on the
+/// same leaves. Without `-o` it refuses (a BSP is never replaced by a level).
+#[test]
+fn our_vis_on_ericw_tools_trees_is_conservative_and_at_least_as_tight() {
+    let Some(bsps) = ericw_bsps() else { return };
+    let dir = scratch("ours-on-their-tree");
+    for name in ["lq_start", "id_dm3"] {
+        let bsp = bsps.iter().find(|p| p.file_stem().is_some_and(|s| s == name)).unwrap();
+        let out_lvl = dir.join(format!("{name}.lvl"));
+        let out = run("mapc", &["vis", bsp.to_str().unwrap(), "-o", out_lvl.to_str().unwrap(), "--json"]);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let ours: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let ours_visible = ours["vis"]["mean_visible"].as_f64().unwrap();
+        let theirs = info_json(bsp)["average_leafs_visible"].as_f64().unwrap();
+        assert!(ours_visible <= theirs, "{name}: ours {ours_visible:.1} leaves visible, theirs {theirs:.1}");
+        assert!(ours["vis"]["portals"].as_u64().unwrap() > 100, "{name}: {}", ours["vis"]);
+        let check = run("vischeck", &["pvs", out_lvl.to_str().unwrap(), "--cameras", "0", "--json"]);
+        assert!(check.status.success(), "{name}: {}", String::from_utf8_lossy(&check.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
+        assert_eq!(v["rays"]["misses"], 0, "{name}: {v}");
+    }
+    let bsp = bsps.iter().find(|p| p.ends_with("lq_start.bsp")).unwrap();
+    let out = run("mapc", &["vis", bsp.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("-o OUT.lvl"));
 }

@@ -58,10 +58,11 @@ enum Command {
         nodes: NodeArgs,
     },
     /// Recompute a level's PVS from its portals (as ericw-tools' vis does for a BSP): the bytes
-    /// `mapc build` with the same options writes. The level's light is kept.
+    /// `mapc build` with the same options writes. The level's light is kept. Given a Quake BSP
+    /// (needs -o), our PVS on that BSP's own tree, written as a level.
     Vis {
         level: PathBuf,
-        /// Output level; default: LEVEL itself, replaced atomically.
+        /// Output level; default: LEVEL itself, replaced atomically (a BSP is never replaced).
         #[arg(short, long)]
         output: Option<PathBuf>,
         #[command(flatten)]
@@ -261,9 +262,28 @@ enum Stage<'a> {
 fn restage(path: &Path, output: Option<&Path>, emit: Emit, stage: Stage<'_>) -> Result<()> {
     let Emit { json, policy, .. } = emit;
     use sightline::level::Family;
+    // A Quake BSP is read as a level (its own tree, leaves and faces): `mapc vis` then computes
+    // our PVS on another compiler's tree. The result is a level, never written over the BSP.
+    let is_bsp = sightline::bspfile::is_bsp(path) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("bsp"));
+    if is_bsp {
+        if !matches!(stage, Stage::Vis(_)) {
+            bail!(
+                "{}: `mapc light` on a BSP is not supported yet (its textures and lightmaps are not read)",
+                path.display()
+            );
+        }
+        if output.is_none() {
+            bail!("{}: `mapc vis` on a BSP writes a level: name it with -o OUT.lvl", path.display());
+        }
+    }
     let out = output.unwrap_or(path);
     sightline::atomic::check_destination(out)?;
-    let mut level = sightline::level::io::load(path)?;
+    let mut level = if is_bsp {
+        let options = CompileOptions::default();
+        sightline::load_level(path, None, &Default::default(), &options, &sightline::compile::Quiet)?.0
+    } else {
+        sightline::level::io::load(path)?
+    };
     let mut report = CompileReport::default();
     let t0 = std::time::Instant::now();
     struct Warnings;

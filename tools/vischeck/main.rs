@@ -222,7 +222,7 @@ fn run_compare(a: &CompareArgs) -> Result<Compared> {
         None => a.level.display().to_string(),
     };
     if lvl.portals.is_empty() {
-        eprintln!("note: {name} has no portals (a Quake BSP keeps none): the rows with portals are not portal culled");
+        eprintln!("note: {name} has no portals: the rows with portals are not portal culled");
     }
     let scene = Scene::new(lvl);
     let progress = Progress::new("compare");

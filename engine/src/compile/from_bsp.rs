@@ -1,5 +1,5 @@
 //! A Quake BSP (ours or another compiler's) as a [`Level`], so that every tool that takes a
-//! level — `vischeck pvs`, `vischeck render`, `walk` — takes a BSP too.
+//! level — `vischeck pvs`, `vischeck render`, `walk`, `mapc vis` — takes a BSP too.
 //!
 //! The BSP's hull-0 tree is the level's tree (renumbered in pre-order, leaf 0 the shared solid
 //! leaf as in both formats), its leaves the level's leaves, and the PVS its visibility: Quake's
@@ -10,6 +10,8 @@
 //! leaf's faces: they partition the face, so nothing is drawn twice. The clipping makes
 //! T-junctions where one leaf's pieces meet another's, and the compiler's own T-junction stage
 //! removes them, so rays and rasterizers meet the same watertight faces.
+//!
+//! A BSP keeps no portals, so they are made from the tree (see [`make_portals`]).
 //!
 //! Read so far: the world's geometry, contents, PVS, entities and player start. Not yet: brush
 //! models (doors and lifts are absent), textures, lightmaps and the clip hulls.
@@ -87,6 +89,7 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
     let mut order: Vec<u32> = Vec::new();
     let mut new_index: HashMap<u32, u32> = HashMap::new();
     let mut paths: Vec<Option<Vec<(u32, bool)>>> = vec![None; bsp.leafs.len()];
+    let mut node_paths: Vec<Vec<(u32, bool)>> = Vec::new();
     let head = u32::try_from(world.headnode[0]).map_err(|_| bad("model", 0, "negative head node".into()))?;
     let mut stack: Vec<(Child, Vec<(u32, bool)>)> = vec![(Child::Node(head), Vec::new())];
     while let Some((c, path)) = stack.pop() {
@@ -107,6 +110,7 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
                 }
                 new_index.insert(n, order.len() as u32);
                 order.push(n);
+                node_paths.push(path.clone());
                 if path.len() >= MAX_DEPTH {
                     return Err(bad("node", n as usize, format!("lies deeper than {MAX_DEPTH} levels in the tree")));
                 }
@@ -232,6 +236,9 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
         leaf.face_count = level.faces.len() as u32 - leaf.first_face;
         level.leaves.push(leaf);
     }
+    level.bounds = aabb(world.mins, world.maxs);
+    make_portals(&mut level, &node_paths);
+
     // The pieces' T-junctions, removed as the compiler removes its own.
     let mut lb = LevelBuilder::new(String::new(), Family::Quake);
     lb.vertices = std::mem::take(&mut level.vertices);
@@ -244,7 +251,6 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
         level.leaves.push(Leaf::solid());
     }
     level.leaves[0] = Leaf::solid();
-    level.bounds = aabb(world.mins, world.maxs);
 
     // The PVS: Quake's rows are already per cluster (leaf − 1). A leaf without a row sees all.
     // The clusters end at the last open leaf (vis leaves past it are solid detail).
@@ -295,4 +301,101 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
 fn parse_vec3(s: &str) -> Option<DVec3> {
     let v: Vec<f64> = s.split_whitespace().filter_map(|x| x.parse().ok()).collect();
     (v.len() == 3 && v.iter().all(|x| x.is_finite())).then(|| DVec3::new(v[0], v[1], v[2]))
+}
+
+/// The tree's portals (a BSP keeps none; Quake's qbsp writes them to a `.prt` file and drops
+/// them): for every node, the part of its plane inside its region (its ancestors' half-spaces
+/// and the level's box) is filtered down its front subtree, each front piece down its back
+/// subtree, and every piece with an open leaf on both sides is a portal between them — so the
+/// renderer's portal flood and our own vis run on another compiler's tree.
+fn make_portals(level: &mut Level, node_paths: &[Vec<(u32, bool)>]) {
+    let b = level.bounds.expanded(16.0);
+    let extent = 2.0 * (b.max.abs().max(b.min.abs()).max_element() + 1.0);
+    let walls: Vec<Plane> = (0..3)
+        .flat_map(|a| {
+            let mut n = DVec3::ZERO;
+            n[a] = 1.0;
+            [Plane::new(n, b.min[a]), Plane::new(-n, -b.max[a])]
+        })
+        .collect();
+    let mut portals: Vec<(u32, u32, u32, Winding)> = Vec::new();
+    let mut stack: Vec<(ChildRef, Winding)> = Vec::new();
+    let mut front_pieces: Vec<(u32, Winding)> = Vec::new();
+    for (ni, node) in level.nodes.iter().enumerate() {
+        let plane = level.planes[node.plane as usize];
+        let mut w = Some(Winding::base_for_plane(&plane, extent));
+        for keep in walls.iter().copied().chain(node_paths[ni].iter().map(|&(p, front)| {
+            let q = level.planes[p as usize];
+            if front {
+                q
+            } else {
+                q.flipped()
+            }
+        })) {
+            w = w.and_then(|w| w.clip_front(&keep));
+        }
+        let Some(w) = w else { continue };
+        // Down the front subtree, then each front piece down the back subtree.
+        front_pieces.clear();
+        filter(level, node.children[0], w, &mut stack, &mut |leaf, piece| front_pieces.push((leaf, piece)));
+        for (fl, piece) in front_pieces.drain(..) {
+            filter(level, node.children[1], piece, &mut stack, &mut |bl, piece| {
+                if bl != fl {
+                    portals.push((fl, bl, node.plane, piece));
+                }
+            });
+        }
+    }
+    let mut per_leaf: Vec<Vec<u32>> = vec![Vec::new(); level.leaves.len()];
+    let mut vertex_ids: HashMap<[u64; 3], u32> = HashMap::new();
+    for (a, bl, plane, w) in portals {
+        let id = level.portals.len() as u32;
+        let first_vertex = level.portal_vertices.len() as u32;
+        for p in &w.points {
+            let v = *vertex_ids.entry(p.to_array().map(f64::to_bits)).or_insert_with(|| {
+                level.vertices.push(*p);
+                (level.vertices.len() - 1) as u32
+            });
+            level.portal_vertices.push(v);
+        }
+        // The node's normal points to its front subtree: into `a`.
+        level.portals.push(crate::level::Portal { leaves: [a, bl], plane, first_vertex, vertex_count: w.len() as u32 });
+        per_leaf[a as usize].push(id);
+        per_leaf[bl as usize].push(id);
+    }
+    for (leaf, list) in per_leaf.into_iter().enumerate() {
+        let l = &mut level.leaves[leaf];
+        l.first_portal = level.leaf_portals.len() as u32;
+        l.portal_count = list.len() as u32;
+        level.leaf_portals.extend(list);
+    }
+}
+
+/// Split `w` down the subtree at `root`; every piece that reaches an open leaf goes to `out`.
+fn filter(
+    level: &Level,
+    root: ChildRef,
+    w: Winding,
+    stack: &mut Vec<(ChildRef, Winding)>,
+    out: &mut dyn FnMut(u32, Winding),
+) {
+    stack.clear();
+    stack.push((root, w));
+    while let Some((c, w)) = stack.pop() {
+        if c.is_leaf() {
+            let l = c.index();
+            if l != 0 && level.leaves[l as usize].contents.is_open() && w.len() >= 3 && w.area() > 1e-6 {
+                out(l, w);
+            }
+            continue;
+        }
+        let node = &level.nodes[c.index() as usize];
+        let (f, b) = w.split(&level.planes[node.plane as usize]);
+        if let Some(f) = f {
+            stack.push((node.children[0], f));
+        }
+        if let Some(b) = b {
+            stack.push((node.children[1], b));
+        }
+    }
 }

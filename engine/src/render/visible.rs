@@ -29,8 +29,9 @@ impl LeafFilter {
                 let c = level.leaves[leaf].cluster;
                 c != u32::MAX && pvs.row_into(c, &mut self.row)
             });
-        // A level without portals (one read from a Quake BSP, which keeps none) is not portal
-        // culled: the flood would stop at the camera's leaf.
+        // A level without portals is not portal culled: the flood would stop at the camera's
+        // leaf. (Every compiled level has them where it has two open leaves, and a level read
+        // from a Quake BSP has the portals made from its tree.)
         self.portals_on =
             options.cull.portals && !level.portals.is_empty() && level.leaves[leaf].contents.is_open() && {
                 let t = std::time::Instant::now();
