@@ -98,9 +98,9 @@ fn main() {
     let mut ericw_table = String::new();
     let _ = writeln!(
         ericw_table,
-        "| map | ericw leaves in the PVS | ericw misses | ericw tightness | our clusters | our misses | our tightness | ours / theirs |"
+        "| map | their leaves | their visible | their misses | their tightness | our vis on their tree s | our visible | our misses | our tightness | ours / theirs | our level's tightness | ours / theirs |"
     );
-    let _ = writeln!(ericw_table, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(ericw_table, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for path in &paths {
         let name = stem(path);
         eprintln!("{name} ...");
@@ -178,16 +178,31 @@ fn main() {
                 &sightline::compile::Quiet,
             )
             .unwrap_or_else(|e| panic!("{e}"));
-            let (rt, ro) = (check_rays(&theirs, 10_000, 1), check_rays(&full, 10_000, 1));
-            let te = tightness(&theirs, 8, 11, 64, 32);
+            // Our full vis on their tree (their leaves and faces, the portals made from it):
+            // the same faces on both sides, so tightness compares face for face.
+            let mut ours = theirs.clone();
+            let mut r = sightline::compile::CompileReport::default();
+            let t = Instant::now();
+            pool.install(|| run_vis(&mut ours, &mut r, VisMode::Full, Budget::UNLIMITED, &|_, _| {}));
+            let ours_s = t.elapsed().as_secs_f64();
+            let mean_visible = |l: &sightline::level::Level| {
+                let p = l.pvs.as_ref().unwrap();
+                let n = p.clusters.max(1);
+                (0..p.clusters).map(|c| p.row(c).count()).sum::<usize>() as f64 / f64::from(n)
+            };
+            let (rt, ro) = (check_rays(&theirs, 10_000, 1), check_rays(&ours, 10_000, 1));
+            let (te, to) = (tightness(&theirs, 8, 11, 64, 32), tightness(&ours, 8, 11, 64, 32));
             let _ = writeln!(
                 ericw_table,
-                "| {name} | {} | {} | {:.3} | {} | {} | {:.3} | {:.2} |",
+                "| {name} | {} | {:.1} | {} | {:.3} | {ours_s:.2} | {:.1} | {} | {:.3} | {:.2} | {:.3} | {:.2} |",
                 sightline::level::pvs::cluster_count(&theirs),
+                mean_visible(&theirs),
                 rt.misses,
                 te.ratio,
-                v.clusters,
+                mean_visible(&ours),
                 ro.misses,
+                to.ratio,
+                to.ratio / te.ratio,
                 tt.ratio,
                 tt.ratio / te.ratio
             );
@@ -227,9 +242,11 @@ fn main() {
             "\nericw-tools 2.0.0-alpha9's BSPs of the same maps (`../shared/quake3d/ericw-bsp/`, read as levels: their \
              tree, leaves and visdata as they are), checked in this run by the same check as ours: 10,000 seeded rays \
              (`vischeck pvs`: a leaf a ray enters that the PVS excludes is a miss) and the tightness above at the same \
-             8 seeded cameras. Their PVS is per leaf (Quake's visdata has no clusters); ours per cluster. Each side's \
-             tightness counts its own faces (theirs split by their leaves, ours by our tree), so the ratio compares \
-             how much each PVS admits beyond what is seen, not face for face.\n",
+             8 seeded cameras. *our vis on their tree*: our full vis (`mapc vis NAME.bsp -o OUT.lvl`) over the portals \
+             made from their tree, so both PVSs cover the same leaves and faces and *visible* (mean leaves in a leaf's \
+             PVS) and tightness compare like for like (their vis time is in the folder's PROVENANCE.md, another run). \
+             *our level's tightness*: our own compile's PVS, measured on our own faces (theirs are split by their \
+             leaves, ours by our tree), so that ratio is not face for face.\n",
         );
     }
     doc.push_str(&doom_section(a.quick));
