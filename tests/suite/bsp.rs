@@ -166,8 +166,10 @@ fn damaged_bsps_never_panic_the_reader() {
 
 /// ericw-tools' BSPs are levels: their PVS holds by our rays (0 misses) on every map, and on
 /// three of them every exact method draws what the ray cast sees, portal culling (portals made
-/// from their tree) included. The ray cast itself slips through a few seams of ericw's faces (a
-/// handful of pixels on id e1m1), which bounds the error allowed here.
+/// from their tree) included. The error allowed is the ties: pixel centres exactly on an edge two
+/// faces of different colours share, which the ray cast and the fill rule give to different
+/// faces (a few pixels of id e1m1's random cameras; 204 at its start view, where the eye sits on
+/// integer coordinates and 45° edges pass through pixel centres).
 #[test]
 fn ericw_tools_bsps_are_levels_whose_pvs_holds_and_whose_exact_methods_agree() {
     let Some(bsps) = ericw_bsps() else { return };
