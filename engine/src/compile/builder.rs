@@ -241,3 +241,20 @@ impl LevelBuilder {
         Ok(level)
     }
 }
+
+/// List each portal under both its leaves, in portal order: every leaf's `first_portal` and
+/// `portal_count` range into `leaf_portals`, which this fills (the three places that make
+/// portals — 2D extrusion, the 3D emit, a BSP's tree — share it).
+pub(crate) fn list_leaf_portals(portals: &[Portal], leaves: &mut [Leaf], leaf_portals: &mut Vec<u32>) {
+    let mut per_leaf: Vec<Vec<u32>> = vec![Vec::new(); leaves.len()];
+    for (id, p) in portals.iter().enumerate() {
+        for l in p.leaves {
+            per_leaf[l as usize].push(id as u32);
+        }
+    }
+    for (l, list) in leaves.iter_mut().zip(per_leaf) {
+        l.first_portal = leaf_portals.len() as u32;
+        l.portal_count = list.len() as u32;
+        leaf_portals.extend(list);
+    }
+}

@@ -106,7 +106,6 @@ fn emit_faces(faces: &mut [NewFace], lb: &mut LevelBuilder, stats: &mut EmitStat
 
 /// The portals between open leaves, and each leaf's list of them.
 fn emit_portals(portals: &Portals, contents: &[Contents], lb: &mut LevelBuilder, stats: &mut EmitStats) {
-    let mut per_leaf: Vec<Vec<u32>> = vec![Vec::new(); lb.leaves.len()];
     for p in &portals.portals {
         let [PortalSide::Leaf(a), PortalSide::Leaf(b)] = p.sides else { continue };
         if !contents[a as usize].is_open() || !contents[b as usize].is_open() {
@@ -116,23 +115,15 @@ fn emit_portals(portals: &Portals, contents: &[Contents], lb: &mut LevelBuilder,
         let plane = lb.plane(p.plane);
         let first = lb.portal_vertices.len() as u32;
         lb.portal_vertices.extend_from_slice(&verts);
-        let id = lb.portals.len() as u32;
         lb.portals.push(Portal {
             leaves: [a + 1, b + 1],
             plane,
             first_vertex: first,
             vertex_count: verts.len() as u32,
         });
-        per_leaf[a as usize + 1].push(id);
-        per_leaf[b as usize + 1].push(id);
         stats.portals += 1;
     }
-    for (leaf, list) in per_leaf.into_iter().enumerate() {
-        let l = &mut lb.leaves[leaf];
-        l.first_portal = lb.leaf_portals.len() as u32;
-        l.portal_count = list.len() as u32;
-        lb.leaf_portals.extend(list);
-    }
+    super::builder::list_leaf_portals(&lb.portals, &mut lb.leaves, &mut lb.leaf_portals);
 }
 
 /// The level child of a tree child (leaves shift by one past the spare solid leaf).

@@ -236,21 +236,12 @@ pub(crate) fn extrude(
 
     // Portals, listed by both leaves.
     let pending = std::mem::take(&mut lb.pending_portals);
-    let mut per_leaf: Vec<Vec<u32>> = vec![Vec::new(); lb.leaves.len()];
     for (l0, l1, plane, verts) in pending {
         let first = lb.portal_vertices.len() as u32;
         lb.portal_vertices.extend_from_slice(&verts);
-        let idx = lb.portals.len() as u32;
         lb.portals.push(Portal { leaves: [l0, l1], plane, first_vertex: first, vertex_count: verts.len() as u32 });
-        per_leaf[l0 as usize].push(idx);
-        per_leaf[l1 as usize].push(idx);
     }
-    for (leaf, list) in per_leaf.into_iter().enumerate() {
-        let l = &mut lb.leaves[leaf];
-        l.first_portal = lb.leaf_portals.len() as u32;
-        l.portal_count = list.len() as u32;
-        lb.leaf_portals.extend(list);
-    }
+    super::builder::list_leaf_portals(&lb.portals, &mut lb.leaves, &mut lb.leaf_portals);
     stats.portals = lb.portals.len();
     if clusters == PlanClusters::Convex {
         plan_clusters(&mut lb, bsp, polys, &leaf_of);

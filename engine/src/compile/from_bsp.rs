@@ -346,10 +346,8 @@ fn make_portals(level: &mut Level, node_paths: &[Vec<(u32, bool)>]) {
             });
         }
     }
-    let mut per_leaf: Vec<Vec<u32>> = vec![Vec::new(); level.leaves.len()];
     let mut vertex_ids: HashMap<[u64; 3], u32> = HashMap::new();
     for (a, bl, plane, w) in portals {
-        let id = level.portals.len() as u32;
         let first_vertex = level.portal_vertices.len() as u32;
         for p in &w.points {
             let v = *vertex_ids.entry(p.to_array().map(f64::to_bits)).or_insert_with(|| {
@@ -360,15 +358,8 @@ fn make_portals(level: &mut Level, node_paths: &[Vec<(u32, bool)>]) {
         }
         // The node's normal points to its front subtree: into `a`.
         level.portals.push(crate::level::Portal { leaves: [a, bl], plane, first_vertex, vertex_count: w.len() as u32 });
-        per_leaf[a as usize].push(id);
-        per_leaf[bl as usize].push(id);
     }
-    for (leaf, list) in per_leaf.into_iter().enumerate() {
-        let l = &mut level.leaves[leaf];
-        l.first_portal = level.leaf_portals.len() as u32;
-        l.portal_count = list.len() as u32;
-        level.leaf_portals.extend(list);
-    }
+    super::builder::list_leaf_portals(&level.portals, &mut level.leaves, &mut level.leaf_portals);
 }
 
 /// Split `w` down the subtree at `root`; every piece that reaches an open leaf goes to `out`.
