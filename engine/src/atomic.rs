@@ -100,6 +100,11 @@ fn is_replaceable(path: &Path, meta: &std::fs::Metadata, bytes: &[u8]) -> bool {
     if k == 4 && head[..4] == bytes[..4] {
         return true;
     }
+    // Quake's three BSP versions are one kind of output (a map may move between BSP29 and BSP2).
+    let bsp = |m: &[u8]| matches!(m, [29, 0, 0, 0] | b"BSP2" | b"2PSB");
+    if k == 4 && bsp(&head[..4]) && bsp(&bytes[..4]) {
+        return true;
+    }
     let text = |b: &[u8]| std::str::from_utf8(b).is_ok_and(|s| !s.contains('\0'));
     path.extension().is_some_and(|e| TEXT_OUTPUTS.iter().any(|t| e.eq_ignore_ascii_case(t)))
         && text(&head[..n])

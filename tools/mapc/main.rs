@@ -137,6 +137,11 @@ struct BuildArgs {
     nodes: NodeArgs,
     #[command(flatten)]
     light: LightArgs,
+    /// What to write: `lvl` (our level), `bsp29` (Quake's BSP, every engine), `bsp2` (the
+    /// limit-removing BSP); default: from OUTPUT's extension (`.bsp`: BSP29, or BSP2 when a BSP29
+    /// limit is passed, naming it; anything else: lvl).
+    #[arg(long, value_parser = ["lvl", "bsp29", "bsp2"])]
+    format: Option<String>,
 }
 
 impl BuildArgs {
@@ -161,12 +166,16 @@ fn main() -> ExitCode {
         Command::Build(b) => {
             let options = b.options();
             let import = b.import.options();
-            let emit = Emit { json: b.json, prt: b.prt, policy };
+            let emit = Emit { json: b.json, prt: b.prt, policy, format: OutFormat::Lvl };
             if b.all {
+                if b.format.as_deref().is_some_and(|f| f != "lvl") {
+                    bail!("--all writes levels (.lvl); a Quake BSP is written one map at a time: mapc build MAP.map -o MAP.bsp");
+                }
                 build_all(&b.input, b.output, emit, &import, &options)
             } else {
                 let output = b.output.clone().unwrap_or_else(|| default_output(&b.input, b.map.as_deref()));
                 sightline::atomic::check_destination(&output)?;
+                let emit = Emit { format: OutFormat::choose(b.format.as_deref(), &output), ..emit };
                 let (source, warnings) = source::load(&b.input, b.map.as_deref(), &import).map_err(map_hint)?;
                 build_one(&b.input, &source, warnings, &output, emit, &options)
             }
@@ -175,7 +184,7 @@ fn main() -> ExitCode {
             // --all and no --map mean the same: every map.
             let map = if all { None } else { map };
             let reject = if keep_reject { Reject::Keep } else { Reject::FromPvs };
-            let emit = Emit { json, prt: false, policy };
+            let emit = Emit { json, prt: false, policy, format: OutFormat::Lvl };
             export_wad(&input, &output, map.as_deref(), emit, threads.count("mapc"), &nodes.options(), reject)
         }
         Command::Vis { level, output, vis, threads, json } => {
@@ -188,12 +197,12 @@ fn main() -> ExitCode {
                 threads: threads.count("mapc"),
                 ..CompileOptions::default()
             };
-            restage(&level, output.as_deref(), Emit { json, prt: false, policy }, Stage::Vis(&options))
+            restage(&level, output.as_deref(), Emit { json, prt: false, policy, format: OutFormat::Lvl }, Stage::Vis(&options))
         }
         Command::Light { level, output, light, threads, json } => restage(
             &level,
             output.as_deref(),
-            Emit { json, prt: false, policy },
+            Emit { json, prt: false, policy, format: OutFormat::Lvl },
             Stage::Light(&light.options(), threads.count("mapc")),
         ),
         Command::Info { level, json } => {
@@ -234,6 +243,30 @@ struct Emit {
     prt: bool,
     /// `--force` and the input guard.
     policy: WritePolicy,
+    /// The main output's format.
+    format: OutFormat,
+}
+
+/// `mapc build --format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum OutFormat {
+    Lvl,
+    /// BSP29 unless a limit is passed (then BSP2, said).
+    BspAuto,
+    Bsp29,
+    Bsp2,
+}
+
+impl OutFormat {
+    fn choose(flag: Option<&str>, output: &Path) -> Self {
+        match flag {
+            Some("bsp29") => OutFormat::Bsp29,
+            Some("bsp2") => OutFormat::Bsp2,
+            Some(_) => OutFormat::Lvl,
+            None if output.extension().is_some_and(|e| e.eq_ignore_ascii_case("bsp")) => OutFormat::BspAuto,
+            None => OutFormat::Lvl,
+        }
+    }
 }
 
 fn build_one(
@@ -362,7 +395,7 @@ fn write_compiled(
     output: &Path,
     emit: Emit,
 ) -> Result<()> {
-    let Emit { json, prt, policy } = emit;
+    let Emit { json, prt, policy, format } = emit;
     let (level, report) = match compiled {
         Ok(r) => r,
         Err(sightline::compile::CompileError::Leak(leak)) => {
@@ -379,7 +412,12 @@ fn write_compiled(
         sightline::atomic::write(&pts, pointfile.as_bytes(), policy)?;
         eprintln!("mapc: warning: the map leaks; leak path written to {}", pts.display());
     }
-    sightline::level::io::save(&level, output, policy)?;
+    let bsp_report = if format == OutFormat::Lvl {
+        sightline::level::io::save(&level, output, policy)?;
+        None
+    } else {
+        Some(write_bsp(&level, output, format, policy)?)
+    };
     if prt {
         let path = output.with_extension("prt");
         sightline::atomic::write(&path, sightline::vis::portal_file(&level).as_bytes(), policy)?;
@@ -390,9 +428,15 @@ fn write_compiled(
         v["map"] = json!(name);
         v["output"] = json!(output.display().to_string());
         v["warning_messages"] = json!(report.warning_list.iter().map(ToString::to_string).collect::<Vec<_>>());
+        if let Some(b) = &bsp_report {
+            v["bsp"] = b.json();
+        }
         println!("{v}");
     } else {
         print_report(input, name, output, &report);
+        if let Some(b) = &bsp_report {
+            b.print();
+        }
     }
     Ok(())
 }
@@ -554,4 +598,103 @@ fn export_wad(
         );
     }
     Ok(())
+}
+
+/// What `mapc build -o X.bsp` wrote.
+struct BspReport {
+    version: sightline::bspfile::Version,
+    /// Why BSP2 was chosen (the BSP29 limit passed).
+    promoted: Option<String>,
+    counts: [usize; 15],
+    stats: sightline::compile::to_bsp::ExportStats,
+    lit: Option<PathBuf>,
+    bytes: usize,
+}
+
+impl BspReport {
+    fn json(&self) -> serde_json::Value {
+        let lumps: serde_json::Map<String, serde_json::Value> = sightline::bspfile::LUMP_NAMES
+            .iter()
+            .zip(self.counts)
+            .map(|(n, c)| ((*n).to_string(), json!(c)))
+            .collect();
+        json!({
+            "format": self.version.name(),
+            "promoted_to_bsp2": self.promoted,
+            "bytes": self.bytes,
+            "lumps": lumps,
+            "level_faces": self.stats.level_faces,
+            "faces": self.stats.faces,
+            "subdivided_faces": self.stats.subdivided,
+            "off_node_faces": self.stats.off_node_faces,
+            "placeholder_textures": self.stats.placeholders,
+            "clipnodes_hull1": self.stats.clipnodes[0],
+            "clipnodes_hull2": self.stats.clipnodes[1],
+            "hulls_ms": self.stats.hull_ms,
+            "lit_file": self.lit.as_ref().map(|p| p.display().to_string()),
+        })
+    }
+
+    fn print(&self) {
+        let c = &self.counts;
+        use sightline::bspfile::lump;
+        println!(
+            "  {}: {} bytes, {} faces ({} level faces, {} subdivided), {} nodes, {} leafs, {} clipnodes (hull 1 {}, hull 2 {}, {:.0} ms), {} models, {} textures{}",
+            self.version.name(),
+            self.bytes,
+            c[lump::FACES],
+            self.stats.level_faces,
+            self.stats.subdivided,
+            c[lump::NODES],
+            c[lump::LEAFS],
+            c[lump::CLIPNODES],
+            self.stats.clipnodes[0],
+            self.stats.clipnodes[1],
+            self.stats.hull_ms,
+            c[lump::MODELS],
+            c[lump::TEXTURES],
+            self.lit.as_ref().map_or_else(String::new, |p| format!(", light colour in {}", p.display())),
+        );
+        if let Some(why) = &self.promoted {
+            eprintln!("mapc: {why}");
+        }
+        if !self.stats.placeholders.is_empty() {
+            eprintln!(
+                "mapc: warning: {} texture(s) not found, written as placeholders: {}",
+                self.stats.placeholders.len(),
+                self.stats.placeholders.join(", ")
+            );
+        }
+    }
+}
+
+/// Write `level` as a Quake BSP (and its `.lit` when the light is coloured).
+fn write_bsp(level: &sightline::level::Level, output: &Path, format: OutFormat, policy: WritePolicy) -> Result<BspReport> {
+    use sightline::bspfile::Version;
+    let export = sightline::compile::to_bsp::level_to_bsp(level).map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
+    // Past vanilla's 32,767 clip nodes only FitzQuake's descendants read BSP29's children (as
+    // unsigned), and even they warn: such a map is BSP2's.
+    let clip = export.bsp.clipnodes.len();
+    let overflow = sightline::bspfile::bsp29_overflow(&export.bsp).or(
+        (clip > 32_767 && format == OutFormat::BspAuto).then_some(("clipnodes (vanilla's signed children)", clip as u64, 32_767)),
+    );
+    let (version, promoted) = match (format, overflow) {
+        (OutFormat::Bsp2, _) => (Version::Bsp2, None),
+        (OutFormat::Bsp29, Some((lump, n, limit))) => bail!(
+            "{}: {lump} holds {n}, more than BSP29's {limit}: write BSP2 (--format bsp2, or leave --format out)",
+            output.display()
+        ),
+        (_, Some((lump, n, limit))) => (
+            Version::Bsp2,
+            Some(format!("{lump} holds {n}, more than BSP29's {limit}: written as BSP2 (quakespasm, FTE, ironwail and other modern engines load it)")),
+        ),
+        _ => (Version::Bsp29, None),
+    };
+    let bytes = sightline::bspfile::write(&export.bsp, version).map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
+    let lit = export.lit.as_ref().map(|_| output.with_extension("lit"));
+    sightline::atomic::write(output, &bytes, policy)?;
+    if let (Some(path), Some(data)) = (&lit, &export.lit) {
+        sightline::atomic::write(path, data, policy)?;
+    }
+    Ok(BspReport { version, promoted, counts: export.bsp.counts(), stats: export.stats, lit, bytes: bytes.len() })
 }

@@ -15,10 +15,12 @@
 mod entities;
 mod read;
 mod visdata;
+mod write;
 
 pub use entities::{parse_entities, BspEntity};
 pub use read::read;
 pub use visdata::{compress_row, decompress_row};
+pub use write::{bsp29_overflow, fits, lit_file, write};
 
 use std::path::{Path, PathBuf};
 

@@ -113,7 +113,7 @@ impl Polytope {
 
 /// The face a polytope bounded by `planes` has on `plane`: a large square on it, clipped to the
 /// inside (back side) of every other plane.
-fn face_winding(plane: &Plane, planes: &[Plane], extent: f64, centre: DVec3) -> Option<Winding> {
+pub(crate) fn face_winding(plane: &Plane, planes: &[Plane], extent: f64, centre: DVec3) -> Option<Winding> {
     // Centre the base square near the polytope so that its size stays reasonable.
     let mut w = Winding::base_for_plane(plane, extent);
     let offset = centre - plane.normal * plane.distance(centre) - plane.normal * plane.dist;

@@ -34,6 +34,7 @@ mod portals3d;
 mod skins2d;
 mod skins3d;
 pub mod subsectors;
+pub mod to_bsp;
 mod tjunc;
 
 use std::collections::BTreeMap;

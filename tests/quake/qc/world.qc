@@ -1,0 +1,68 @@
+// The game: a world, players that stand still, and brush entities that stay where the map puts
+// them (solid, as the compiled level has them). Probes (probes.qc, written by the test) run on
+// the first frame and then quit.
+
+void() probes;
+float probed;
+
+void() main = {};
+void() worldspawn = { precache_model("progs/player.mdl"); };
+void() StartFrame = {
+    if (!probed) {
+        probed = 1;
+        probes();
+        dprint("PROBES END\n");
+        localcmd("quit\n");
+    }
+};
+void() PlayerPreThink = {};
+void() PlayerPostThink = {};
+void() ClientKill = {};
+void() ClientConnect = {};
+void() PutClientInServer = { setmodel(self, "progs/player.mdl"); };
+void() ClientDisconnect = {};
+void() SetNewParms = {};
+void() SetChangeParms = {};
+
+// A brush entity kept solid where the map puts it.
+void() solid_model = {
+    self.solid = SOLID_BSP;
+    self.movetype = MOVETYPE_PUSH;
+    setmodel(self, self.model);
+};
+// A brush entity that is drawn and not solid.
+void() drawn_model = {
+    self.solid = SOLID_NOT;
+    setmodel(self, self.model);
+};
+
+// Probes: each prints one line.
+void(float i, vector p) probe_contents = {
+    dprint("P "); dprint(ftos(i)); dprint(" "); dprint(ftos(pointcontents(p))); dprint("\n");
+};
+void(float i, vector a, vector b) probe_line = {
+    traceline(a, b, 1, world);
+    // ftos prints one decimal: fixed point, 2^20 a unit (fractions) and 1/1000 (normals).
+    dprint("T "); dprint(ftos(i)); dprint(" "); dprint(ftos(floor(trace_fraction * 1048576 + 0.5)));
+    dprint(" "); dprint(ftos(trace_startsolid));
+    dprint(" "); dprint(ftos(floor(trace_plane_normal_x * 1000 + 0.5)));
+    dprint(" "); dprint(ftos(floor(trace_plane_normal_y * 1000 + 0.5)));
+    dprint(" "); dprint(ftos(floor(trace_plane_normal_z * 1000 + 0.5))); dprint("\n");
+};
+// Hull 1: the player's box dropped 256 units (the engine's droptofloor, which moves by the box's
+// hull: vanilla Quake has no tracebox builtin).
+void(float i, vector p) probe_drop = {
+    local entity e, s;
+    e = spawn();
+    setsize(e, '-16 -16 -24', '16 16 32');
+    setorigin(e, p);
+    s = self;
+    self = e;
+    if (droptofloor()) {
+        dprint("D "); dprint(ftos(i)); dprint(" 1 "); dprint(ftos(floor(e.origin_z * 64 + 0.5))); dprint("\n");
+    } else {
+        dprint("D "); dprint(ftos(i)); dprint(" 0 0\n");
+    }
+    self = s;
+    remove(e);
+};
