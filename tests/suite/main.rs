@@ -16,6 +16,7 @@ mod malformed;
 mod maps;
 mod models;
 mod qbsp;
+mod quake_engine;
 mod regression;
 mod stages;
 mod texsources;

@@ -803,7 +803,10 @@ pub fn level_to_bsp(level: &Level) -> Result<Export, ExportError> {
             })
             .collect()
     };
-    let entities = crate::source::map3d::Map3D { entities: level.entities.clone(), ..Default::default() };
+    // The outside fill of each hull is qbsp's: from beyond the solids, through every opening the
+    // hull's box passes (the entities take no part: with none in open space, the flood fills
+    // only what the outside reaches; a hull cannot leak where the world did not).
+    let entities = crate::source::map3d::Map3D { entities: level.entities.iter().take(1).cloned().collect(), ..Default::default() };
     let mut world_heads = [0i32; 2];
     for (h, head) in world_heads.iter_mut().enumerate() {
         let solids = world_solids(Some(h), 0, level.world_brushes(), DVec3::ZERO);
@@ -828,12 +831,23 @@ pub fn level_to_bsp(level: &Level) -> Result<Export, ExportError> {
     // Brush models: hull 0 from their collision brushes (or box), their faces on its nodes.
     for m in &level.models {
         let offset = m.origin;
-        let mut solids = world_solids(None, m.first_brush as usize, m.brush_count as usize, offset);
+        let solids = world_solids(None, m.first_brush as usize, m.brush_count as usize, offset);
         let local_box = Aabb::new(m.bounds.min - offset, m.bounds.max - offset);
+        let mut solids = solids;
         if solids.is_empty() && !m.bounds.is_empty() {
             solids.push((box_planes(&local_box), BrushContents::Solid));
         }
-        let (tree, set) = solids_tree(&solids);
+        // Hull 0 holds no clip brushes (they stop boxes, not points), as qbsp's.
+        let clip: Vec<bool> = level.brushes[m.first_brush as usize..(m.first_brush + m.brush_count) as usize]
+            .iter()
+            .filter(|b| b.contents.blocks_movement())
+            .map(|b| b.contents == Contents::Clip)
+            .chain(std::iter::repeat(false))
+            .take(solids.len())
+            .collect();
+        let hull0: Vec<(Vec<Plane>, BrushContents)> =
+            solids.iter().zip(&clip).filter(|(_, &c)| !c).map(|(s, _)| s.clone()).collect();
+        let (tree, set) = solids_tree(&hull0);
         // Hull 0: nodes and leaves.
         let first_node = nodes.len() as u32;
         let mut tree_nodes: Vec<(u32, u32)> = Vec::new(); // (tree node, quake node)

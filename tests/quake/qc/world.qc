@@ -26,12 +26,14 @@ void() SetChangeParms = {};
 
 // A brush entity kept solid where the map puts it.
 void() solid_model = {
+    if (!self.model) { remove(self); return; }
     self.solid = SOLID_BSP;
     self.movetype = MOVETYPE_PUSH;
     setmodel(self, self.model);
 };
 // A brush entity that is drawn and not solid.
 void() drawn_model = {
+    if (!self.model) { remove(self); return; }
     self.solid = SOLID_NOT;
     setmodel(self, self.model);
 };
@@ -41,7 +43,12 @@ void(float i, vector p) probe_contents = {
     dprint("P "); dprint(ftos(i)); dprint(" "); dprint(ftos(pointcontents(p))); dprint("\n");
 };
 void(float i, vector a, vector b) probe_line = {
-    traceline(a, b, 1, world);
+    local entity e;
+    // Not `world` as the entity to ignore: every entity's owner is the world, and the engine
+    // does not clip a trace against what its ignored entity owns.
+    e = spawn();
+    traceline(a, b, 1, e);
+    remove(e);
     // ftos prints one decimal: fixed point, 2^20 a unit (fractions) and 1/1000 (normals).
     dprint("T "); dprint(ftos(i)); dprint(" "); dprint(ftos(floor(trace_fraction * 1048576 + 0.5)));
     dprint(" "); dprint(ftos(trace_startsolid));

@@ -1,0 +1,468 @@
+//! A real Quake engine loads our BSPs (issue 31 §3): every shared map compiled by
+//! `mapc build MAP.map -o MAP.bsp` is loaded by Debian's quakespasm as a dedicated server, which
+//! must exit 0 with no error; a QuakeC probe compiled by fteqcc from the project's own source
+//! (`tests/quake/qc`) prints the engine's answers — `pointcontents` at seeded points, `traceline`
+//! fractions and hull-1 drops (`droptofloor`, which moves the player's box by clip hull 1;
+//! vanilla QuakeC has no `tracebox`) — and they are held to our own level's answers for the same
+//! map. A BSP with a broken lump makes the engine fail, so the test can.
+//!
+//! The game directory is the smallest the engine accepts, made here from the project's own
+//! bytes: `gfx/pop.lmp` (the 16×16 picture the engine compares to decide that it may read loose
+//! files), an empty WAD2 `gfx.wad`, `quake.rc`, a one-triangle `progs/player.mdl` and
+//! `progs.dat`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use sightline::glam::DVec3;
+use sightline::collide::trace::{BoxShape, BspTracer, Tracer};
+use sightline::compile::CompileOptions;
+use sightline::level::{Contents, Level};
+
+use super::brushmaps::shared_maps;
+use super::helpers::{compile_file, require_program, root, run, scratch};
+
+/// The picture in `gfx/pop.lmp` (16×16 palette indices, rows top down) the engine checks byte
+/// for byte before it runs as the registered game (which reads loose files and `-game` folders).
+const POP: [&str; 16] = [
+    "00000000000000000000000000000000",
+    "00000000660000000000000066000000",
+    "00000066000000000000000000670000",
+    "00006665000000000000000000656600",
+    "00636561000000000000000000616563",
+    "00646561000000000000000000616564",
+    "00646564000064696969640000646564",
+    "00636568620000646864000062686563",
+    "00006567696300646764006369676500",
+    "0000626667696a6867686a6967666200",
+    "00000062656666666666666665620000",
+    "00000000006263646664636200000000",
+    "00000000000000626662000000000000",
+    "00000000000000616661000000000000",
+    "00000000000000006500000000000000",
+    "00000000000000006400000000000000",
+];
+
+/// Pixels of `gfx/pop.lmp`.
+fn pop_lmp() -> Vec<u8> {
+    POP.iter()
+        .flat_map(|row| (0..16).map(move |i| u8::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap()))
+        .collect()
+}
+
+/// An alias model with one 8×8 skin, three vertices, one triangle and one frame: what
+/// `precache_model` needs to load.
+fn player_mdl() -> Vec<u8> {
+    let mut v: Vec<u8> = Vec::new();
+    let f = |v: &mut Vec<u8>, x: f32| v.extend_from_slice(&x.to_le_bytes());
+    let i = |v: &mut Vec<u8>, x: i32| v.extend_from_slice(&x.to_le_bytes());
+    v.extend_from_slice(b"IDPO");
+    i(&mut v, 6);
+    for x in [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 0.0] {
+        f(&mut v, x); // scale, origin, radius, eye position
+    }
+    for x in [1, 8, 8, 3, 1, 1, 0, 0] {
+        i(&mut v, x); // skins, skin width, height, vertices, triangles, frames, sync, flags
+    }
+    f(&mut v, 1.0); // size
+    i(&mut v, 0); // a single skin
+    v.extend_from_slice(&[0u8; 64]);
+    for st in [[0, 0, 0], [0, 4, 0], [0, 0, 4]] {
+        for x in st {
+            i(&mut v, x);
+        }
+    }
+    for x in [1, 0, 1, 2] {
+        i(&mut v, x); // front-facing triangle 0 1 2
+    }
+    i(&mut v, 0); // a single frame
+    v.extend_from_slice(&[0, 0, 0, 0, 8, 8, 8, 0]);
+    let mut name = [0u8; 16];
+    name[..6].copy_from_slice(b"frame1");
+    v.extend_from_slice(&name);
+    v.extend_from_slice(&[0, 0, 0, 0, 8, 0, 0, 0, 0, 8, 0, 0]);
+    v
+}
+
+/// The game folder `dir/id1`, without progs.dat.
+fn game_dir(dir: &Path) -> PathBuf {
+    let id1 = dir.join("id1");
+    for sub in ["gfx", "maps", "progs"] {
+        std::fs::create_dir_all(id1.join(sub)).unwrap();
+    }
+    std::fs::write(id1.join("gfx/pop.lmp"), pop_lmp()).unwrap();
+    let mut wad = b"WAD2".to_vec();
+    wad.extend_from_slice(&0i32.to_le_bytes());
+    wad.extend_from_slice(&12i32.to_le_bytes());
+    std::fs::write(id1.join("gfx.wad"), wad).unwrap();
+    std::fs::write(id1.join("quake.rc"), "stuffcmds\n").unwrap();
+    std::fs::write(id1.join("progs/player.mdl"), player_mdl()).unwrap();
+    id1
+}
+
+/// Compile `defs.qc`, `world.qc` and the generated `game.qc` into `id1/progs.dat`.
+fn compile_progs(id1: &Path, generated: &str) {
+    let fteqcc = require_program("fteqcc", "fteqcc");
+    let src = id1.join("qc");
+    std::fs::create_dir_all(&src).unwrap();
+    for f in ["defs.qc", "world.qc"] {
+        std::fs::copy(root().join("tests/quake/qc").join(f), src.join(f)).unwrap();
+    }
+    std::fs::write(src.join("game.qc"), generated).unwrap();
+    std::fs::write(src.join("progs.src"), "../progs.dat\ndefs.qc\nworld.qc\ngame.qc\n").unwrap();
+    let out = Command::new(fteqcc).current_dir(&src).output().expect("run fteqcc");
+    assert!(
+        out.status.success() && id1.join("progs.dat").is_file(),
+        "fteqcc failed:\n{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Run the dedicated server on `map` (single player rules, skill 1: the entities our level keeps).
+fn quakespasm(dir: &Path, map: &str) -> (bool, String) {
+    let qs = require_program("quakespasm", "quakespasm");
+    let out = Command::new("timeout")
+        .arg("300")
+        .arg(qs)
+        .args(["-dedicated", "-basedir"])
+        .arg(dir)
+        .args(["+developer", "1", "+deathmatch", "0", "+coop", "0", "+skill", "1", "+map", map])
+        .output()
+        .expect("run quakespasm");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), text)
+}
+
+/// A tiny seeded generator (the probes must be the same every run).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// A coordinate in `lo..hi` on a 1/64 grid offset by 1/128 (exact in the engine's floats and
+    /// never on an integer plane).
+    fn coord(&mut self, lo: f64, hi: f64) -> f64 {
+        ((lo + (hi - lo) * self.next()) * 64.0).floor() / 64.0 + 1.0 / 128.0
+    }
+    fn point(&mut self, level: &Level) -> DVec3 {
+        let b = level.bounds;
+        DVec3::new(self.coord(b.min.x, b.max.x), self.coord(b.min.y, b.max.y), self.coord(b.min.z, b.max.z))
+    }
+}
+
+fn qc_vec(p: DVec3) -> String {
+    format!("'{} {} {}'", p.x, p.y, p.z)
+}
+
+fn quake_contents(c: Contents) -> i32 {
+    match c {
+        Contents::Empty => -1,
+        Contents::Solid | Contents::Clip => -2,
+        Contents::Water => -3,
+        Contents::Slime => -4,
+        Contents::Lava => -5,
+        Contents::Sky => -6,
+    }
+}
+
+const HULL1: (DVec3, DVec3) = (DVec3::new(-16.0, -16.0, -24.0), DVec3::new(16.0, 16.0, 32.0));
+
+/// What we expect the engine to print, probe by probe.
+enum Expect {
+    Contents(i32),
+    /// Start, end, our fraction.
+    Line(DVec3, DVec3, f64),
+    /// Start, our landing height (`None`: no floor within 256 units).
+    Drop(DVec3, Option<f64>),
+}
+
+/// The probes for one map (QuakeC calls) and our answers.
+fn probes(level: &Level) -> (String, Vec<Expect>) {
+    let mut rng = Lcg(0x5157_4a5e);
+    let mut tracer = BspTracer::new(level);
+    let mut qc = String::from("void() probes = {\n");
+    let mut expect = Vec::new();
+    let open = |p: DVec3| level.leaves[level.point_leaf(p) as usize].contents == Contents::Empty;
+    while expect.len() < 300 {
+        let p = rng.point(level);
+        qc.push_str(&format!("    probe_contents({}, {});\n", expect.len(), qc_vec(p)));
+        expect.push(Expect::Contents(quake_contents(level.leaves[level.point_leaf(p) as usize].contents)));
+    }
+    let mut tries = 0;
+    while expect.len() < 500 && tries < 100_000 {
+        tries += 1;
+        let a = rng.point(level);
+        if !open(a) {
+            continue;
+        }
+        let dir = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize_or_zero();
+        let len = 64.0 + 960.0 * rng.next();
+        let b = a + dir * len;
+        let b = DVec3::new((b.x * 64.0).floor() / 64.0, (b.y * 64.0).floor() / 64.0, (b.z * 64.0).floor() / 64.0);
+        qc.push_str(&format!("    probe_line({}, {}, {});\n", expect.len(), qc_vec(a), qc_vec(b)));
+        expect.push(Expect::Line(a, b, point_trace(level, a, b)));
+    }
+    let shape = BoxShape::new(HULL1.0, HULL1.1);
+    while expect.len() < 600 && tries < 200_000 {
+        tries += 1;
+        let p = rng.point(level);
+        if !open(p) {
+            continue;
+        }
+        let t = tracer.trace(p, p - DVec3::Z * 256.0, &shape);
+        if t.start_solid {
+            continue;
+        }
+        qc.push_str(&format!("    probe_drop({}, {});\n", expect.len(), qc_vec(p)));
+        expect.push(Expect::Drop(p, (t.fraction < 1.0).then_some(t.end.z)));
+    }
+    qc.push_str("};\n");
+    (qc, expect)
+}
+
+/// A spawn function for every class the BSP's entities name: brush models solid (or drawn and
+/// not solid, or removed for triggers) where the map puts them, as our level has them; point
+/// entities removed.
+fn spawn_functions(bsp: &Path) -> String {
+    let b = sightline::bspfile::load(bsp).unwrap();
+    let ents = sightline::bspfile::parse_entities(&b.entities).unwrap();
+    let mut classes: std::collections::BTreeMap<String, bool> = std::collections::BTreeMap::new();
+    for e in &ents {
+        let Some(c) = e.get("classname") else { continue };
+        let model = e.get("model").is_some_and(|m| m.starts_with('*'));
+        *classes.entry(c.to_string()).or_default() |= model;
+    }
+    let mut qc = String::new();
+    for (c, model) in classes {
+        let ident = c.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
+            && c.chars().next().is_some_and(|ch| ch.is_ascii_alphabetic() || ch == '_');
+        if c == "worldspawn" || !ident {
+            continue;
+        }
+        let body = if !model || c.starts_with("trigger_") {
+            "remove(self);"
+        } else if c == "func_illusionary" {
+            "drawn_model();"
+        } else {
+            "solid_model();"
+        };
+        qc.push_str(&format!("void() {c} = {{ {body} }};\n"));
+    }
+    qc
+}
+
+/// A point's trace as Quake's hull 0 means it: through open, liquid and sky leaves of the
+/// world's tree until a solid leaf, and into the solid brush models' brushes (not clip brushes:
+/// they stop boxes, not points).
+fn point_trace(level: &Level, a: DVec3, b: DVec3) -> f64 {
+    fn walk(level: &Level, c: sightline::level::ChildRef, a: DVec3, b: DVec3, ta: f64, tb: f64) -> Option<f64> {
+        if c.is_leaf() {
+            return matches!(level.leaves[c.index() as usize].contents, Contents::Solid).then_some(ta);
+        }
+        let n = &level.nodes[c.index() as usize];
+        let p = &level.planes[n.plane as usize];
+        let (da, db) = (p.distance(a), p.distance(b));
+        let [front, back] = n.children;
+        if da >= 0.0 && db >= 0.0 {
+            return walk(level, front, a, b, ta, tb);
+        }
+        if da < 0.0 && db < 0.0 {
+            return walk(level, back, a, b, ta, tb);
+        }
+        let f = da / (da - db);
+        let (m, tm) = (a + (b - a) * f, ta + (tb - ta) * f);
+        let (near, far) = if da >= 0.0 { (front, back) } else { (back, front) };
+        walk(level, near, a, m, ta, tm).or_else(|| walk(level, far, m, b, tm, tb))
+    }
+    let mut best = walk(level, level.root, a, b, 0.0, 1.0).unwrap_or(1.0);
+    for m in &level.models {
+        if !m.solid {
+            continue;
+        }
+        for k in m.first_brush..m.first_brush + m.brush_count {
+            if level.brushes[k as usize].contents == Contents::Clip {
+                continue;
+            }
+            let t = sightline::collide::trace::trace_brush(level, k, a, b, &BoxShape::POINT);
+            if t.fraction < best {
+                best = t.fraction;
+            }
+        }
+    }
+    best
+}
+
+/// How the engine's printed answers compare with ours.
+#[derive(Default, Debug)]
+struct Agreement {
+    contents: (usize, usize),
+    lines: (usize, usize),
+    drops: (usize, usize),
+    /// Lines the engine called start-solid from a start both call open (and then stopped
+    /// nowhere): its hull check's 1/32 back-off, which tests a point short of a node's plane in
+    /// the subtree beyond it, can land in a neighbouring solid leaf.
+    engine_start_solid: usize,
+    worst: Vec<String>,
+}
+
+fn compare(log: &str, expect: &[Expect]) -> Agreement {
+    let mut a = Agreement::default();
+    let mut seen = vec![false; expect.len()];
+    for line in log.lines() {
+        let w: Vec<&str> = line.split_whitespace().collect();
+        if w.len() < 3 || !matches!(w[0], "P" | "T" | "D") {
+            continue;
+        }
+        let Ok(i) = w[1].parse::<usize>() else { continue };
+        let Some(e) = expect.get(i) else { continue };
+        seen[i] = true;
+        let num = |k: usize| w.get(k).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
+        match (w[0], e) {
+            ("P", Expect::Contents(c)) => {
+                a.contents.1 += 1;
+                if num(2) as i32 == *c {
+                    a.contents.0 += 1;
+                } else if a.worst.len() < 8 {
+                    a.worst.push(format!("probe {i}: engine contents {} ours {c}", w[2]));
+                }
+            }
+            ("T", Expect::Line(from, to, ours)) => {
+                let theirs = num(2) / 1_048_576.0;
+                let n = DVec3::new(num(4), num(5), num(6)) / 1000.0;
+                let d = *to - *from;
+                // Both reach the end, or both stop within 1/32 unit (along the surface's normal)
+                // of each other: Quake backs a hit off by 1/32 along the normal.
+                if num(3) == 1.0 {
+                    a.engine_start_solid += 1;
+                    continue;
+                }
+                a.lines.1 += 1;
+                let ok = if theirs >= 1.0 || *ours >= 1.0 {
+                    (theirs >= 1.0) == (*ours >= 1.0)
+                } else {
+                    let gap = d * (theirs - ours);
+                    gap.dot(n.normalize_or_zero()).abs() <= 1.0 / 32.0 + 0.01
+                };
+                if ok {
+                    a.lines.0 += 1;
+                } else if a.worst.len() < 8 {
+                    a.worst.push(format!(
+                        "probe {i}: line {from} -> {to}: engine fraction {theirs:.5} (normal {n}) ours {ours:.5}"
+                    ));
+                }
+            }
+            ("D", Expect::Drop(p, ours)) => {
+                a.drops.1 += 1;
+                let theirs = (num(2) == 1.0).then(|| num(3) / 64.0);
+                let ok = match (theirs, ours) {
+                    (Some(t), Some(o)) => (t - o).abs() <= 1.0 / 32.0 + 1.0 / 64.0 + 0.01,
+                    (None, None) => true,
+                    _ => false,
+                };
+                if ok {
+                    a.drops.0 += 1;
+                } else if a.worst.len() < 8 {
+                    a.worst.push(format!("probe {i}: hull-1 drop from {p}: engine {theirs:?} ours {ours:?}"));
+                }
+            }
+            _ => {}
+        }
+    }
+    let missing = seen.iter().filter(|s| !**s).count();
+    if missing > 0 {
+        a.worst.push(format!("{missing} probes printed nothing"));
+    }
+    a
+}
+
+/// Lines of the engine's output that speak of a problem with the map.
+fn complaints(log: &str) -> Vec<&str> {
+    log.lines()
+        .filter(|l| {
+            let l = l.to_ascii_lowercase();
+            ["error", "funny lump", "bad surface", "exceeds", "too many", "bad node", "missing frame", "not 16 aligned"]
+                .iter()
+                .any(|k| l.contains(k))
+                || l.starts_with("warning")
+        })
+        .collect()
+}
+
+#[test]
+fn quakespasm_loads_every_shared_map_we_compile_and_agrees_on_contents_and_traces() {
+    let Some(maps) = shared_maps() else { return };
+    let dir = scratch("quakespasm-headless");
+    let id1 = game_dir(&dir);
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for map in &maps {
+        let name = map.file_stem().unwrap().to_string_lossy().into_owned();
+        let bsp = id1.join("maps").join(format!("{name}.bsp"));
+        // The CLI a mapper runs (fast vis and light: the geometry is what is probed).
+        let out = run(
+            "mapc",
+            &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "fast", "--allow-leak"],
+        );
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        // Our level of the same map (light and PVS do not change its solids).
+        let options = CompileOptions {
+            vis: sightline::level::pvs::VisMode::Fast,
+            light: sightline::compile::light::LightOptions::NONE,
+            allow_leak: true,
+            ..CompileOptions::default()
+        };
+        let (level, _) = compile_file(map, &options).unwrap();
+        let (probe_qc, expect) = probes(&level);
+        let _ = std::fs::remove_file(id1.join("progs.dat"));
+        compile_progs(&id1, &format!("{}\n{probe_qc}", spawn_functions(&bsp)));
+        let (ok, log) = quakespasm(&dir, &name);
+        std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
+        let bad = complaints(&log);
+        if !ok || !log.contains("PROBES END") || !bad.is_empty() {
+            failures.push(format!("{name}: engine exit ok={ok}, complaints {bad:?} (log: {})", dir.join(format!("{name}.log")).display()));
+            continue;
+        }
+        let a = compare(&log, &expect);
+        report.push(format!(
+            "{name}: contents {}/{}, lines {}/{} (+{} the engine calls start-solid), hull-1 drops {}/{}",
+            a.contents.0, a.contents.1, a.lines.0, a.lines.1, a.engine_start_solid, a.drops.0, a.drops.1
+        ));
+        let total = a.contents.1 + a.lines.1 + a.drops.1 + a.engine_start_solid;
+        let agree = a.contents.0 + a.lines.0 + a.drops.0;
+        // Every probe answered; all agree but the engine's own start-solid misfires, which stay
+        // rare (at most 2 of the 200 lines).
+        if total != expect.len() || agree + a.engine_start_solid < total || a.engine_start_solid > 2 {
+            failures.push(format!("{name}: {agree}/{total} probes agree; {:?}", a.worst));
+        }
+    }
+    eprintln!("quakespasm against our level:\n  {}", report.join("\n  "));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The engine's checks can fail: a faces lump one byte short is refused ("funny lump size"), and
+/// the test harness sees the failure.
+#[test]
+fn quakespasm_refuses_a_bsp_with_a_broken_lump() {
+    let Some(maps) = shared_maps() else { return };
+    let map = maps.iter().find(|m| m.ends_with("lq_start.map")).unwrap();
+    let dir = scratch("quakespasm-broken");
+    let id1 = game_dir(&dir);
+    let bsp = id1.join("maps/broken.bsp");
+    let out = run("mapc", &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "none"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\n", spawn_functions(&bsp)));
+    let (ok, log) = quakespasm(&dir, "broken");
+    assert!(ok && log.contains("PROBES END"), "the intact BSP loads:\n{log}");
+    let mut data = std::fs::read(&bsp).unwrap();
+    // The faces lump's length (lump 7) one byte short of whole records.
+    let at = 4 + 8 * 7 + 4;
+    let len = u32::from_le_bytes(data[at..at + 4].try_into().unwrap());
+    data[at..at + 4].copy_from_slice(&(len - 1).to_le_bytes());
+    std::fs::write(&bsp, &data).unwrap();
+    let (ok, log) = quakespasm(&dir, "broken");
+    assert!(!ok, "quakespasm accepted a BSP with a broken faces lump:\n{log}");
+    assert!(log.to_ascii_lowercase().contains("funny lump size"), "{log}");
+}
+
