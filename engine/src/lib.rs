@@ -75,7 +75,7 @@ pub fn load_level(
     // A Quake BSP (by its first bytes or its name): read, not compiled.
     if bspfile::is_bsp(path) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("bsp")) {
         let bsp = bspfile::load(path)?;
-        let level = compile::from_bsp::level_from_bsp(&bsp, path)
+        let level = compile::from_bsp::level_from_bsp_with(&bsp, path, &import.wad_paths)
             .map_err(|e| level::io::LoadError::InFile { path: path.to_path_buf(), error: Box::new(e) })?;
         return Ok((level, None));
     }

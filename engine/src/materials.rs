@@ -2,6 +2,9 @@
 //! `F_SKY1`, `NUKAGE`; Quake's `sky*`, `*water`), and a stable colour for a name that has none of
 //! its own.
 
+/// The flat colour of a sky material (drawn so where no sky texture is found).
+pub const SKY_COLOUR: [u8; 3] = [110, 150, 210];
+
 /// True for material names that mean "sky" (Doom's `F_SKY1`, Quake's `sky*`).
 #[must_use]
 pub fn is_sky_name(name: &str) -> bool {

@@ -256,3 +256,84 @@ fn our_vis_on_ericw_tools_trees_is_conservative_and_at_least_as_tight() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("-o OUT.lvl"));
 }
+
+/// Our BSP read back renders as our level does (issue 31 §2): the LibreQuake maps written with
+/// `--subdivide 0` (faces whole) and read back — textures, texture axes, lightmaps and the .lit
+/// — give the level's pixels at seeded cameras in every look, to 0.05 % (pixels on shared edges
+/// drawn by the other face: the read-back faces are cut per leaf, so an edge pixel's tie can
+/// fall the other way). With qbsp's subdivision
+/// (the default) each piece of a split face picks its own mip level from its own nearest point
+/// (as Quake's software renderer picks one per surface), so textures differ on split faces; the
+/// share is measured and bounded here, not hidden.
+#[test]
+fn our_bsp_read_back_renders_as_our_level() {
+    use sightline::compile::to_bsp::{level_to_bsp, ExportOptions};
+    use sightline::render::cameras::random_cameras;
+    use sightline::render::{Framebuffer, RenderOptions, Renderer, Scene, Shading};
+    let Some(maps) = shared_maps() else { return };
+    let textures = maps[0].parent().unwrap().parent().unwrap().join("textures");
+    let import = sightline::source::ImportOptions { wad_paths: vec![textures.clone()], ..Default::default() };
+    let dir = scratch("bsp-round-trip");
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    // The LibreQuake maps whose textures are all in the shared WADs (lq_start's sky is not: the
+    // level draws a missing sky as its flat colour, the BSP carries a placeholder picture).
+    for name in ["lq_e0m1", "lq_lqdm13"] {
+        let path = maps.iter().find(|m| m.file_stem().unwrap() == name).unwrap();
+        let (source, warnings) = sightline::source::load(path, None, &import).unwrap();
+        let options = sightline::compile::CompileOptions {
+            vis: sightline::vis::VisMode::Fast,
+            light: sightline::compile::light::LightOptions {
+                mode: sightline::compile::light::LightMode::Fast,
+                ..sightline::compile::light::LightOptions::NONE
+            },
+            ..Default::default()
+        };
+        let (level, _) = sightline::compile::compile(&source, path, &options, warnings).unwrap();
+        let cams = random_cameras(&level, 6, 31);
+        assert!(cams.len() >= 4, "{name}: {} cameras", cams.len());
+        for (label, subdivide, limit) in [("whole", None, 0.0005), ("subdivided", Some(240.0), 0.10)] {
+            let export = level_to_bsp(&level, &ExportOptions { subdivide }).unwrap();
+            let bsp_path = dir.join(format!("{name}-{label}.bsp"));
+            std::fs::write(&bsp_path, sightline::bspfile::write(&export.bsp, sightline::bspfile::Version::Bsp29).unwrap())
+                .unwrap();
+            if let Some(lit) = &export.lit {
+                std::fs::write(bsp_path.with_extension("lit"), lit).unwrap();
+            }
+            let (back, _) = sightline::load_level(
+                &bsp_path,
+                None,
+                &import,
+                &Default::default(),
+                &sightline::compile::Quiet,
+            )
+            .unwrap();
+            assert!(back.lightmaps.is_some() && back.surfaces.is_some(), "{name}: no light or textures read back");
+            let (a, b) = (Scene::new(level.clone()), Scene::new(back));
+            let mut r = Renderer::new();
+            let (mut fa, mut fb) = (Framebuffer::new(320, 240), Framebuffer::new(320, 240));
+            for shading in [Shading::Textured, Shading::Lightmap, Shading::Fullbright] {
+                let o = RenderOptions { shading, ..RenderOptions::default() };
+                let (mut diff, mut total) = (0usize, 0usize);
+                for (ci, cam) in cams.iter().enumerate() {
+                    r.render(&a, cam, &o, &mut fa);
+                    r.render(&b, cam, &o, &mut fb);
+                    if std::env::var_os("SIGHTLINE_DEBUG_RT").is_some() {
+                        let p = dir.join(format!("{name}-{label}-{shading:?}-{ci}"));
+                        fa.save_png(&p.with_extension("lvl.png"), sightline::atomic::WritePolicy::default()).unwrap();
+                        fb.save_png(&p.with_extension("bsp.png"), sightline::atomic::WritePolicy::default()).unwrap();
+                    }
+                    diff += fa.color.iter().zip(&fb.color).filter(|(x, y)| x != y).count();
+                    total += fa.color.len();
+                }
+                let share = diff as f64 / total as f64;
+                report.push(format!("{name} {label} {shading:?}: {:.4} %", share * 100.0));
+                if share > limit {
+                    failures.push(format!("{name} {label} {shading:?}: {:.4} % of pixels differ", share * 100.0));
+                }
+            }
+        }
+    }
+    eprintln!("our BSP read back against our level:\n  {}", report.join("\n  "));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

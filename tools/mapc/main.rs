@@ -142,6 +142,11 @@ struct BuildArgs {
     /// limit is passed, naming it; anything else: lvl).
     #[arg(long, value_parser = ["lvl", "bsp29", "bsp2"])]
     format: Option<String>,
+    /// BSP output: split faces whose texture extents pass N texels (qbsp's -subdivide; 16 to
+    /// 240, as software engines refuse lightmaps over 256 texels), or 0 to never split (GL
+    /// engines such as quakespasm take faces up to 2,000 texels).
+    #[arg(long, default_value_t = 240, value_parser = clap::value_parser!(u32).range(0..=240))]
+    subdivide: u32,
 }
 
 impl BuildArgs {
@@ -166,7 +171,7 @@ fn main() -> ExitCode {
         Command::Build(b) => {
             let options = b.options();
             let import = b.import.options();
-            let emit = Emit { json: b.json, prt: b.prt, policy, format: OutFormat::Lvl };
+            let emit = Emit { json: b.json, prt: b.prt, policy, format: OutFormat::Lvl, subdivide: None };
             if b.all {
                 if b.format.as_deref().is_some_and(|f| f != "lvl") {
                     bail!("--all writes levels (.lvl); a Quake BSP is written one map at a time: mapc build MAP.map -o MAP.bsp");
@@ -175,7 +180,14 @@ fn main() -> ExitCode {
             } else {
                 let output = b.output.clone().unwrap_or_else(|| default_output(&b.input, b.map.as_deref()));
                 sightline::atomic::check_destination(&output)?;
-                let emit = Emit { format: OutFormat::choose(b.format.as_deref(), &output), ..emit };
+                if (1..16).contains(&b.subdivide) {
+                    bail!("--subdivide {}: faces are split at luxel lines, 16 texels apart: use 16 to 240, or 0 for none", b.subdivide);
+                }
+                let emit = Emit {
+                    format: OutFormat::choose(b.format.as_deref(), &output),
+                    subdivide: (b.subdivide > 0).then_some(f64::from(b.subdivide)),
+                    ..emit
+                };
                 let (source, warnings) = source::load(&b.input, b.map.as_deref(), &import).map_err(map_hint)?;
                 build_one(&b.input, &source, warnings, &output, emit, &options)
             }
@@ -184,7 +196,7 @@ fn main() -> ExitCode {
             // --all and no --map mean the same: every map.
             let map = if all { None } else { map };
             let reject = if keep_reject { Reject::Keep } else { Reject::FromPvs };
-            let emit = Emit { json, prt: false, policy, format: OutFormat::Lvl };
+            let emit = Emit { json, prt: false, policy, format: OutFormat::Lvl, subdivide: None };
             export_wad(&input, &output, map.as_deref(), emit, threads.count("mapc"), &nodes.options(), reject)
         }
         Command::Vis { level, output, vis, threads, json } => {
@@ -197,12 +209,12 @@ fn main() -> ExitCode {
                 threads: threads.count("mapc"),
                 ..CompileOptions::default()
             };
-            restage(&level, output.as_deref(), Emit { json, prt: false, policy, format: OutFormat::Lvl }, Stage::Vis(&options))
+            restage(&level, output.as_deref(), Emit { json, prt: false, policy, format: OutFormat::Lvl, subdivide: None }, Stage::Vis(&options))
         }
         Command::Light { level, output, light, threads, json } => restage(
             &level,
             output.as_deref(),
-            Emit { json, prt: false, policy, format: OutFormat::Lvl },
+            Emit { json, prt: false, policy, format: OutFormat::Lvl, subdivide: None },
             Stage::Light(&light.options(), threads.count("mapc")),
         ),
         Command::Info { level, json } => {
@@ -245,6 +257,8 @@ struct Emit {
     policy: WritePolicy,
     /// The main output's format.
     format: OutFormat,
+    /// A BSP's face subdivision (`--subdivide`; `None`: none).
+    subdivide: Option<f64>,
 }
 
 /// `mapc build --format`.
@@ -395,7 +409,7 @@ fn write_compiled(
     output: &Path,
     emit: Emit,
 ) -> Result<()> {
-    let Emit { json, prt, policy, format } = emit;
+    let Emit { json, prt, policy, format, subdivide } = emit;
     let (level, report) = match compiled {
         Ok(r) => r,
         Err(sightline::compile::CompileError::Leak(leak)) => {
@@ -416,7 +430,7 @@ fn write_compiled(
         sightline::level::io::save(&level, output, policy)?;
         None
     } else {
-        Some(write_bsp(&level, output, format, policy)?)
+        Some(write_bsp(&level, output, format, subdivide, policy)?)
     };
     if prt {
         let path = output.with_extension("prt");
@@ -669,9 +683,17 @@ impl BspReport {
 }
 
 /// Write `level` as a Quake BSP (and its `.lit` when the light is coloured).
-fn write_bsp(level: &sightline::level::Level, output: &Path, format: OutFormat, policy: WritePolicy) -> Result<BspReport> {
+fn write_bsp(
+    level: &sightline::level::Level,
+    output: &Path,
+    format: OutFormat,
+    subdivide: Option<f64>,
+    policy: WritePolicy,
+) -> Result<BspReport> {
     use sightline::bspfile::Version;
-    let export = sightline::compile::to_bsp::level_to_bsp(level).map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
+    let options = sightline::compile::to_bsp::ExportOptions { subdivide };
+    let export =
+        sightline::compile::to_bsp::level_to_bsp(level, &options).map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
     // Past vanilla's 32,767 clip nodes only FitzQuake's descendants read BSP29's children (as
     // unsigned), and even they warn: such a map is BSP2's.
     let clip = export.bsp.clipnodes.len();

@@ -157,7 +157,7 @@ impl LevelBuilder {
         }
         let colour = self.colour_overrides.get(&key).copied().unwrap_or_else(|| {
             if flags & MaterialFlags::SKY != 0 {
-                [110, 150, 210]
+                crate::materials::SKY_COLOUR
             } else {
                 colour_for_name(&key)
             }

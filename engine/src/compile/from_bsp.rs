@@ -13,8 +13,10 @@
 //!
 //! A BSP keeps no portals, so they are made from the tree (see [`make_portals`]).
 //!
-//! Read so far: the world's geometry, contents, PVS, entities and player start. Not yet: brush
-//! models (doors and lifts are absent), textures, lightmaps and the clip hulls.
+//! Read so far: the world's geometry, contents, PVS, entities and player start, its textures
+//! (with the palette from `palette.lmp`), texture axes and lightmaps (RGB from a `.lit` beside
+//! it), and its brush models (drawn where their entities put them). Not yet: the clip hulls
+//! (the models are not solid, and collision has no brushes).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -63,6 +65,12 @@ fn aabb(mins: [f32; 3], maxs: [f32; 3]) -> Aabb {
 
 /// Build the level of `bsp`; `path` names it in the level and in messages.
 pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
+    level_from_bsp_with(bsp, path, &[])
+}
+
+/// [`level_from_bsp`], with more folders to find the palette in (`palette.lmp`; the BSP's own
+/// folder and Quake's `../gfx/` beside `maps/` are looked in first).
+pub fn level_from_bsp_with(bsp: &Bsp, path: &Path, palette_dirs: &[std::path::PathBuf]) -> Result<Level, LoadError> {
     let name = path.file_stem().map_or_else(String::new, |s| s.to_string_lossy().into_owned());
     let mut level = Level::empty(name, Family::Quake);
     level.build.source = path.display().to_string();
@@ -152,6 +160,8 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
         })
     };
     let mut materials: HashMap<String, u32> = HashMap::new();
+    // The BSP face each level face is cut from.
+    let mut face_source: Vec<u32> = Vec::new();
     let visleafs = world.visleafs as usize;
     for (li, l) in bsp.leafs.iter().enumerate() {
         // A leaf the world's tree does not reach is a brush model's: solid to the world.
@@ -202,21 +212,7 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
                 }
                 let ti = &bsp.texinfo[f.texinfo as usize];
                 let tex_name = bsp.textures[ti.miptex as usize].as_ref().map_or("", |t| t.name.as_str()).to_string();
-                let material = *materials.entry(tex_name.clone()).or_insert_with(|| {
-                    let mut flags = 0;
-                    if crate::materials::is_sky_name(&tex_name) {
-                        flags |= MaterialFlags::SKY;
-                    }
-                    if crate::materials::is_liquid_name(&tex_name) {
-                        flags |= MaterialFlags::LIQUID;
-                    }
-                    level.materials.push(Material {
-                        colour: crate::materials::colour_for_name(&tex_name),
-                        name: tex_name.clone(),
-                        flags: MaterialFlags(flags),
-                    });
-                    (level.materials.len() - 1) as u32
-                });
+                let material = material_for(&mut level, &mut materials, &tex_name);
                 let first_vertex = level.face_vertices.len() as u32;
                 for &p in &w.points {
                     let v = vertex(&mut level, p);
@@ -231,6 +227,7 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
                     kind: FaceKind::Brush,
                     leaf: li as u32,
                 });
+                face_source.push(fi);
             }
         }
         leaf.face_count = level.faces.len() as u32 - leaf.first_face;
@@ -292,10 +289,239 @@ pub fn level_from_bsp(bsp: &Bsp, path: &Path) -> Result<Level, LoadError> {
         Some((o, angle)) => PlayerStart { eye: o + DVec3::Z * EYE_ABOVE_ORIGIN, yaw: angle },
         None => PlayerStart { eye: level.bounds.center(), yaw: 0.0 },
     };
+    read_models(bsp, &mut level, &mut face_source, &mut materials);
+    if level.faces.len() == face_source.len() {
+        read_surfaces(bsp, path, palette_dirs, &mut level, &face_source);
+    }
     level.build.tree_nodes = level.nodes.len() as u64;
     level.build.tree_leaves = level.leaves.len() as u64;
     level.validate()?;
     Ok(level)
+}
+
+/// The level material of a texture name (one per name, flagged sky or liquid by it).
+fn material_for(level: &mut Level, materials: &mut HashMap<String, u32>, tex_name: &str) -> u32 {
+    *materials.entry(tex_name.to_string()).or_insert_with(|| {
+        let mut flags = 0;
+        if crate::materials::is_sky_name(tex_name) {
+            flags |= MaterialFlags::SKY;
+        }
+        if crate::materials::is_liquid_name(tex_name) {
+            flags |= MaterialFlags::LIQUID;
+        }
+        level.materials.push(Material {
+            colour: if flags & MaterialFlags::SKY != 0 {
+                crate::materials::SKY_COLOUR
+            } else {
+                crate::materials::colour_for_name(tex_name)
+            },
+            name: tex_name.to_string(),
+            flags: MaterialFlags(flags),
+        });
+        (level.materials.len() - 1) as u32
+    })
+}
+
+/// The brush models (models 1… of the BSP) as the level's, each owned by the entity whose
+/// `model` key names it: its faces moved to where the entity's `origin` puts them, drawn (a
+/// trigger's are not). They are not solid here: the BSP's clip hulls are not read yet.
+fn read_models(bsp: &Bsp, level: &mut Level, face_source: &mut Vec<u32>, materials: &mut HashMap<String, u32>) {
+    let mut owner: HashMap<usize, usize> = HashMap::new();
+    for (i, e) in level.entities.iter().enumerate() {
+        if let Some(k) = e.key("model").and_then(|m| m.strip_prefix('*')).and_then(|k| k.parse::<usize>().ok()) {
+            owner.entry(k).or_insert(i);
+        }
+    }
+    let mut vertex_ids: HashMap<[u64; 3], u32> = HashMap::new();
+    for (k, m) in bsp.models.iter().enumerate().skip(1) {
+        let Some(&entity) = owner.get(&k) else { continue };
+        let e = &level.entities[entity];
+        let origin = e.origin.unwrap_or(DVec3::ZERO);
+        let drawn = !e.classname.starts_with("trigger_");
+        let first_face = level.faces.len() as u32;
+        let mut bounds = Aabb::EMPTY;
+        for fi in m.first_face..m.first_face + m.num_faces {
+            if !drawn {
+                break;
+            }
+            let f = &bsp.faces[fi as usize];
+            let mut points: Vec<DVec3> =
+                bsp.face_vertices(f).map(|v| DVec3::from(bsp.vertexes[v as usize].map(f64::from)) + origin).collect();
+            let q = &bsp.planes[f.plane as usize];
+            let n = DVec3::from(q.normal.map(f64::from));
+            let (n, d) = if f.back { (-n, -f64::from(q.dist)) } else { (n, f64::from(q.dist)) };
+            let plane = Plane::new(n, d + n.dot(origin));
+            if crate::geom::area_vector(&points).dot(plane.normal) < 0.0 {
+                points.reverse();
+            }
+            let ti = &bsp.texinfo[f.texinfo as usize];
+            let tex_name = bsp.textures[ti.miptex as usize].as_ref().map_or("", |t| t.name.as_str()).to_string();
+            let material = material_for(level, materials, &tex_name);
+            level.planes.push(plane);
+            let plane_id = (level.planes.len() - 1) as u32;
+            let first_vertex = level.face_vertices.len() as u32;
+            for p in &points {
+                bounds.extend(*p);
+                let v = *vertex_ids.entry(p.to_array().map(f64::to_bits)).or_insert_with(|| {
+                    level.vertices.push(*p);
+                    (level.vertices.len() - 1) as u32
+                });
+                level.face_vertices.push(v);
+            }
+            level.faces.push(Face {
+                plane: plane_id,
+                first_vertex,
+                vertex_count: points.len() as u32,
+                material,
+                light: FACE_LIGHT,
+                kind: FaceKind::Brush,
+                leaf: Face::MODEL_LEAF,
+            });
+            face_source.push(fi);
+        }
+        if bounds.is_empty() {
+            bounds = Aabb::new(
+                DVec3::from(m.mins.map(f64::from)) + origin,
+                DVec3::from(m.maxs.map(f64::from)) + origin,
+            );
+        }
+        let brushes = level.brushes.len() as u32;
+        level.models.push(crate::level::Model {
+            entity: entity as u32,
+            first_face,
+            face_count: level.faces.len() as u32 - first_face,
+            first_brush: brushes,
+            brush_count: 0,
+            bounds,
+            origin,
+            drawn,
+            solid: false,
+        });
+    }
+}
+
+/// The BSP's textures, texinfo and light as the level's surfaces and lightmaps: each miptex's
+/// four levels, each face's axes, and each face's luxels where the engines find them (the
+/// window `floor(min / 16)`…`ceil(max / 16)` of its texture extents), RGB from a `.lit` beside
+/// the BSP when there is one. The palette is Quake's `palette.lmp` (a grey ramp without one).
+fn read_surfaces(bsp: &Bsp, path: &Path, palette_dirs: &[std::path::PathBuf], level: &mut Level, face_source: &[u32]) {
+    use crate::level::lightmap::{FaceLightmap, Lightmaps, LUXEL};
+    use crate::level::surfaces::{LightModel, Palette, Surfaces, TexInfo, Texture};
+    if bsp.textures.is_empty() {
+        return;
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let rgb: Vec<[u8; 3]> = [dir.to_path_buf(), dir.join("../gfx")]
+        .into_iter()
+        .chain(palette_dirs.iter().cloned())
+        .map(|d| d.join("palette.lmp"))
+        .find_map(|p| std::fs::read(p).ok().filter(|b| b.len() >= 768))
+        .map_or_else(crate::source::wad2::grey_palette, |b| b[..768].chunks(3).map(|c| [c[0], c[1], c[2]]).collect());
+    let mut textures: Vec<Texture> = Vec::new();
+    let mut mips: Vec<u8> = Vec::new();
+    let mut slot: Vec<u32> = Vec::with_capacity(bsp.textures.len());
+    let mut missing: Vec<String> = Vec::new();
+    let mut sky = TexInfo::NONE;
+    for t in &bsp.textures {
+        match t {
+            Some(mt) if mt.mips.is_some() && mt.width <= 4096 && mt.height <= 4096 => {
+                let levels = mt.mips.as_ref().map_or(&[][..], |m| &m[..]);
+                slot.push(textures.len() as u32);
+                if crate::materials::is_sky_name(&mt.name) && sky == TexInfo::NONE {
+                    sky = textures.len() as u32;
+                }
+                for (k, px) in levels.iter().enumerate() {
+                    textures.push(Texture {
+                        name: mt.name.clone(),
+                        width: (mt.width >> k) as u16,
+                        height: (mt.height >> k) as u16,
+                        pixels: px.clone(),
+                    });
+                    mips.push((4 - k) as u8);
+                }
+            }
+            Some(mt) => {
+                missing.push(mt.name.clone());
+                slot.push(TexInfo::NONE);
+            }
+            None => slot.push(TexInfo::NONE),
+        }
+    }
+    missing.sort();
+    missing.dedup();
+    let texinfo: Vec<TexInfo> = face_source
+        .iter()
+        .map(|&fi| {
+            let ti = &bsp.texinfo[bsp.faces[fi as usize].texinfo as usize];
+            TexInfo { s: ti.vecs[0], t: ti.vecs[1], texture: slot[ti.miptex as usize] }
+        })
+        .collect();
+    level.surfaces = Some(Surfaces {
+        light: LightModel::Orientation,
+        palette: Palette { colormap: crate::source::procedural::light_rows_keeping(&rgb, 224, true), rgb },
+        textures,
+        texinfo,
+        sky,
+        sprites: Vec::new(),
+        thing_sprites: Vec::new(),
+        mips,
+        anims: Vec::new(),
+        masked: Vec::new(),
+        missing,
+    });
+    if bsp.lighting.is_empty() {
+        return;
+    }
+    // A `.lit` holds three bytes for each of the lighting lump's.
+    let lit = std::fs::read(path.with_extension("lit"))
+        .ok()
+        .filter(|d| d.len() == 8 + 3 * bsp.lighting.len() && &d[..4] == b"QLIT" && d[4..8] == 1u32.to_le_bytes())
+        .map(|d| d[8..].to_vec());
+    let per = if lit.is_some() { 3 } else { 1 };
+    let data = lit.unwrap_or_else(|| bsp.lighting.clone());
+    let face_light: Vec<FaceLightmap> = bsp
+        .faces
+        .iter()
+        .map(|f| {
+            let ti = &bsp.texinfo[f.texinfo as usize];
+            let Some(ofs) = f.lightofs.filter(|_| ti.flags & 1 == 0 && f.styles[0] != 255) else {
+                return FaceLightmap::UNLIT;
+            };
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for v in bsp.face_vertices(f) {
+                let p = bsp.vertexes[v as usize].map(f64::from);
+                for k in 0..2 {
+                    let a = ti.vecs[k].map(f64::from);
+                    let s = p[0] * a[0] + p[1] * a[1] + p[2] * a[2] + a[3];
+                    lo[k] = lo[k].min(s);
+                    hi[k] = hi[k].max(s);
+                }
+            }
+            let s0 = (lo[0] / LUXEL).floor();
+            let t0 = (lo[1] / LUXEL).floor();
+            let w = (hi[0] / LUXEL).ceil() - s0 + 1.0;
+            let h = (hi[1] / LUXEL).ceil() - t0 + 1.0;
+            let offset = ofs as usize * per;
+            if !(2.0..=f64::from(crate::level::lightmap::MAX_LIGHTMAP_SIDE)).contains(&w)
+                || !(2.0..=f64::from(crate::level::lightmap::MAX_LIGHTMAP_SIDE)).contains(&h)
+                || offset + (w * h) as usize * per > data.len()
+            {
+                return FaceLightmap::UNLIT;
+            }
+            FaceLightmap {
+                offset: offset as u32,
+                width: w as u16,
+                height: h as u16,
+                s: ti.vecs[0],
+                t: ti.vecs[1],
+                s0: s0 as i32,
+                t0: t0 as i32,
+                rgb: per == 3,
+            }
+        })
+        .collect();
+    level.lightmaps =
+        Some(Lightmaps { faces: face_source.iter().map(|&fi| face_light[fi as usize]).collect(), data });
 }
 
 fn parse_vec3(s: &str) -> Option<DVec3> {

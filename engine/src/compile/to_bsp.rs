@@ -47,6 +47,21 @@ use crate::source::map3d::{BrushContents, TexAxes};
 
 /// qbsp's `-subdivide 240`: no face's lightmap spans more than this many texels.
 pub const SUBDIVIDE: f64 = 240.0;
+
+/// How a level is written as a BSP.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExportOptions {
+    /// Split faces whose texture extents pass this many texels (qbsp's `-subdivide`; at most
+    /// 240 for software engines, which refuse lightmaps over 256 texels); `None`: never split
+    /// (GL engines such as quakespasm take faces up to 2,000 texels).
+    pub subdivide: Option<f64>,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        ExportOptions { subdivide: Some(SUBDIVIDE) }
+    }
+}
 /// Quake's hulls 1 and 2: the player's box and the large monsters' (shamblers, fiends).
 pub const HULLS: [([f64; 3], [f64; 3]); 2] = [([-16.0, -16.0, -24.0], [16.0, 16.0, 32.0]), ([-32.0, -32.0, -24.0], [32.0, 32.0, 64.0])];
 /// Texinfo flag: not lit, not subdivided (sky, liquids).
@@ -188,7 +203,7 @@ fn tex_value(v: &[f32; 4], p: DVec3) -> f64 {
 
 /// Split `w` until neither texture axis spans more than [`SUBDIVIDE`] texels, at luxel lines
 /// (multiples of 16 texels), so each piece's lightmap is a window of the whole face's.
-fn subdivide(w: Winding, vecs: &[[f32; 4]; 2], out: &mut Vec<Winding>) {
+fn subdivide(w: Winding, vecs: &[[f32; 4]; 2], size: f64, out: &mut Vec<Winding>) {
     for (axis, v) in vecs.iter().enumerate() {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for &p in &w.points {
@@ -198,16 +213,16 @@ fn subdivide(w: Winding, vecs: &[[f32; 4]; 2], out: &mut Vec<Winding>) {
         }
         let dir = DVec3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]));
         let len = dir.length();
-        if len < 1e-9 || hi - lo <= SUBDIVIDE {
+        if len < 1e-9 || hi - lo <= size {
             continue;
         }
-        let at = (lo / LUXEL).floor() * LUXEL + SUBDIVIDE;
+        let at = (lo / LUXEL).floor() * LUXEL + size;
         let plane = Plane::new(dir / len, (at - f64::from(v[3])) / len);
         let (front, back) = w.split(&plane);
         match (front, back) {
             (Some(f), Some(b)) => {
-                subdivide(b, vecs, out);
-                subdivide(f, vecs, out);
+                subdivide(b, vecs, size, out);
+                subdivide(f, vecs, size, out);
                 return;
             }
             _ => {
@@ -252,9 +267,9 @@ fn placeholder(name: &str) -> MipTex {
     MipTex { name: name.to_string(), width: PLACEHOLDER, height: PLACEHOLDER, mips: Some(mip_chain(PLACEHOLDER, PLACEHOLDER, &px)) }
 }
 
-/// A texture name as Quake tools write it: lower case, at most 15 bytes.
+/// A texture name as a miptex holds it: lower case ASCII, at most 15 bytes (and a NUL).
 fn miptex_name(name: &str) -> String {
-    name.to_ascii_lowercase().chars().filter(char::is_ascii).take(15).collect()
+    name.to_ascii_lowercase().chars().filter(|c| c.is_ascii() && *c != '\0').take(15).collect()
 }
 
 /// The textures lump and a lookup from (level texture or material) to its slot.
@@ -268,6 +283,7 @@ impl Textures {
     fn slot(&mut self, level: &Level, texture: u32, material: &str) -> u32 {
         let surfaces = level.surfaces.as_ref();
         let real = surfaces.and_then(|s| s.textures.get(texture as usize).map(|t| (s, t)));
+        // The texture's own name (the WAD's), lower case as Quake's tools write it.
         let name = miptex_name(real.map_or(material, |(_, t)| t.name.as_str()));
         let name = if name.is_empty() { miptex_name(material) } else { name };
         if let Some(&i) = self.by_name.get(&name) {
@@ -503,7 +519,7 @@ fn coplanar(a: &Plane, b: &Plane) -> bool {
 }
 
 /// The level as a Quake BSP (BSP29's layout; the caller writes it as BSP29 or BSP2).
-pub fn level_to_bsp(level: &Level) -> Result<Export, ExportError> {
+pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, ExportError> {
     if level.family != crate::level::Family::Quake {
         return Err(ExportError::NotBrushLevel);
     }
@@ -607,10 +623,11 @@ pub fn level_to_bsp(level: &Level) -> Result<Export, ExportError> {
         let plane = Plane::new(plane.normal, plane.dist - plane.normal.dot(offset));
         let w = Winding::new(level.face_points(f).map(|p| p - offset).collect());
         let mut parts = Vec::new();
-        if special {
+        if special || options.subdivide.is_none() {
             parts.push(w);
         } else {
-            subdivide(w, &texinfo[ti as usize].vecs, &mut parts);
+            let size = options.subdivide.unwrap_or(SUBDIVIDE);
+            subdivide(w, &texinfo[ti as usize].vecs, size, &mut parts);
             if parts.len() > 1 {
                 stats.subdivided += 1;
             }

@@ -259,7 +259,7 @@ fn add_checkerboards(art: &mut QuakeArt, used: &BTreeSet<String>, here: &Locatio
 /// A palette for a map without one: 224 greys from dark to light (a checkerboard's two colours
 /// are its darkest and lightest, about a quarter and three quarters of white, so light drawn
 /// over them reads as light on mid grey), then 32 greys as the full-bright entries.
-fn grey_palette() -> Vec<[u8; 3]> {
+pub(crate) fn grey_palette() -> Vec<[u8; 3]> {
     (0..256)
         .map(|i: u32| {
             let g = if i < 224 { 64 + i * 128 / 223 } else { 64 + (i - 224) * 4 };
