@@ -337,3 +337,66 @@ fn our_bsp_read_back_renders_as_our_level() {
     eprintln!("our BSP read back against our level:\n  {}", report.join("\n  "));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// `mapc build -o X.bsp` and its flags (issue 31 §1): the format from the extension or
+/// `--format`, `--subdivide N|0`, the `bsp` object of `--json`, and what is refused.
+#[test]
+fn mapc_build_writes_bsp29_and_bsp2_with_its_flags() {
+    let Some(maps) = shared_maps() else { return };
+    let map = maps.iter().find(|m| m.ends_with("lq_start.map")).unwrap();
+    let map = map.to_str().unwrap();
+    let dir = scratch("mapc-bsp-flags");
+    let out_path = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let build = |extra: &[&str]| {
+        let mut args = vec!["build", map, "--vis", "fast", "--light", "none", "--json"];
+        args.extend_from_slice(extra);
+        run("mapc", &args)
+    };
+    let json = |o: &std::process::Output| -> serde_json::Value {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    // By extension: BSP29, subdivided at 240.
+    let a = json(&build(&["-o", &out_path("a.bsp")]));
+    assert_eq!(a["bsp"]["format"], "bsp29");
+    assert!(a["bsp"]["subdivided_faces"].as_u64().unwrap() > 0);
+    assert!(a["bsp"]["faces"].as_u64() > a["bsp"]["level_faces"].as_u64());
+    assert!(a["bsp"]["clipnodes_hull1"].as_u64().unwrap() > 0 && a["bsp"]["clipnodes_hull2"].as_u64().unwrap() > 0);
+    assert_eq!(info_json(&dir.join("a.bsp"))["format"], "bsp29");
+    // --subdivide 0: faces whole; --format bsp2 whatever the extension.
+    let b = json(&build(&["-o", &out_path("b.bsp"), "--subdivide", "0"]));
+    assert_eq!(b["bsp"]["subdivided_faces"], 0);
+    assert_eq!(b["bsp"]["faces"], b["bsp"]["level_faces"]);
+    let c = json(&build(&["-o", &out_path("c.map.out"), "--format", "bsp2"]));
+    assert_eq!(c["bsp"]["format"], "bsp2");
+    assert_eq!(info_json(&dir.join("c.map.out"))["format"], "bsp2");
+    // The same map either way: the lump counts agree.
+    assert_eq!(a["bsp"]["lumps"], info_counts(&dir.join("a.bsp")));
+    // --format lvl writes a level even to a .bsp name; bad values are refused with the reason.
+    let d = json(&build(&["-o", &out_path("d.bsp"), "--format", "lvl"]));
+    assert!(d["bsp"].is_null());
+    assert!(!sightline::bspfile::is_bsp(&dir.join("d.bsp")));
+    for (args, want) in [
+        (vec!["--subdivide", "8", "-o", "e.bsp"], "16 to 240"),
+        (vec!["--subdivide", "300", "-o", "e.bsp"], "300"),
+        (vec!["--format", "bsp3", "-o", "e.bsp"], "bsp3"),
+    ] {
+        let mut full: Vec<String> = vec!["build".into(), map.into()];
+        full.extend(args.iter().map(|s| if s.ends_with(".bsp") { out_path(s) } else { (*s).to_string() }));
+        let refs: Vec<&str> = full.iter().map(String::as_str).collect();
+        let o = run("mapc", &refs);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(want), "{args:?}: {err}");
+        assert!(!dir.join("e.bsp").exists(), "{args:?}: wrote a file");
+    }
+}
+
+/// `mapc info --json`'s counts as `{lump: count}`, the shape of `mapc build --json`'s `bsp.lumps`.
+fn info_counts(path: &Path) -> serde_json::Value {
+    let v = info_json(path);
+    let mut m = serde_json::Map::new();
+    for l in v["lumps"].as_array().unwrap() {
+        m.insert(l["lump"].as_str().unwrap().to_string(), l["count"].clone());
+    }
+    serde_json::Value::Object(m)
+}
