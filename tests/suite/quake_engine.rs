@@ -95,7 +95,12 @@ fn game_dir(dir: &Path) -> PathBuf {
     wad.extend_from_slice(&0i32.to_le_bytes());
     wad.extend_from_slice(&12i32.to_le_bytes());
     std::fs::write(id1.join("gfx.wad"), wad).unwrap();
-    std::fs::write(id1.join("quake.rc"), "stuffcmds\n").unwrap();
+    // The settings in autoexec.cfg, not on the command line: quakespasm keeps only the first
+    // 256 characters of it for `stuffcmds`, and a long -basedir would cut `+map NAME` off. A
+    // dedicated server runs autoexec.cfg then the command line; the client runs quake.rc.
+    // Single-player rules at skill 1: the entities our level keeps.
+    std::fs::write(id1.join("autoexec.cfg"), "developer 1\ndeathmatch 0\ncoop 0\nskill 1\n").unwrap();
+    std::fs::write(id1.join("quake.rc"), "exec autoexec.cfg\nstuffcmds\n").unwrap();
     std::fs::write(id1.join("progs/player.mdl"), player_mdl()).unwrap();
     id1
 }
@@ -119,7 +124,7 @@ fn compile_progs(id1: &Path, generated: &str) {
     );
 }
 
-/// Run the dedicated server on `map` (single player rules, skill 1: the entities our level keeps).
+/// Run the dedicated server on `map` (quake.rc sets single-player rules at skill 1).
 fn quakespasm(dir: &Path, map: &str) -> (bool, String) {
     let qs = require_program("quakespasm", "quakespasm");
     let out = Command::new("timeout")
@@ -127,12 +132,15 @@ fn quakespasm(dir: &Path, map: &str) -> (bool, String) {
         .arg(qs)
         .args(["-dedicated", "-basedir"])
         .arg(dir)
-        .args(["+developer", "1", "+deathmatch", "0", "+coop", "0", "+skill", "1", "+map", map])
+        .args(["+map", map])
         .output()
         .expect("run quakespasm");
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     (out.status.success(), text)
 }
+
+/// game.qc's switch for the dedicated probes (world.qc runs them and quits on the first frame).
+const HEADLESS: &str = "float() rendering = { return 0; };\n";
 
 /// A tiny seeded generator (the probes must be the same every run).
 struct Lcg(u64);
@@ -238,7 +246,8 @@ fn spawn_functions(bsp: &Path) -> String {
     for (c, model) in classes {
         let ident = c.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_')
             && c.chars().next().is_some_and(|ch| ch.is_ascii_alphabetic() || ch == '_');
-        if c == "worldspawn" || !ident {
+        // worldspawn and info_player_start are world.qc's.
+        if c == "worldspawn" || c == "info_player_start" || !ident {
             continue;
         }
         let body = if !model || c.starts_with("trigger_") {
@@ -416,7 +425,7 @@ fn quakespasm_loads_every_shared_map_we_compile_and_agrees_on_contents_and_trace
         let (level, _) = compile_file(map, &options).unwrap();
         let (probe_qc, expect) = probes(&level);
         let _ = std::fs::remove_file(id1.join("progs.dat"));
-        compile_progs(&id1, &format!("{}\n{probe_qc}", spawn_functions(&bsp)));
+        compile_progs(&id1, &format!("{}\n{probe_qc}\n{HEADLESS}", spawn_functions(&bsp)));
         let (ok, log) = quakespasm(&dir, &name);
         std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
         let bad = complaints(&log);
@@ -452,7 +461,7 @@ fn quakespasm_refuses_a_bsp_with_a_broken_lump() {
     let bsp = id1.join("maps/broken.bsp");
     let out = run("mapc", &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "none"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\n", spawn_functions(&bsp)));
+    compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\n{HEADLESS}", spawn_functions(&bsp)));
     let (ok, log) = quakespasm(&dir, "broken");
     assert!(ok && log.contains("PROBES END"), "the intact BSP loads:\n{log}");
     let mut data = std::fs::read(&bsp).unwrap();
@@ -466,3 +475,132 @@ fn quakespasm_refuses_a_bsp_with_a_broken_lump() {
     assert!(log.to_ascii_lowercase().contains("funny lump size"), "{log}");
 }
 
+
+/// The client's extra files: `gfx.wad` with a blank `conchars`, Quake's palette (read from the
+/// shared textures folder, never copied into the project), a colormap and a blank console
+/// background. quakespasm takes the other HUD pictures as missing (it says so, and draws none).
+fn client_files(id1: &Path, palette: &Path) {
+    let mut wad = b"WAD2".to_vec();
+    let conchars = vec![0u8; 128 * 128];
+    wad.extend_from_slice(&1i32.to_le_bytes());
+    wad.extend_from_slice(&((12 + conchars.len()) as i32).to_le_bytes());
+    wad.extend_from_slice(&conchars);
+    for x in [12i32, conchars.len() as i32, conchars.len() as i32] {
+        wad.extend_from_slice(&x.to_le_bytes());
+    }
+    wad.extend_from_slice(&[0x44, 0, 0, 0]); // type 'D', no compression, padding
+    let mut name = [0u8; 16];
+    name[..8].copy_from_slice(b"conchars");
+    wad.extend_from_slice(&name);
+    std::fs::write(id1.join("gfx.wad"), wad).unwrap();
+    std::fs::copy(palette, id1.join("gfx/palette.lmp")).unwrap();
+    let mut colormap: Vec<u8> = (0..64).flat_map(|_| 0..=255u8).collect();
+    colormap.push(32);
+    std::fs::write(id1.join("gfx/colormap.lmp"), colormap).unwrap();
+    let mut conback = Vec::new();
+    conback.extend_from_slice(&320i32.to_le_bytes());
+    conback.extend_from_slice(&200i32.to_le_bytes());
+    conback.resize(8 + 320 * 200, 0);
+    std::fs::write(id1.join("gfx/conback.lmp"), conback).unwrap();
+    // Nearest texels, no status bar, crosshair, view model or notify lines.
+    let cfg = "developer 1\ndeathmatch 0\ncoop 0\nskill 1\ngl_texturemode GL_NEAREST_MIPMAP_NEAREST\nviewsize 120\n\
+               crosshair 0\nr_drawviewmodel 0\ncon_notifytime 0\n";
+    std::fs::write(id1.join("autoexec.cfg"), cfg).unwrap();
+}
+
+/// Share of the pixels that are not sky (where `flat`, our flat look, is not the sky colour)
+/// whose largest channel differs by at most 24; and the sky's share of the frame.
+fn agreement(a: &image::RgbImage, b: &image::RgbImage, flat: &image::RgbImage) -> (f64, f64) {
+    let sky = sightline::materials::SKY_COLOUR;
+    let (mut same, mut counted) = (0usize, 0usize);
+    for ((p, q), f) in a.pixels().zip(b.pixels()).zip(flat.pixels()) {
+        if f.0 == sky {
+            continue;
+        }
+        counted += 1;
+        same += usize::from((0..3).all(|k| p.0[k].abs_diff(q.0[k]) <= 24));
+    }
+    let all = f64::from(a.width() * a.height());
+    (same as f64 / counted.max(1) as f64, 1.0 - counted as f64 / all)
+}
+
+/// The engine's client draws the start view of our BSP (under Xvfb, Mesa's software GL) as
+/// `vischeck render --camera start` draws it: nearest texels, no HUD, crosshair or view model,
+/// the player standing at `info_player_start` with the eye 22 units above its origin (the
+/// engine's view height, and our start camera's), 640x480, a 90° horizontal field of view.
+/// The share of pixels whose largest channel differs by at most 24 is held per map (none below
+/// 0.60, the median at least 0.85). The sky is left out: quakespasm draws Quake's two scrolling
+/// cloud layers, we draw the sky texture projected once (the share left out is reported).
+/// What is left is GL's light filtering and the engines' warped-liquid animations.
+#[test]
+fn quakespasm_draws_our_bsp_as_we_do() {
+    let Some(maps) = shared_maps() else { return };
+    require_program("xvfb-run", "xvfb");
+    let textures = maps[0].parent().unwrap().parent().unwrap().join("textures");
+    let dir = scratch("quakespasm-rendered");
+    let id1 = game_dir(&dir);
+    client_files(&id1, &textures.join("palette.lmp"));
+    let qs = require_program("quakespasm", "quakespasm");
+    let mut scores: Vec<(f64, String)> = Vec::new();
+    for name in ["lq_start", "lq_e0m1", "lq_lqdm13", "lq_e1m5", "id_e1m1", "id_dm3"] {
+        let map = maps.iter().find(|m| m.file_stem().unwrap() == name).unwrap();
+        let bsp = id1.join("maps").join(format!("{name}.bsp"));
+        let t = textures.to_str().unwrap();
+        let out = run(
+            "mapc",
+            &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "fast", "--wad-path", t],
+        );
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let _ = std::fs::remove_file(id1.join("progs.dat"));
+        compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n", spawn_functions(&bsp)));
+        let run_qs = Command::new("timeout")
+            .arg("120")
+            .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24"])
+            .arg(&qs)
+            .arg("-basedir")
+            .arg(&dir)
+            .args(["-window", "-width", "640", "-height", "480", "-nosound", "+map", name])
+            .output()
+            .expect("run quakespasm under xvfb-run");
+        let log = format!("{}{}", String::from_utf8_lossy(&run_qs.stdout), String::from_utf8_lossy(&run_qs.stderr));
+        std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
+        // The engine names its screenshot (spasmNNNN.png, the first free number) and writes it
+        // in its user folder (~/.quakespasm/id1, from the password database) or the game folder.
+        let file = log.lines().find_map(|l| l.strip_prefix("Wrote ")).map(str::trim).unwrap_or("");
+        let user_home = Command::new("sh").args(["-c", "getent passwd $(id -u) | cut -d: -f6"]).output().ok();
+        let user_home = user_home.map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default();
+        let shot = [PathBuf::from(&user_home).join(".quakespasm/id1").join(file), id1.join(file)]
+            .into_iter()
+            .find(|p| !file.is_empty() && p.is_file());
+        let Some(shot) = shot else {
+            panic!("{name}: no screenshot (exit {:?}):\n{log}", run_qs.status);
+        };
+        let theirs = image::open(&shot).unwrap().to_rgb8();
+        let ours_path = dir.join(format!("{name}-ours.png"));
+        let out = run(
+            "vischeck",
+            &["render", bsp.to_str().unwrap(), "--wad-path", t, "--camera", "start", "--size", "640x480", "-o", ours_path.to_str().unwrap()],
+        );
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let ours = image::open(&ours_path).unwrap().to_rgb8();
+        assert_eq!(theirs.dimensions(), ours.dimensions(), "{name}");
+        let flat_path = dir.join(format!("{name}-flat.png"));
+        let out = run(
+            "vischeck",
+            &["render", bsp.to_str().unwrap(), "--light", "flat", "--camera", "start", "--size", "640x480", "-o", flat_path.to_str().unwrap()],
+        );
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let flat = image::open(&flat_path).unwrap().to_rgb8();
+        std::fs::rename(&shot, dir.join(format!("{name}-quakespasm.png")))
+            .or_else(|_| std::fs::copy(&shot, dir.join(format!("{name}-quakespasm.png"))).map(|_| ()))
+            .unwrap();
+        let (score, sky) = agreement(&theirs, &ours, &flat);
+        scores.push((score, format!("{name}: {score:.3} ({:.0} % sky left out)", sky * 100.0)));
+    }
+    scores.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let table: Vec<String> = scores.iter().map(|(_, n)| n.clone()).collect();
+    eprintln!("quakespasm against vischeck render (share within 24 levels):\n  {}", table.join("\n  "));
+    let median = scores[scores.len() / 2].0;
+    assert!(scores[0].0 >= 0.60, "the worst map agrees on {:.3} of its pixels: {table:?}", scores[0].0);
+    assert!(median >= 0.85, "median agreement {median:.3}: {table:?}");
+}

@@ -3,11 +3,17 @@
 // the first frame and then quit.
 
 void() probes;
+// 1 when the test renders a frame in the client (game.qc says), 0 for the dedicated probes.
+float() rendering;
 float probed;
+float frames;
 
 void() main = {};
 void() worldspawn = { precache_model("progs/player.mdl"); };
 void() StartFrame = {
+    if (rendering()) {
+        return;
+    }
     if (!probed) {
         probed = 1;
         probes();
@@ -16,10 +22,43 @@ void() StartFrame = {
     }
 };
 void() PlayerPreThink = {};
-void() PlayerPostThink = {};
+// The rendered test: a screenshot once the view has settled, then quit.
+void() PlayerPostThink = {
+    if (!rendering()) {
+        return;
+    }
+    frames = frames + 1;
+    if (frames == 40) {
+        stuffcmd(self, "screenshot\n");
+    }
+    if (frames == 80) {
+        localcmd("quit\n");
+    }
+};
 void() ClientKill = {};
 void() ClientConnect = {};
-void() PutClientInServer = { setmodel(self, "progs/player.mdl"); };
+// The player stands still at the map's start, the eye 22 units above its origin (as the
+// engine's view_ofs puts it, and as `vischeck render --camera start` places the camera).
+void() PutClientInServer = {
+    local entity spot;
+    spot = find(world, classname, "info_player_start");
+    self.classname = "player";
+    self.movetype = MOVETYPE_NONE;
+    self.solid = SOLID_NOT;
+    setmodel(self, "progs/player.mdl");
+    setsize(self, '-16 -16 -24', '16 16 32');
+    if (spot) {
+        setorigin(self, spot.origin);
+        self.angles = spot.angles;
+    }
+    self.v_angle = self.angles;
+    self.fixangle = 1;
+    self.view_ofs = '0 0 22';
+    // Alive: the client rolls a dead player's view.
+    self.health = 100;
+};
+// Where the player starts: kept for PutClientInServer.
+void() info_player_start = {};
 void() ClientDisconnect = {};
 void() SetNewParms = {};
 void() SetChangeParms = {};
