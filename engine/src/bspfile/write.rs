@@ -70,6 +70,26 @@ impl Out {
             self.i16(x.clamp(-32_768.0, 32_767.0) as i64);
         }
     }
+    /// A node's or leaf's box: floats in BSP2, shorts otherwise.
+    fn bounds(&mut self, mins: [f32; 3], maxs: [f32; 3], float: bool) {
+        if float {
+            self.vec3(mins);
+            self.vec3(maxs);
+        } else {
+            self.short3(mins);
+            self.short3(maxs);
+        }
+    }
+    /// A first/count pair (faces, mark surfaces, edge vertices): 32 bits wide, else 16.
+    fn pair(&mut self, a: u32, b: u32, wide: bool) {
+        if wide {
+            self.u32(a);
+            self.u32(b);
+        } else {
+            self.u16(a);
+            self.u16(b);
+        }
+    }
 }
 
 /// A child in the file's encoding.
@@ -168,20 +188,8 @@ pub fn write(bsp: &Bsp, version: Version) -> Result<Vec<u8>, BspError> {
                 o.i16(child(c).into());
             }
         }
-        if float_bounds {
-            o.vec3(n.mins);
-            o.vec3(n.maxs);
-        } else {
-            o.short3(n.mins);
-            o.short3(n.maxs);
-        }
-        if wide {
-            o.u32(n.first_face);
-            o.u32(n.num_faces);
-        } else {
-            o.u16(n.first_face);
-            o.u16(n.num_faces);
-        }
+        o.bounds(n.mins, n.maxs, float_bounds);
+        o.pair(n.first_face, n.num_faces, wide);
     }
     lumps.push(o.data);
 
@@ -238,20 +246,8 @@ pub fn write(bsp: &Bsp, version: Version) -> Result<Vec<u8>, BspError> {
     for l in &bsp.leafs {
         o.i32(l.contents);
         o.i32(l.visofs.map_or(-1, |x| x as i32));
-        if float_bounds {
-            o.vec3(l.mins);
-            o.vec3(l.maxs);
-        } else {
-            o.short3(l.mins);
-            o.short3(l.maxs);
-        }
-        if wide {
-            o.u32(l.first_marksurface);
-            o.u32(l.num_marksurfaces);
-        } else {
-            o.u16(l.first_marksurface);
-            o.u16(l.num_marksurfaces);
-        }
+        o.bounds(l.mins, l.maxs, float_bounds);
+        o.pair(l.first_marksurface, l.num_marksurfaces, wide);
         o.data.extend_from_slice(&l.ambient);
     }
     lumps.push(o.data);
@@ -268,13 +264,7 @@ pub fn write(bsp: &Bsp, version: Version) -> Result<Vec<u8>, BspError> {
 
     let mut o = Out { data: Vec::new() };
     for e in &bsp.edges {
-        for &v in e {
-            if wide {
-                o.u32(v);
-            } else {
-                o.u16(v);
-            }
-        }
+        o.pair(e[0], e[1], wide);
     }
     lumps.push(o.data);
 

@@ -443,16 +443,17 @@ fn emit_clip(
             }
         }
     }
+    fn leaf_code(solid: &[bool], l: u32) -> i32 {
+        if solid[l as usize] {
+            contents::SOLID
+        } else {
+            contents::EMPTY
+        }
+    }
     // What each subtree comes to: one contents (every leaf below alike) or a node to write.
     fn collapse(c: TreeChild, tree: &bsp3d::Tree, solid: &[bool], memo: &mut [i32]) -> i32 {
         match c {
-            TreeChild::Leaf(l) => {
-                if solid[l as usize] {
-                    contents::SOLID
-                } else {
-                    contents::EMPTY
-                }
-            }
+            TreeChild::Leaf(l) => leaf_code(solid, l),
             TreeChild::Node(n) => {
                 let node = tree.nodes[n as usize];
                 let f = collapse(node.children[0], tree, solid, memo);
@@ -465,13 +466,7 @@ fn emit_clip(
     // Written in pre-order: the engines require every node of a hull to follow its head node.
     fn emit(c: TreeChild, tree: &bsp3d::Tree, solid: &[bool], memo: &[i32], set: &PlaneSet, planes: &mut Planes, out: &mut Vec<ClipNode>) -> i32 {
         match c {
-            TreeChild::Leaf(l) => {
-                if solid[l as usize] {
-                    contents::SOLID
-                } else {
-                    contents::EMPTY
-                }
-            }
+            TreeChild::Leaf(l) => leaf_code(solid, l),
             TreeChild::Node(n) if memo[n as usize] < 0 => memo[n as usize],
             TreeChild::Node(n) => {
                 let node = tree.nodes[n as usize];
