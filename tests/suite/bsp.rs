@@ -295,19 +295,17 @@ fn our_bsp_read_back_renders_as_our_level() {
         for (label, subdivide, limit) in [("whole", None, 0.0005), ("subdivided", Some(240.0), 0.10)] {
             let export = level_to_bsp(&level, &ExportOptions { subdivide }).unwrap();
             let bsp_path = dir.join(format!("{name}-{label}.bsp"));
-            std::fs::write(&bsp_path, sightline::bspfile::write(&export.bsp, sightline::bspfile::Version::Bsp29).unwrap())
-                .unwrap();
+            std::fs::write(
+                &bsp_path,
+                sightline::bspfile::write(&export.bsp, sightline::bspfile::Version::Bsp29).unwrap(),
+            )
+            .unwrap();
             if let Some(lit) = &export.lit {
                 std::fs::write(bsp_path.with_extension("lit"), lit).unwrap();
             }
-            let (back, _) = sightline::load_level(
-                &bsp_path,
-                None,
-                &import,
-                &Default::default(),
-                &sightline::compile::Quiet,
-            )
-            .unwrap();
+            let (back, _) =
+                sightline::load_level(&bsp_path, None, &import, &Default::default(), &sightline::compile::Quiet)
+                    .unwrap();
             assert!(back.lightmaps.is_some() && back.surfaces.is_some(), "{name}: no light or textures read back");
             let (a, b) = (Scene::new(level.clone()), Scene::new(back));
             let mut r = Renderer::new();

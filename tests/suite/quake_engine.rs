@@ -14,9 +14,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use sightline::glam::DVec3;
 use sightline::collide::trace::{BoxShape, BspTracer, Tracer};
 use sightline::compile::CompileOptions;
+use sightline::glam::DVec3;
 use sightline::level::{Contents, Level};
 
 use super::brushmaps::shared_maps;
@@ -45,9 +45,7 @@ const POP: [&str; 16] = [
 
 /// Pixels of `gfx/pop.lmp`.
 fn pop_lmp() -> Vec<u8> {
-    POP.iter()
-        .flat_map(|row| (0..16).map(move |i| u8::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap()))
-        .collect()
+    POP.iter().flat_map(|row| (0..16).map(move |i| u8::from_str_radix(&row[2 * i..2 * i + 2], 16).unwrap())).collect()
 }
 
 /// An alias model with one 8×8 skin, three vertices, one triangle and one frame: what
@@ -412,7 +410,17 @@ fn quakespasm_loads_every_shared_map_we_compile_and_agrees_on_contents_and_trace
         // The CLI a mapper runs (fast vis and light: the geometry is what is probed).
         let out = run(
             "mapc",
-            &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "fast", "--allow-leak"],
+            &[
+                "build",
+                map.to_str().unwrap(),
+                "-o",
+                bsp.to_str().unwrap(),
+                "--vis",
+                "fast",
+                "--light",
+                "fast",
+                "--allow-leak",
+            ],
         );
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
         // Our level of the same map (light and PVS do not change its solids).
@@ -430,7 +438,10 @@ fn quakespasm_loads_every_shared_map_we_compile_and_agrees_on_contents_and_trace
         std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
         let bad = complaints(&log);
         if !ok || !log.contains("PROBES END") || !bad.is_empty() {
-            failures.push(format!("{name}: engine exit ok={ok}, complaints {bad:?} (log: {})", dir.join(format!("{name}.log")).display()));
+            failures.push(format!(
+                "{name}: engine exit ok={ok}, complaints {bad:?} (log: {})",
+                dir.join(format!("{name}.log")).display()
+            ));
             continue;
         }
         let a = compare(&log, &expect);
@@ -459,7 +470,8 @@ fn quakespasm_refuses_a_bsp_with_a_broken_lump() {
     let dir = scratch("quakespasm-broken");
     let id1 = game_dir(&dir);
     let bsp = id1.join("maps/broken.bsp");
-    let out = run("mapc", &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "none"]);
+    let out =
+        run("mapc", &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "none"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\n{HEADLESS}", spawn_functions(&bsp)));
     let (ok, log) = quakespasm(&dir, "broken");
@@ -474,7 +486,6 @@ fn quakespasm_refuses_a_bsp_with_a_broken_lump() {
     assert!(!ok, "quakespasm accepted a BSP with a broken faces lump:\n{log}");
     assert!(log.to_ascii_lowercase().contains("funny lump size"), "{log}");
 }
-
 
 /// The client's extra files: `gfx.wad` with a blank `conchars`, Quake's palette (read from the
 /// shared textures folder, never copied into the project), a colormap and a blank console
@@ -548,11 +559,25 @@ fn quakespasm_draws_our_bsp_as_we_do() {
         let t = textures.to_str().unwrap();
         let out = run(
             "mapc",
-            &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "fast", "--wad-path", t],
+            &[
+                "build",
+                map.to_str().unwrap(),
+                "-o",
+                bsp.to_str().unwrap(),
+                "--vis",
+                "fast",
+                "--light",
+                "fast",
+                "--wad-path",
+                t,
+            ],
         );
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
         let _ = std::fs::remove_file(id1.join("progs.dat"));
-        compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n", spawn_functions(&bsp)));
+        compile_progs(
+            &id1,
+            &format!("{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n", spawn_functions(&bsp)),
+        );
         let run_qs = Command::new("timeout")
             .arg("120")
             .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24"])
@@ -579,7 +604,18 @@ fn quakespasm_draws_our_bsp_as_we_do() {
         let ours_path = dir.join(format!("{name}-ours.png"));
         let out = run(
             "vischeck",
-            &["render", bsp.to_str().unwrap(), "--wad-path", t, "--camera", "start", "--size", "640x480", "-o", ours_path.to_str().unwrap()],
+            &[
+                "render",
+                bsp.to_str().unwrap(),
+                "--wad-path",
+                t,
+                "--camera",
+                "start",
+                "--size",
+                "640x480",
+                "-o",
+                ours_path.to_str().unwrap(),
+            ],
         );
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
         let ours = image::open(&ours_path).unwrap().to_rgb8();
@@ -587,7 +623,18 @@ fn quakespasm_draws_our_bsp_as_we_do() {
         let flat_path = dir.join(format!("{name}-flat.png"));
         let out = run(
             "vischeck",
-            &["render", bsp.to_str().unwrap(), "--light", "flat", "--camera", "start", "--size", "640x480", "-o", flat_path.to_str().unwrap()],
+            &[
+                "render",
+                bsp.to_str().unwrap(),
+                "--light",
+                "flat",
+                "--camera",
+                "start",
+                "--size",
+                "640x480",
+                "-o",
+                flat_path.to_str().unwrap(),
+            ],
         );
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
         let flat = image::open(&flat_path).unwrap().to_rgb8();

@@ -181,7 +181,10 @@ fn main() -> ExitCode {
                 let output = b.output.clone().unwrap_or_else(|| default_output(&b.input, b.map.as_deref()));
                 sightline::atomic::check_destination(&output)?;
                 if (1..16).contains(&b.subdivide) {
-                    bail!("--subdivide {}: faces are split at luxel lines, 16 texels apart: use 16 to 240, or 0 for none", b.subdivide);
+                    bail!(
+                        "--subdivide {}: faces are split at luxel lines, 16 texels apart: use 16 to 240, or 0 for none",
+                        b.subdivide
+                    );
                 }
                 let emit = Emit {
                     format: OutFormat::choose(b.format.as_deref(), &output),
@@ -209,7 +212,12 @@ fn main() -> ExitCode {
                 threads: threads.count("mapc"),
                 ..CompileOptions::default()
             };
-            restage(&level, output.as_deref(), Emit { json, prt: false, policy, format: OutFormat::Lvl, subdivide: None }, Stage::Vis(&options))
+            restage(
+                &level,
+                output.as_deref(),
+                Emit { json, prt: false, policy, format: OutFormat::Lvl, subdivide: None },
+                Stage::Vis(&options),
+            )
         }
         Command::Light { level, output, light, threads, json } => restage(
             &level,
@@ -627,11 +635,8 @@ struct BspReport {
 
 impl BspReport {
     fn json(&self) -> serde_json::Value {
-        let lumps: serde_json::Map<String, serde_json::Value> = sightline::bspfile::LUMP_NAMES
-            .iter()
-            .zip(self.counts)
-            .map(|(n, c)| ((*n).to_string(), json!(c)))
-            .collect();
+        let lumps: serde_json::Map<String, serde_json::Value> =
+            sightline::bspfile::LUMP_NAMES.iter().zip(self.counts).map(|(n, c)| ((*n).to_string(), json!(c))).collect();
         json!({
             "format": self.version.name(),
             "promoted_to_bsp2": self.promoted,
@@ -692,14 +697,13 @@ fn write_bsp(
 ) -> Result<BspReport> {
     use sightline::bspfile::Version;
     let options = sightline::compile::to_bsp::ExportOptions { subdivide };
-    let export =
-        sightline::compile::to_bsp::level_to_bsp(level, &options).map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
+    let export = sightline::compile::to_bsp::level_to_bsp(level, &options)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
     // Past vanilla's 32,767 clip nodes only FitzQuake's descendants read BSP29's children (as
     // unsigned), and even they warn: such a map is BSP2's.
     let clip = export.bsp.clipnodes.len();
-    let overflow = sightline::bspfile::bsp29_overflow(&export.bsp).or(
-        (clip > 32_767 && format == OutFormat::BspAuto).then_some(("clipnodes (vanilla's signed children)", clip as u64, 32_767)),
-    );
+    let overflow = sightline::bspfile::bsp29_overflow(&export.bsp).or((clip > 32_767 && format == OutFormat::BspAuto)
+        .then_some(("clipnodes (vanilla's signed children)", clip as u64, 32_767)));
     let (version, promoted) = match (format, overflow) {
         (OutFormat::Bsp2, _) => (Version::Bsp2, None),
         (OutFormat::Bsp29, Some((lump, n, limit))) => bail!(
@@ -712,7 +716,8 @@ fn write_bsp(
         ),
         _ => (Version::Bsp29, None),
     };
-    let bytes = sightline::bspfile::write(&export.bsp, version).map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
+    let bytes =
+        sightline::bspfile::write(&export.bsp, version).map_err(|e| anyhow::anyhow!("{}: {e}", output.display()))?;
     let lit = export.lit.as_ref().map(|_| output.with_extension("lit"));
     sightline::atomic::write(output, &bytes, policy)?;
     if let (Some(path), Some(data)) = (&lit, &export.lit) {

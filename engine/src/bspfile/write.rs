@@ -19,7 +19,8 @@ pub fn bsp29_overflow(bsp: &Bsp) -> Option<(&'static str, u64, u64)> {
     }
     // Node and leaf bounds are 16-bit in BSP29.
     let out = |v: &[f32; 3]| v.iter().any(|&x| !(-32_768.0..=32_767.0).contains(&x));
-    if bsp.nodes.iter().any(|n| out(&n.mins) || out(&n.maxs)) || bsp.leafs.iter().any(|l| out(&l.mins) || out(&l.maxs)) {
+    if bsp.nodes.iter().any(|n| out(&n.mins) || out(&n.maxs)) || bsp.leafs.iter().any(|l| out(&l.mins) || out(&l.maxs))
+    {
         return Some(("node and leaf bounds (16-bit coordinates)", 32_768, 32_767));
     }
     if let Some(f) = bsp.faces.iter().find(|f| f.num_edges > 32_767) {

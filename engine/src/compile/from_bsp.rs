@@ -380,10 +380,8 @@ fn read_models(bsp: &Bsp, level: &mut Level, face_source: &mut Vec<u32>, materia
             face_source.push(fi);
         }
         if bounds.is_empty() {
-            bounds = Aabb::new(
-                DVec3::from(m.mins.map(f64::from)) + origin,
-                DVec3::from(m.maxs.map(f64::from)) + origin,
-            );
+            bounds =
+                Aabb::new(DVec3::from(m.mins.map(f64::from)) + origin, DVec3::from(m.maxs.map(f64::from)) + origin);
         }
         let brushes = level.brushes.len() as u32;
         level.models.push(crate::level::Model {
@@ -520,8 +518,7 @@ fn read_surfaces(bsp: &Bsp, path: &Path, palette_dirs: &[std::path::PathBuf], le
             }
         })
         .collect();
-    level.lightmaps =
-        Some(Lightmaps { faces: face_source.iter().map(|&fi| face_light[fi as usize]).collect(), data });
+    level.lightmaps = Some(Lightmaps { faces: face_source.iter().map(|&fi| face_light[fi as usize]).collect(), data });
 }
 
 fn parse_vec3(s: &str) -> Option<DVec3> {

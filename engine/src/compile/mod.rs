@@ -34,8 +34,8 @@ mod portals3d;
 mod skins2d;
 mod skins3d;
 pub mod subsectors;
-pub mod to_bsp;
 mod tjunc;
+pub mod to_bsp;
 
 use std::collections::BTreeMap;
 use std::path::Path;

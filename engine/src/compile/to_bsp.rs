@@ -37,8 +37,8 @@ use glam::DVec3;
 use super::brushes::{Brush as TreeBrush, BrushSide, PlaneSet};
 use super::bsp3d::{self, TreeChild};
 use crate::bspfile::{
-    self, contents, Bsp, Child, ClipNode, Face as QFace, Leaf as QLeaf, LumpInfo, MipTex, Model as QModel, Node as QNode,
-    Plane as QPlane, TexInfo as QTexInfo, Version,
+    self, contents, Bsp, Child, ClipNode, Face as QFace, Leaf as QLeaf, LumpInfo, MipTex, Model as QModel,
+    Node as QNode, Plane as QPlane, TexInfo as QTexInfo, Version,
 };
 use crate::geom::{Aabb, Plane, Winding, PLANE_EPSILON};
 use crate::level::lightmap::{FaceLightmap, LUXEL};
@@ -63,7 +63,8 @@ impl Default for ExportOptions {
     }
 }
 /// Quake's hulls 1 and 2: the player's box and the large monsters' (shamblers, fiends).
-pub const HULLS: [([f64; 3], [f64; 3]); 2] = [([-16.0, -16.0, -24.0], [16.0, 16.0, 32.0]), ([-32.0, -32.0, -24.0], [32.0, 32.0, 64.0])];
+pub const HULLS: [([f64; 3], [f64; 3]); 2] =
+    [([-16.0, -16.0, -24.0], [16.0, 16.0, 32.0]), ([-32.0, -32.0, -24.0], [32.0, 32.0, 64.0])];
 /// Texinfo flag: not lit, not subdivided (sky, liquids).
 const TEX_SPECIAL: u32 = 1;
 /// Side of a placeholder texture (a multiple of 16, as the engines require).
@@ -264,7 +265,12 @@ fn placeholder(name: &str) -> MipTex {
             px.push(if ((x / 16) + (y / 16)) % 2 == 0 { 6 } else { 11 });
         }
     }
-    MipTex { name: name.to_string(), width: PLACEHOLDER, height: PLACEHOLDER, mips: Some(mip_chain(PLACEHOLDER, PLACEHOLDER, &px)) }
+    MipTex {
+        name: name.to_string(),
+        width: PLACEHOLDER,
+        height: PLACEHOLDER,
+        mips: Some(mip_chain(PLACEHOLDER, PLACEHOLDER, &px)),
+    }
 }
 
 /// A texture name as a miptex holds it: lower case ASCII, at most 15 bytes (and a NUL).
@@ -305,7 +311,12 @@ impl Textures {
                         }
                     })
                 });
-                MipTex { name: name.clone(), width: w, height: h, mips: Some(stored.unwrap_or_else(|| mip_chain(w, h, &t.pixels))) }
+                MipTex {
+                    name: name.clone(),
+                    width: w,
+                    height: h,
+                    mips: Some(stored.unwrap_or_else(|| mip_chain(w, h, &t.pixels))),
+                }
             }
             _ => {
                 self.placeholders.push(name.clone());
@@ -413,11 +424,8 @@ fn expand(planes: &[Plane], mins: [f64; 3], maxs: [f64; 3]) -> Vec<Plane> {
 /// A tree of convex solids: `(planes, contents)` each.
 fn solids_tree(solids: &[(Vec<Plane>, BrushContents)]) -> (bsp3d::Tree, PlaneSet) {
     let mut set = PlaneSet::default();
-    let brushes: Vec<TreeBrush> = solids
-        .iter()
-        .enumerate()
-        .filter_map(|(i, (p, c))| tree_brush(p, &mut set, *c, i as u32))
-        .collect();
+    let brushes: Vec<TreeBrush> =
+        solids.iter().enumerate().filter_map(|(i, (p, c))| tree_brush(p, &mut set, *c, i as u32)).collect();
     let (tree, _) = bsp3d::build_tree(&brushes, &set);
     (tree, set)
 }
@@ -464,7 +472,15 @@ fn emit_clip(
         }
     }
     // Written in pre-order: the engines require every node of a hull to follow its head node.
-    fn emit(c: TreeChild, tree: &bsp3d::Tree, solid: &[bool], memo: &[i32], set: &PlaneSet, planes: &mut Planes, out: &mut Vec<ClipNode>) -> i32 {
+    fn emit(
+        c: TreeChild,
+        tree: &bsp3d::Tree,
+        solid: &[bool],
+        memo: &[i32],
+        set: &PlaneSet,
+        planes: &mut Planes,
+        out: &mut Vec<ClipNode>,
+    ) -> i32 {
         match c {
             TreeChild::Leaf(l) => leaf_code(solid, l),
             TreeChild::Node(n) if memo[n as usize] < 0 => memo[n as usize],
@@ -629,8 +645,7 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
         }
         parts.into_iter().map(|w| Piece { points: w.points, plane, texinfo: ti, special, source: fi }).collect()
     };
-    for fi in 0..world_faces {
-        let n = face_node[fi];
+    for (fi, &n) in face_node.iter().enumerate() {
         if n == u32::MAX {
             continue;
         }
@@ -646,12 +661,12 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
     let mut level_to_q: Vec<Vec<u32>> = vec![Vec::new(); level.faces.len()];
 
     let push_piece = |piece: &Piece,
-                          planes: &mut Planes,
-                          edges: &mut Edges,
-                          faces: &mut Vec<QFace>,
-                          lighting: &mut Vec<u8>,
-                          lit: &mut Vec<u8>,
-                          level_to_q: &mut Vec<Vec<u32>>| {
+                      planes: &mut Planes,
+                      edges: &mut Edges,
+                      faces: &mut Vec<QFace>,
+                      lighting: &mut Vec<u8>,
+                      lit: &mut Vec<u8>,
+                      level_to_q: &mut Vec<Vec<u32>>| {
         let (plane, back) = planes.id(&piece.plane);
         // Quake's order: clockwise seen from the front.
         let mut verts: Vec<u32> = piece.points.iter().rev().map(|&p| edges.vertex(p)).collect();
@@ -797,28 +812,32 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
     // Clip hulls of the world.
     let t0 = std::time::Instant::now();
     let mut clipnodes: Vec<ClipNode> = Vec::new();
-    let world_solids = |hull: Option<usize>, first: usize, count: usize, offset: DVec3| -> Vec<(Vec<Plane>, BrushContents)> {
-        level.brushes[first..first + count]
-            .iter()
-            .filter(|b| b.contents.blocks_movement())
-            .map(|b| {
-                let p: Vec<Plane> = level
-                    .brush_plane_list(b)
-                    .iter()
-                    .map(|p| Plane::new(p.normal, p.dist - p.normal.dot(offset)))
-                    .collect();
-                let p = match hull {
-                    Some(h) => expand(&p, HULLS[h].0, HULLS[h].1),
-                    None => p,
-                };
-                (p, BrushContents::Solid)
-            })
-            .collect()
-    };
+    let world_solids =
+        |hull: Option<usize>, first: usize, count: usize, offset: DVec3| -> Vec<(Vec<Plane>, BrushContents)> {
+            level.brushes[first..first + count]
+                .iter()
+                .filter(|b| b.contents.blocks_movement())
+                .map(|b| {
+                    let p: Vec<Plane> = level
+                        .brush_plane_list(b)
+                        .iter()
+                        .map(|p| Plane::new(p.normal, p.dist - p.normal.dot(offset)))
+                        .collect();
+                    let p = match hull {
+                        Some(h) => expand(&p, HULLS[h].0, HULLS[h].1),
+                        None => p,
+                    };
+                    (p, BrushContents::Solid)
+                })
+                .collect()
+        };
     // The outside fill of each hull is qbsp's: from beyond the solids, through every opening the
     // hull's box passes (the entities take no part: with none in open space, the flood fills
     // only what the outside reaches; a hull cannot leak where the world did not).
-    let entities = crate::source::map3d::Map3D { entities: level.entities.iter().take(1).cloned().collect(), ..Default::default() };
+    let entities = crate::source::map3d::Map3D {
+        entities: level.entities.iter().take(1).cloned().collect(),
+        ..Default::default()
+    };
     let mut world_heads = [0i32; 2];
     for (h, head) in world_heads.iter_mut().enumerate() {
         let solids = world_solids(Some(h), 0, level.world_brushes(), DVec3::ZERO);
@@ -862,7 +881,6 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
         let (tree, set) = solids_tree(&hull0);
         // Hull 0: nodes and leaves.
         let first_node = nodes.len() as u32;
-        let mut tree_nodes: Vec<(u32, u32)> = Vec::new(); // (tree node, quake node)
         fn walk0(
             c: TreeChild,
             tree: &bsp3d::Tree,
@@ -870,7 +888,6 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
             planes: &mut Planes,
             nodes: &mut Vec<QNode>,
             leafs: &mut Vec<QLeaf>,
-            order: &mut Vec<(u32, u32)>,
             bounds: ([f32; 3], [f32; 3]),
         ) -> Child {
             match c {
@@ -894,7 +911,6 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
                     let node = tree.nodes[n as usize];
                     let (plane, flip) = planes.id(set.get(node.plane));
                     let at = nodes.len();
-                    order.push((n, at as u32));
                     nodes.push(QNode {
                         plane,
                         children: [Child::Leaf(0); 2],
@@ -903,8 +919,8 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
                         first_face: 0,
                         num_faces: 0,
                     });
-                    let f = walk0(node.children[0], tree, set, planes, nodes, leafs, order, bounds);
-                    let b = walk0(node.children[1], tree, set, planes, nodes, leafs, order, bounds);
+                    let f = walk0(node.children[0], tree, set, planes, nodes, leafs, bounds);
+                    let b = walk0(node.children[1], tree, set, planes, nodes, leafs, bounds);
                     nodes[at].children = if flip { [b, f] } else { [f, b] };
                     Child::Node(at as u32)
                 }
@@ -926,11 +942,18 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
                     ambient: [0; 4],
                 });
                 let l = Child::Leaf(leafs.len() as u32 - 1);
-                nodes.push(QNode { plane, children: [l, l], mins: mbounds.0, maxs: mbounds.1, first_face: 0, num_faces: 0 });
+                nodes.push(QNode {
+                    plane,
+                    children: [l, l],
+                    mins: mbounds.0,
+                    maxs: mbounds.1,
+                    first_face: 0,
+                    num_faces: 0,
+                });
                 first_node
             }
             r => {
-                let _ = walk0(r, &tree, &set, &mut planes, &mut nodes, &mut leafs, &mut tree_nodes, mbounds);
+                let _ = walk0(r, &tree, &set, &mut planes, &mut nodes, &mut leafs, mbounds);
                 first_node
             }
         };
@@ -1023,7 +1046,10 @@ fn entity_text(level: &Level) -> String {
         // brushes are in the world), and the detail classes that became models are named as the
         // game's code knows them.
         let classname = match (e.classname.as_str(), model) {
-            ("func_group" | "func_detail" | "func_detail_wall" | "func_detail_fence" | "func_detail_illusionary", None) => continue,
+            (
+                "func_group" | "func_detail" | "func_detail_wall" | "func_detail_fence" | "func_detail_illusionary",
+                None,
+            ) => continue,
             ("func_detail_illusionary" | "func_illusionary_visblocker", Some(_)) => "func_illusionary",
             ("func_detail_wall" | "func_detail_fence" | "func_detail", Some(_)) => "func_wall",
             (c, _) => c,
