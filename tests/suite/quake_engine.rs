@@ -553,6 +553,7 @@ fn quakespasm_draws_our_bsp_as_we_do() {
     client_files(&id1, &textures.join("palette.lmp"));
     let qs = require_program("quakespasm", "quakespasm");
     let mut scores: Vec<(f64, String)> = Vec::new();
+    let mut exit_hangs: Vec<&str> = Vec::new();
     for name in ["lq_start", "lq_e0m1", "lq_lqdm13", "lq_e1m5", "id_e1m1", "id_dm3"] {
         let map = maps.iter().find(|m| m.file_stem().unwrap() == name).unwrap();
         let bsp = id1.join("maps").join(format!("{name}.bsp"));
@@ -578,9 +579,12 @@ fn quakespasm_draws_our_bsp_as_we_do() {
             &id1,
             &format!("{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n", spawn_functions(&bsp)),
         );
+        // The engine under its own timeout inside xvfb-run, so that it is the one killed: its
+        // client sometimes hangs on the way out after writing the screenshot and saving its
+        // config (in a futex, with Mesa's threads), and a hang at exit is counted, not fatal.
         let run_qs = Command::new("timeout")
-            .arg("120")
-            .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24"])
+            .arg("150")
+            .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "timeout", "-k", "5", "60"])
             .arg(&qs)
             .arg("-basedir")
             .arg(&dir)
@@ -600,6 +604,9 @@ fn quakespasm_draws_our_bsp_as_we_do() {
         let Some(shot) = shot else {
             panic!("{name}: no screenshot (exit {:?}):\n{log}", run_qs.status);
         };
+        if !run_qs.status.success() {
+            exit_hangs.push(name);
+        }
         let theirs = image::open(&shot).unwrap().to_rgb8();
         let ours_path = dir.join(format!("{name}-ours.png"));
         let out = run(
@@ -647,6 +654,7 @@ fn quakespasm_draws_our_bsp_as_we_do() {
     scores.sort_by(|a, b| a.0.total_cmp(&b.0));
     let table: Vec<String> = scores.iter().map(|(_, n)| n.clone()).collect();
     eprintln!("quakespasm against vischeck render (share within 24 levels):\n  {}", table.join("\n  "));
+    eprintln!("engine runs killed after their screenshot (hung on the way out): {exit_hangs:?}");
     let median = scores[scores.len() / 2].0;
     assert!(scores[0].0 >= 0.60, "the worst map agrees on {:.3} of its pixels: {table:?}", scores[0].0);
     assert!(median >= 0.85, "median agreement {median:.3}: {table:?}");
