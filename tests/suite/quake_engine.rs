@@ -1,3 +1,6 @@
+//! (Why this file is long: the two engine tests share one harness — the game folder's bytes, the
+//! QuakeC build, the probes and our answers to them — which no other module uses.)
+//!
 //! A real Quake engine loads our BSPs (issue 31 §3): every shared map compiled by
 //! `mapc build MAP.map -o MAP.bsp` is loaded by Debian's quakespasm as a dedicated server, which
 //! must exit 0 with no error; a QuakeC probe compiled by fteqcc from the project's own source
@@ -139,6 +142,15 @@ fn quakespasm(dir: &Path, map: &str) -> (bool, String) {
 
 /// game.qc's switch for the dedicated probes (world.qc runs them and quits on the first frame).
 const HEADLESS: &str = "float() rendering = { return 0; };\n";
+
+/// `mapc build MAP -o BSP --vis fast` with `extra` flags: the CLI a mapper runs (fast vis: the
+/// tests probe and draw geometry and light, not the PVS's tightness).
+fn build_bsp(map: &Path, bsp: &Path, extra: &[&str]) {
+    let mut args = vec!["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast"];
+    args.extend_from_slice(extra);
+    let out = run("mapc", &args);
+    assert!(out.status.success(), "{}: {}", map.display(), String::from_utf8_lossy(&out.stderr));
+}
 
 /// A tiny seeded generator (the probes must be the same every run).
 struct Lcg(u64);
@@ -407,22 +419,8 @@ fn quakespasm_loads_every_shared_map_we_compile_and_agrees_on_contents_and_trace
     for map in &maps {
         let name = map.file_stem().unwrap().to_string_lossy().into_owned();
         let bsp = id1.join("maps").join(format!("{name}.bsp"));
-        // The CLI a mapper runs (fast vis and light: the geometry is what is probed).
-        let out = run(
-            "mapc",
-            &[
-                "build",
-                map.to_str().unwrap(),
-                "-o",
-                bsp.to_str().unwrap(),
-                "--vis",
-                "fast",
-                "--light",
-                "fast",
-                "--allow-leak",
-            ],
-        );
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        // Fast light: the geometry is what is probed.
+        build_bsp(map, &bsp, &["--light", "fast", "--allow-leak"]);
         // Our level of the same map (light and PVS do not change its solids).
         let options = CompileOptions {
             vis: sightline::level::pvs::VisMode::Fast,
@@ -470,9 +468,7 @@ fn quakespasm_refuses_a_bsp_with_a_broken_lump() {
     let dir = scratch("quakespasm-broken");
     let id1 = game_dir(&dir);
     let bsp = id1.join("maps/broken.bsp");
-    let out =
-        run("mapc", &["build", map.to_str().unwrap(), "-o", bsp.to_str().unwrap(), "--vis", "fast", "--light", "none"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    build_bsp(map, &bsp, &["--light", "none"]);
     compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\n{HEADLESS}", spawn_functions(&bsp)));
     let (ok, log) = quakespasm(&dir, "broken");
     assert!(ok && log.contains("PROBES END"), "the intact BSP loads:\n{log}");
@@ -558,22 +554,7 @@ fn quakespasm_draws_our_bsp_as_we_do() {
         let map = maps.iter().find(|m| m.file_stem().unwrap() == name).unwrap();
         let bsp = id1.join("maps").join(format!("{name}.bsp"));
         let t = textures.to_str().unwrap();
-        let out = run(
-            "mapc",
-            &[
-                "build",
-                map.to_str().unwrap(),
-                "-o",
-                bsp.to_str().unwrap(),
-                "--vis",
-                "fast",
-                "--light",
-                "fast",
-                "--wad-path",
-                t,
-            ],
-        );
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        build_bsp(map, &bsp, &["--light", "fast", "--wad-path", t]);
         let _ = std::fs::remove_file(id1.join("progs.dat"));
         compile_progs(
             &id1,

@@ -1,3 +1,6 @@
+//! (Why this file is long: it is every `mapc` subcommand's argument list and its report, the
+//! CLI surface in one place; the work itself is the engine's.)
+//!
 //! mapc: the map compiler. `mapc build MAP` compiles a map source (a native `.ron` map, or maps
 //! of a Doom WAD) into `.lvl` files; `mapc info LEVEL` prints a compiled level's statistics.
 

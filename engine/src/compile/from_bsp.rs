@@ -1,3 +1,6 @@
+//! (Why this file is long: it is the reader's half of `to_bsp` — tree, faces, portals, surfaces,
+//! light and models of one BSP, each needing the others' numbering.)
+//!
 //! A Quake BSP (ours or another compiler's) as a [`Level`], so that every tool that takes a
 //! level — `vischeck pvs`, `vischeck render`, `walk`, `mapc vis` — takes a BSP too.
 //!

@@ -1,3 +1,7 @@
+//! (Why this file is long: it makes all fifteen lumps of one file from one level, and each lump
+//! needs another's numbering — planes, edges, texinfo and the luxel windows are shared by the
+//! world and the models — so they are built in one pass over shared tables.)
+//!
 //! A compiled brush level as a Quake BSP ([`Bsp`]), for Quake engines: `mapc build MAP.map -o
 //! MAP.bsp`. Every lump is made from the level:
 //!
