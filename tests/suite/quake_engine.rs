@@ -550,6 +550,7 @@ fn quakespasm_draws_our_bsp_as_we_do() {
     let qs = require_program("quakespasm", "quakespasm");
     let mut scores: Vec<(f64, String)> = Vec::new();
     let mut exit_hangs: Vec<&str> = Vec::new();
+    let mut start_hangs: Vec<&str> = Vec::new();
     for name in ["lq_start", "lq_e0m1", "lq_lqdm13", "lq_e1m5", "id_e1m1", "id_dm3"] {
         let map = maps.iter().find(|m| m.file_stem().unwrap() == name).unwrap();
         let bsp = id1.join("maps").join(format!("{name}.bsp"));
@@ -561,29 +562,38 @@ fn quakespasm_draws_our_bsp_as_we_do() {
             &format!("{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n", spawn_functions(&bsp)),
         );
         // The engine under its own timeout inside xvfb-run, so that it is the one killed: its
-        // client sometimes hangs on the way out after writing the screenshot and saving its
-        // config (in a futex, with Mesa's threads), and a hang at exit is counted, not fatal.
-        let run_qs = Command::new("timeout")
-            .arg("150")
-            .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "timeout", "-k", "5", "60"])
-            .arg(&qs)
-            .arg("-basedir")
-            .arg(&dir)
-            .args(["-window", "-width", "640", "-height", "480", "-nosound", "+map", name])
-            .output()
-            .expect("run quakespasm under xvfb-run");
-        let log = format!("{}{}", String::from_utf8_lossy(&run_qs.stdout), String::from_utf8_lossy(&run_qs.stderr));
-        std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
-        // The engine names its screenshot (spasmNNNN.png, the first free number) and writes it
-        // in its user folder (~/.quakespasm/id1, from the password database) or the game folder.
-        let file = log.lines().find_map(|l| l.strip_prefix("Wrote ")).map(str::trim).unwrap_or("");
-        let user_home = Command::new("sh").args(["-c", "getent passwd $(id -u) | cut -d: -f6"]).output().ok();
-        let user_home = user_home.map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default();
-        let shot = [PathBuf::from(&user_home).join(".quakespasm/id1").join(file), id1.join(file)]
-            .into_iter()
-            .find(|p| !file.is_empty() && p.is_file());
-        let Some(shot) = shot else {
-            panic!("{name}: no screenshot (exit {:?}):\n{log}", run_qs.status);
+        // client sometimes hangs (on the way out after its screenshot, or, on a loaded machine,
+        // while it starts: in a futex, with Mesa's threads). A hang after the screenshot is
+        // counted; a run with no screenshot is tried again, three times at most, and counted.
+        let mut attempt = 0;
+        let (run_qs, shot) = loop {
+            attempt += 1;
+            let run_qs = Command::new("timeout")
+                .arg("150")
+                .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "timeout", "-k", "5", "60"])
+                .arg(&qs)
+                .arg("-basedir")
+                .arg(&dir)
+                .args(["-window", "-width", "640", "-height", "480", "-nosound", "+map", name])
+                .output()
+                .expect("run quakespasm under xvfb-run");
+            let log = format!("{}{}", String::from_utf8_lossy(&run_qs.stdout), String::from_utf8_lossy(&run_qs.stderr));
+            std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
+            // The engine names its screenshot (spasmNNNN.png, the first free number) and writes
+            // it in its user folder (~/.quakespasm/id1, from the password database) or the game
+            // folder.
+            let file = log.lines().find_map(|l| l.strip_prefix("Wrote ")).map(str::trim).unwrap_or("");
+            let user_home = Command::new("sh").args(["-c", "getent passwd $(id -u) | cut -d: -f6"]).output().ok();
+            let user_home =
+                user_home.map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default();
+            let shot = [PathBuf::from(&user_home).join(".quakespasm/id1").join(file), id1.join(file)]
+                .into_iter()
+                .find(|p| !file.is_empty() && p.is_file());
+            match shot {
+                Some(shot) => break (run_qs, shot),
+                None if attempt < 3 => start_hangs.push(name),
+                None => panic!("{name}: no screenshot in {attempt} runs (last exit {:?}):\n{log}", run_qs.status),
+            }
         };
         if !run_qs.status.success() {
             exit_hangs.push(name);
@@ -636,6 +646,7 @@ fn quakespasm_draws_our_bsp_as_we_do() {
     let table: Vec<String> = scores.iter().map(|(_, n)| n.clone()).collect();
     eprintln!("quakespasm against vischeck render (share within 24 levels):\n  {}", table.join("\n  "));
     eprintln!("engine runs killed after their screenshot (hung on the way out): {exit_hangs:?}");
+    eprintln!("engine runs killed with no screenshot and tried again: {start_hangs:?}");
     let median = scores[scores.len() / 2].0;
     assert!(scores[0].0 >= 0.60, "the worst map agrees on {:.3} of its pixels: {table:?}", scores[0].0);
     assert!(median >= 0.85, "median agreement {median:.3}: {table:?}");
