@@ -132,7 +132,7 @@ fn contents_at(level: &Level, p: DVec3) -> Contents {
 }
 
 /// The material name of the first face a ray from `o` along `dir` meets, and the distance.
-fn face_along(level: &Level, o: DVec3, dir: DVec3) -> Option<(String, f64)> {
+pub(super) fn face_along(level: &Level, o: DVec3, dir: DVec3) -> Option<(String, f64)> {
     let mut stack = Vec::new();
     level
         .first_hit(&Ray::segment(o, dir, 1e6), &mut stack)

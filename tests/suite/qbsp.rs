@@ -142,3 +142,74 @@ fn func_detail_does_not_seal_and_func_detail_wall_does() {
     let level = with_wall("func_detail_wall").expect("func_detail_wall seals, as in ericw-tools");
     assert!(level.models.is_empty(), "detail is part of the world, not a model");
 }
+
+#[test]
+fn quake_2s_detail_contents_flag_is_detail_and_does_not_seal() {
+    // The room with its east wall's sides carrying Quake 2's contents, flags and value.
+    let with_contents = |contents: u32| {
+        let mut text = String::from("{\n\"classname\" \"worldspawn\"\n");
+        for (i, (min, max)) in ROOM_SLABS.into_iter().enumerate() {
+            let brush = cuboid(min, max, "WALL");
+            if i == 3 {
+                text.push_str(&brush.replace("WALL 0 0 0 1 1", &format!("WALL 0 0 0 1 1 {contents} 0 0")));
+            } else {
+                text.push_str(&brush);
+            }
+        }
+        text.push_str("}\n{\n\"classname\" \"info_player_start\"\n\"origin\" \"-40 -40 24\"\n}\n");
+        compile_text(&text)
+    };
+    // CONTENTS_SOLID (1): an ordinary wall.
+    with_contents(1).expect("a solid Quake 2 brush seals");
+    // CONTENTS_DETAIL (0x8000000) | CONTENTS_SOLID: func_detail, which does not seal.
+    match with_contents(0x0800_0001) {
+        Err(sightline::compile::CompileError::Leak(leak)) => assert_eq!(leak.classname, "info_player_start"),
+        other => panic!("the detail flag was dropped: {:?}", other.map(|l| l.leaves.len())),
+    }
+}
+
+#[test]
+fn a_liquid_does_not_split_the_clusters() {
+    let pool = cuboid([-64, -64, 0], [64, 64, 32], "*WATER1");
+    let level = compile_text(&room(&format!("{{\n\"classname\" \"func_group\"\n{pool}}}\n"))).unwrap();
+    let leaf = |p: DVec3| &level.leaves[level.point_leaf(p) as usize];
+    let (water, air) = (leaf(DVec3::new(0.0, 0.0, 16.0)), leaf(DVec3::new(0.0, 0.0, 64.0)));
+    use sightline::level::Contents;
+    assert_eq!((water.contents, air.contents), (Contents::Water, Contents::Empty));
+    assert_eq!(water.cluster, air.cluster, "the water's surface split the room's cluster");
+    assert_eq!(level.cluster_count(), 1);
+}
+
+#[test]
+fn of_two_brushes_with_a_side_on_one_plane_the_later_gives_the_face() {
+    // A thin brush whose top lies on the floor's top, after the floor brush and before it.
+    let thin = cuboid([-80, -80, -8], [80, 80, 0], "LATER");
+    let floor_material = |text: &str| {
+        let level = compile_text(text).unwrap();
+        super::brushmaps::face_along(&level, DVec3::new(8.0, 8.0, 64.0), DVec3::NEG_Z).map(|(m, _)| m)
+    };
+    let world = |before: &str, after: &str| {
+        let mut text = format!("{{\n\"classname\" \"worldspawn\"\n{before}");
+        for (min, max) in ROOM_SLABS {
+            text.push_str(&cuboid(min, max, "WALL"));
+        }
+        text + after + "}\n{\n\"classname\" \"info_player_start\"\n\"origin\" \"-40 -40 24\"\n}\n"
+    };
+    assert_eq!(floor_material(&world("", &thin)).as_deref(), Some("LATER"));
+    let first = world(&thin, "");
+    assert_eq!(floor_material(&first).as_deref(), Some("WALL"));
+}
+
+#[test]
+fn a_side_without_its_texture_numbers_is_named_in_the_mappers_terms() {
+    let text = room("").replacen("WALL 0 0 0 1 1\n", "WALL 0 0\n", 1);
+    let w = warnings_of(&text);
+    assert!(
+        w.iter().any(|m| m.contains("texture offset, rotation and scale of WALL are missing") && m.contains("side 0")),
+        "{w:?}"
+    );
+    // A number past the coordinate limit is an error at its line and column, not a warning.
+    let text = room("").replacen("WALL 0 0 0 1 1\n", "WALL 0 0 0 1e12 1\n", 1);
+    let e = sightline::source::quake::parse(&text, Path::new("keys.map")).unwrap_err().to_string();
+    assert!(e.contains("keys.map:4:") && e.contains("texture offset, rotation or scale 1e12 of WALL"), "{e}");
+}

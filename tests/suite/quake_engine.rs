@@ -242,15 +242,16 @@ fn probes(level: &Level) -> (String, Vec<Expect>) {
 
 /// A spawn function for every class the BSP's entities name: brush models solid (or drawn and
 /// not solid, or removed for triggers) where the map puts them, as our level has them; point
-/// entities removed.
-fn spawn_functions(bsp: &Path) -> String {
-    let b = sightline::bspfile::load(bsp).unwrap();
-    let ents = sightline::bspfile::parse_entities(&b.entities).unwrap();
+/// entities removed. Over several BSPs of one map, one function a class.
+fn spawn_functions(bsps: &[&Path]) -> String {
     let mut classes: std::collections::BTreeMap<String, bool> = std::collections::BTreeMap::new();
-    for e in &ents {
-        let Some(c) = e.get("classname") else { continue };
-        let model = e.get("model").is_some_and(|m| m.starts_with('*'));
-        *classes.entry(c.to_string()).or_default() |= model;
+    for bsp in bsps {
+        let b = sightline::bspfile::load(bsp).unwrap();
+        for e in &sightline::bspfile::parse_entities(&b.entities).unwrap() {
+            let Some(c) = e.get("classname") else { continue };
+            let model = e.get("model").is_some_and(|m| m.starts_with('*'));
+            *classes.entry(c.to_string()).or_default() |= model;
+        }
     }
     let mut qc = String::new();
     for (c, model) in classes {
@@ -431,7 +432,7 @@ fn quakespasm_loads_every_shared_map_we_compile_and_agrees_on_contents_and_trace
         let (level, _) = compile_file(map, &options).unwrap();
         let (probe_qc, expect) = probes(&level);
         let _ = std::fs::remove_file(id1.join("progs.dat"));
-        compile_progs(&id1, &format!("{}\n{probe_qc}\n{HEADLESS}", spawn_functions(&bsp)));
+        compile_progs(&id1, &format!("{}\n{probe_qc}\n{HEADLESS}", spawn_functions(&[&bsp])));
         let (ok, log) = quakespasm(&dir, &name);
         std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
         let bad = complaints(&log);
@@ -469,7 +470,7 @@ fn quakespasm_refuses_a_bsp_with_a_broken_lump() {
     let id1 = game_dir(&dir);
     let bsp = id1.join("maps/broken.bsp");
     build_bsp(map, &bsp, &["--light", "none"]);
-    compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\n{HEADLESS}", spawn_functions(&bsp)));
+    compile_progs(&id1, &format!("{}\nvoid() probes = {{}};\n{HEADLESS}", spawn_functions(&[&bsp])));
     let (ok, log) = quakespasm(&dir, "broken");
     assert!(ok && log.contains("PROBES END"), "the intact BSP loads:\n{log}");
     let mut data = std::fs::read(&bsp).unwrap();
@@ -531,6 +532,62 @@ fn agreement(a: &image::RgbImage, b: &image::RgbImage, flat: &image::RgbImage) -
     (same as f64 / counted.max(1) as f64, 1.0 - counted as f64 / all)
 }
 
+/// A client screenshot and whether the engine exited by itself.
+struct Shot {
+    path: PathBuf,
+    exited: bool,
+}
+
+/// The client's screenshot of `maps/MAP.bsp`'s start view (world.qc takes it and quits).
+///
+/// The engine runs under its own timeout inside xvfb-run, so that it is the one killed: its
+/// client sometimes hangs (on the way out after its screenshot, or, on a loaded machine, while it
+/// starts: in a futex, with Mesa's threads). A hang after the screenshot is the caller's to count;
+/// a run with no screenshot is tried again, three times at most, and counted in `start_hangs`.
+fn client_shot<'a>(
+    qs: &Path,
+    dir: &Path,
+    id1: &Path,
+    map: &str,
+    label: &'a str,
+    start_hangs: &mut Vec<&'a str>,
+) -> Shot {
+    let mut attempt = 0;
+    loop {
+        attempt += 1;
+        let run_qs = Command::new("timeout")
+            .arg("150")
+            .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "timeout", "-k", "5", "60"])
+            .arg(qs)
+            .arg("-basedir")
+            .arg(dir)
+            .args(["-window", "-width", "640", "-height", "480", "-nosound", "+map", map])
+            .output()
+            .expect("run quakespasm under xvfb-run");
+        let log = format!("{}{}", String::from_utf8_lossy(&run_qs.stdout), String::from_utf8_lossy(&run_qs.stderr));
+        std::fs::write(dir.join(format!("{map}.log")), &log).unwrap();
+        // The engine names its screenshot (spasmNNNN.png, the first free number) and writes it
+        // in its user folder (~/.quakespasm/id1, from the password database) or the game folder.
+        let file = log.lines().find_map(|l| l.strip_prefix("Wrote ")).map(str::trim).unwrap_or("");
+        let user_home = Command::new("sh").args(["-c", "getent passwd $(id -u) | cut -d: -f6"]).output().ok();
+        let user_home = user_home.map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default();
+        let shot = [PathBuf::from(&user_home).join(".quakespasm/id1").join(file), id1.join(file)]
+            .into_iter()
+            .find(|p| !file.is_empty() && p.is_file());
+        match shot {
+            Some(path) => {
+                // Moved out of the engine's folder, so the next run's number is free again.
+                let kept = dir.join(format!("{map}-quakespasm.png"));
+                std::fs::rename(&path, &kept).or_else(|_| std::fs::copy(&path, &kept).map(|_| ())).unwrap();
+                let _ = std::fs::remove_file(&path);
+                return Shot { path: kept, exited: run_qs.status.success() };
+            }
+            None if attempt < 3 => start_hangs.push(label),
+            None => panic!("{map}: no screenshot in {attempt} runs (last exit {:?}):\n{log}", run_qs.status),
+        }
+    }
+}
+
 /// The engine's client draws the start view of our BSP (under Xvfb, Mesa's software GL) as
 /// `vischeck render --camera start` draws it: nearest texels, no HUD, crosshair or view model,
 /// the player standing at `info_player_start` with the eye 22 units above its origin (the
@@ -559,43 +616,10 @@ fn quakespasm_draws_our_bsp_as_we_do() {
         let _ = std::fs::remove_file(id1.join("progs.dat"));
         compile_progs(
             &id1,
-            &format!("{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n", spawn_functions(&bsp)),
+            &format!("{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n", spawn_functions(&[&bsp])),
         );
-        // The engine under its own timeout inside xvfb-run, so that it is the one killed: its
-        // client sometimes hangs (on the way out after its screenshot, or, on a loaded machine,
-        // while it starts: in a futex, with Mesa's threads). A hang after the screenshot is
-        // counted; a run with no screenshot is tried again, three times at most, and counted.
-        let mut attempt = 0;
-        let (run_qs, shot) = loop {
-            attempt += 1;
-            let run_qs = Command::new("timeout")
-                .arg("150")
-                .args(["xvfb-run", "-a", "-s", "-screen 0 1024x768x24", "timeout", "-k", "5", "60"])
-                .arg(&qs)
-                .arg("-basedir")
-                .arg(&dir)
-                .args(["-window", "-width", "640", "-height", "480", "-nosound", "+map", name])
-                .output()
-                .expect("run quakespasm under xvfb-run");
-            let log = format!("{}{}", String::from_utf8_lossy(&run_qs.stdout), String::from_utf8_lossy(&run_qs.stderr));
-            std::fs::write(dir.join(format!("{name}.log")), &log).unwrap();
-            // The engine names its screenshot (spasmNNNN.png, the first free number) and writes
-            // it in its user folder (~/.quakespasm/id1, from the password database) or the game
-            // folder.
-            let file = log.lines().find_map(|l| l.strip_prefix("Wrote ")).map(str::trim).unwrap_or("");
-            let user_home = Command::new("sh").args(["-c", "getent passwd $(id -u) | cut -d: -f6"]).output().ok();
-            let user_home =
-                user_home.map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default();
-            let shot = [PathBuf::from(&user_home).join(".quakespasm/id1").join(file), id1.join(file)]
-                .into_iter()
-                .find(|p| !file.is_empty() && p.is_file());
-            match shot {
-                Some(shot) => break (run_qs, shot),
-                None if attempt < 3 => start_hangs.push(name),
-                None => panic!("{name}: no screenshot in {attempt} runs (last exit {:?}):\n{log}", run_qs.status),
-            }
-        };
-        if !run_qs.status.success() {
+        let Shot { path: shot, exited } = client_shot(&qs, &dir, &id1, name, name, &mut start_hangs);
+        if !exited {
             exit_hangs.push(name);
         }
         let theirs = image::open(&shot).unwrap().to_rgb8();
@@ -636,9 +660,6 @@ fn quakespasm_draws_our_bsp_as_we_do() {
         );
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
         let flat = image::open(&flat_path).unwrap().to_rgb8();
-        std::fs::rename(&shot, dir.join(format!("{name}-quakespasm.png")))
-            .or_else(|_| std::fs::copy(&shot, dir.join(format!("{name}-quakespasm.png"))).map(|_| ()))
-            .unwrap();
         let (score, sky) = agreement(&theirs, &ours, &flat);
         scores.push((score, format!("{name}: {score:.3} ({:.0} % sky left out)", sky * 100.0)));
     }
@@ -650,4 +671,88 @@ fn quakespasm_draws_our_bsp_as_we_do() {
     let median = scores[scores.len() / 2].0;
     assert!(scores[0].0 >= 0.60, "the worst map agrees on {:.3} of its pixels: {table:?}", scores[0].0);
     assert!(median >= 0.85, "median agreement {median:.3}: {table:?}");
+}
+
+/// Mean of the largest channel over the pixels that are not sky (as [`agreement`] counts them).
+fn brightness(a: &image::RgbImage, flat: &image::RgbImage) -> f64 {
+    let sky = sightline::materials::SKY_COLOUR;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (p, f) in a.pixels().zip(flat.pixels()) {
+        if f.0 != sky {
+            sum += f64::from(*p.0.iter().max().unwrap());
+            n += 1;
+        }
+    }
+    sum / n.max(1) as f64
+}
+
+/// Our light against the reference light tool's, both drawn by the engine (issue 31 §3):
+/// ericw-tools' BSP of a shared map (its own qbsp, vis and light, with its `.lit`) and ours
+/// (`mapc build --light full`), the same start view in quakespasm's client, the share of pixels
+/// whose largest channel differs by at most 24 (sky left out, as above). Both pictures come
+/// from one engine with one setting, so what differs is the light (and where the two compilers
+/// cut faces, which moves nothing on screen but the light's sampling). The floor is low: this is
+/// a measure, reported per map in docs/quake-engines.md; the floor catches a lightmap written
+/// in the wrong place or at the wrong brightness (a luxel window off by one, or no light at all,
+/// falls far below it).
+#[test]
+fn quakespasm_draws_ericw_tools_light_and_ours_alike() {
+    let Some(maps) = shared_maps() else { return };
+    require_program("xvfb-run", "xvfb");
+    let shared = maps[0].parent().unwrap().parent().unwrap();
+    let (textures, ericw) = (shared.join("textures"), shared.join("ericw-bsp"));
+    let dir = scratch("quakespasm-ericw-light");
+    let id1 = game_dir(&dir);
+    client_files(&id1, &textures.join("palette.lmp"));
+    let qs = require_program("quakespasm", "quakespasm");
+    let mut rows: Vec<(f64, String)> = Vec::new();
+    let mut start_hangs: Vec<&str> = Vec::new();
+    let t = textures.to_str().unwrap();
+    for name in ["lq_start", "lq_e0m1", "lq_lqdm13", "lq_e1m5", "id_e1m1", "id_dm3"] {
+        let map = maps.iter().find(|m| m.file_stem().unwrap() == name).unwrap();
+        let ours = id1.join("maps").join(format!("{name}.bsp"));
+        build_bsp(map, &ours, &["--light", "full", "--wad-path", t]);
+        let theirs = id1.join("maps").join(format!("{name}_ericw.bsp"));
+        std::fs::copy(ericw.join(format!("{name}.bsp")), &theirs).unwrap();
+        let lit = ericw.join(format!("{name}.lit"));
+        if lit.is_file() {
+            std::fs::copy(&lit, theirs.with_extension("lit")).unwrap();
+        }
+        let _ = std::fs::remove_file(id1.join("progs.dat"));
+        compile_progs(
+            &id1,
+            &format!(
+                "{}\nvoid() probes = {{}};\nfloat() rendering = {{ return 1; }};\n",
+                spawn_functions(&[&ours, &theirs])
+            ),
+        );
+        let a = client_shot(&qs, &dir, &id1, name, name, &mut start_hangs);
+        let b = client_shot(&qs, &dir, &id1, &format!("{name}_ericw"), name, &mut start_hangs);
+        let (a, b) = (image::open(&a.path).unwrap().to_rgb8(), image::open(&b.path).unwrap().to_rgb8());
+        let flat_path = dir.join(format!("{name}-flat.png"));
+        let out = run(
+            "vischeck",
+            &["render", ours.to_str().unwrap(), "--light", "flat", "--camera", "start", "--size", "640x480", "-o"]
+                .into_iter()
+                .chain([flat_path.to_str().unwrap()])
+                .collect::<Vec<_>>(),
+        );
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let flat = image::open(&flat_path).unwrap().to_rgb8();
+        let (score, sky) = agreement(&a, &b, &flat);
+        let (ba, bb) = (brightness(&a, &flat), brightness(&b, &flat));
+        rows.push((
+            score,
+            format!(
+                "{name}: {score:.3} (ours {ba:.1}, ericw-tools {bb:.1} mean level; {:.0} % sky left out)",
+                sky * 100.0
+            ),
+        ));
+    }
+    let table: Vec<String> = rows.iter().map(|(_, r)| r.clone()).collect();
+    eprintln!("quakespasm: our light against ericw-tools' (share within 24 levels):\n  {}", table.join("\n  "));
+    eprintln!("engine runs killed with no screenshot and tried again: {start_hangs:?}");
+    for (score, row) in &rows {
+        assert!(*score >= 0.40, "{row}");
+    }
 }

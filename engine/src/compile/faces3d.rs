@@ -40,17 +40,20 @@ fn open_rank(c: Contents) -> Option<u8> {
 }
 
 /// The material and visibility of the brush side on plane `want` (pointing out of the brush)
-/// among the brushes `list`, preferring a brush whose bounds hold `at` (the portal's centre): a
-/// solid leaf of the rebuilt tree may hold several brushes with sides on one plane (two rooms'
-/// ceilings), and the face takes the side it lies on.
+/// among the brushes `list` (in map order), preferring a brush whose bounds hold `at` (the
+/// portal's centre): a solid leaf of the rebuilt tree may hold several brushes with sides on one
+/// plane (two rooms' ceilings), and the face takes the side it lies on. Where two brushes' sides
+/// both hold it, the later brush's side gives the face, as in qbsp's clipping order (a face
+/// exactly on a plane stays inside unless a later brush overdraws it).
 fn side_material(brushes: &[Brush], list: &[u32], want: u32, at: glam::DVec3) -> Option<(u32, bool)> {
     let side = |b: u32| {
         brushes[b as usize].sides.iter().find(|s| s.original && s.plane == want).map(|s| (s.material, s.visible))
     };
     list.iter()
+        .rev()
         .filter(|&&b| brushes[b as usize].bounds.expanded(0.01).contains(at))
         .find_map(|&b| side(b))
-        .or_else(|| list.iter().find_map(|&b| side(b)))
+        .or_else(|| list.iter().rev().find_map(|&b| side(b)))
 }
 
 /// The brush sides that border open space: `(brush, plane)` for every brush side lying on a

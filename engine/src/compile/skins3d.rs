@@ -45,8 +45,9 @@ pub(crate) fn build(map: &Map3D, lb: &mut LevelBuilder) -> SkinStats {
     let mut axes: HashMap<(String, PlaneKey), TexAxes> = HashMap::new();
     for b in &map.brushes {
         for s in &b.sides {
+            // The later brush's side gives a face on a shared plane (qbsp's order), and so its axes.
             if let Some(a) = s.axes {
-                axes.entry((s.material.to_ascii_uppercase(), plane_key(s.plane.normal, s.plane.dist))).or_insert(a);
+                axes.insert((s.material.to_ascii_uppercase(), plane_key(s.plane.normal, s.plane.dist)), a);
             }
         }
     }

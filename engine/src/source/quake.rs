@@ -2,7 +2,8 @@
 //!
 //! Entities: the world and `func_group` are structural; `func_detail` and `func_detail_wall`
 //! are detail (they do not split the visibility tree; as in ericw-tools `func_detail` does not
-//! seal and `func_detail_wall` does); other brush entities
+//! seal and `func_detail_wall` does); so are liquids (they do not split clusters) and brushes
+//! with Quake 2's detail contents flag (which, as `func_detail`, do not seal); other brush entities
 //! (`func_door`, `func_wall`, `func_plat`, `func_button`, `trigger_*`, ...) keep their brushes,
 //! marked as not sealing: the compiler makes each such entity a brush model of its own
 //! (`compile::models`); `func_illusionary`, `func_detail_illusionary` and
@@ -121,6 +122,12 @@ impl Cursor<'_> {
     }
 
     fn number(&mut self, element: &str) -> Result<f64, SourceError> {
+        self.number_of(element, None)
+    }
+
+    /// A number; `texture` says it is one of a side's texture numbers (offset, rotation, scale),
+    /// which an error names so, not as a coordinate.
+    fn number_of(&mut self, element: &str, texture: Option<&str>) -> Result<f64, SourceError> {
         let loc = {
             self.skip_trivia();
             (self.line, self.col)
@@ -130,6 +137,15 @@ impl Cursor<'_> {
             location: Box::new(Location::file(self.path).at(loc.0, loc.1).element(element.to_string())),
             kind: Invalid::Syntax(format!("expected a number, found {w:?}")),
         })?;
+        if let Some(tex) = texture.filter(|_| !v.is_finite() || v.abs() > super::map3d::MAX_COORDINATE) {
+            return Err(SourceError::Invalid {
+                location: Box::new(Location::file(self.path).at(loc.0, loc.1).element(element.to_string())),
+                kind: Invalid::Syntax(format!(
+                    "the texture offset, rotation or scale {w} of {tex} is not a finite number within ±{:e}",
+                    super::map3d::MAX_COORDINATE
+                )),
+            });
+        }
         if !v.is_finite() || v.abs() > super::map3d::MAX_COORDINATE {
             return Err(SourceError::Invalid {
                 location: Box::new(Location::file(self.path).at(loc.0, loc.1).element(element.to_string())),
@@ -146,6 +162,9 @@ impl Cursor<'_> {
         Ok(p)
     }
 }
+
+/// Quake 2's `CONTENTS_DETAIL`, on a side's contents integer.
+const Q2_CONTENTS_DETAIL: i64 = 0x0800_0000;
 
 /// How an entity's brushes are kept: `(detail, seals, model)`.
 fn entity_role(classname: &str) -> (bool, bool, bool) {
@@ -218,7 +237,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         c.expect(b'{', &ename)?;
         let mut keys = BTreeMap::new();
         // Per brush: where it starts, and its sides (three points, texture name, where).
-        type RawSide = (DVec3, DVec3, DVec3, String, Location, Option<RawAxes>);
+        type RawSide = (DVec3, DVec3, DVec3, String, Location, Option<RawAxes>, bool);
         let mut raw_brushes: Vec<(Location, Vec<RawSide>)> = Vec::new();
         loop {
             match c.peek() {
@@ -263,13 +282,13 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                                             c.bump();
                                             let mut v = [0.0; 4];
                                             for x in &mut v {
-                                                *x = c.number(&bname)?;
+                                                *x = c.number_of(&bname, Some(&tex))?;
                                             }
                                             c.expect(b']', &bname)?;
                                             brackets.push(v);
                                         }
                                         Some(x) if x == b'-' || x == b'+' || x == b'.' || x.is_ascii_digit() => {
-                                            numbers.push(c.number(&bname)?);
+                                            numbers.push(c.number_of(&bname, Some(&tex))?);
                                         }
                                         _ => break,
                                     }
@@ -283,6 +302,7 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                                 } else {
                                     None
                                 };
+                                let given = axes.is_some();
                                 let axes = axes.filter(|a| match a {
                                     RawAxes::Valve(u, v, _) => {
                                         u.iter().chain(v).all(|x| x.is_finite() && x.abs() < 1e9)
@@ -291,7 +311,24 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                                         s.iter().chain(k).all(|x| x.abs() < 1e9) && r.abs() < 1e9
                                     }
                                 });
-                                faces.push((p0, p1, p2, tex, floc, axes));
+                                if axes.is_none() {
+                                    // In the mapper's terms: the numbers after the texture name.
+                                    let why = if given { "out of range or not finite" } else { "missing" };
+                                    warnings.push(Warning {
+                                        location: floc.clone(),
+                                        message: format!(
+                                            "the texture offset, rotation and scale of {tex} are {why}; it is aligned as \"0 0 0 1 1\" would align it"
+                                        ),
+                                    });
+                                }
+                                // Quake 2's three integers after the axes: contents, surface
+                                // flags, value. Only the contents' detail bit means anything to
+                                // a Quake 1 compile (ericw-tools honours it as func_detail).
+                                let extra = if brackets.len() == 2 { 3 } else { 5 };
+                                let q2_detail = numbers
+                                    .get(extra)
+                                    .is_some_and(|&c| c.is_finite() && (c as i64) & Q2_CONTENTS_DETAIL != 0);
+                                faces.push((p0, p1, p2, tex, floc, axes, q2_detail));
                             }
                             Some(x) => {
                                 return Err(
@@ -344,7 +381,8 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
         for (bloc, faces) in raw_brushes {
             let mut sides = Vec::with_capacity(faces.len());
             let mut roles = Vec::with_capacity(faces.len());
-            for (p0, p1, p2, tex, floc, raw_axes) in faces {
+            let q2_detail = faces.iter().any(|f| f.6);
+            for (p0, p1, p2, tex, floc, raw_axes, _) in faces {
                 let Some(plane) = plane_from_points(p0, p1, p2) else {
                     warnings.push(Warning {
                         location: floc,
@@ -406,6 +444,11 @@ pub fn parse(text: &str, path: &Path) -> Result<(Map3D, Vec<Warning>), SourceErr
                     ),
                 });
             }
+            // Detail for visibility: a detail entity's brushes, a brush with Quake 2's detail
+            // flag (which, as func_detail, does not seal), and liquids (ericw-tools' qbsp does
+            // not let water split clusters: the PVS sees through it either way).
+            let liquid = matches!(contents, BrushContents::Water | BrushContents::Slime | BrushContents::Lava);
+            let (detail, seals) = (detail || q2_detail || liquid, seals && !q2_detail);
             map.brushes.push(BrushDef { sides, contents, detail, seals, model, entity: e, location: bloc });
         }
         if let Some(o) = brush_origin {
