@@ -26,18 +26,24 @@ pub(crate) struct PlaneSet {
 }
 
 impl PlaneSet {
-    fn key(p: &Plane, dn: [i64; 3], dd: i64) -> (i64, i64, i64, i64) {
+    fn key(p: &Plane, d: [f64; 4]) -> (i64, i64, i64, i64) {
         let q = |v: f64, s: f64| (v * s).floor() as i64;
-        (q(p.normal.x, 100.0) + dn[0], q(p.normal.y, 100.0) + dn[1], q(p.normal.z, 100.0) + dn[2], q(p.dist, 1.0) + dd)
+        (q(p.normal.x + d[0], 100.0), q(p.normal.y + d[1], 100.0), q(p.normal.z + d[2], 100.0), q(p.dist + d[3], 1.0))
     }
 
     /// The id of `p` (added, with its flip, if new).
     pub(crate) fn find(&mut self, p: Plane) -> u32 {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    for dd in -1..=1 {
-                        if let Some(list) = self.lookup.get(&Self::key(&p, [dx, dy, dz], dd)) {
+        // A plane within the epsilons lies in `p`'s cell or, when `p` is that close to a cell's
+        // edge, in the neighbour across it: only those cells are looked in.
+        let (lo, hi) = (
+            Self::key(&p, [-NORMAL_EPSILON, -NORMAL_EPSILON, -NORMAL_EPSILON, -DIST_EPSILON]),
+            Self::key(&p, [NORMAL_EPSILON, NORMAL_EPSILON, NORMAL_EPSILON, DIST_EPSILON]),
+        );
+        for x in lo.0..=hi.0 {
+            for y in lo.1..=hi.1 {
+                for z in lo.2..=hi.2 {
+                    for d in lo.3..=hi.3 {
+                        if let Some(list) = self.lookup.get(&(x, y, z, d)) {
                             for &id in list {
                                 let q = &self.planes[id as usize];
                                 if (q.normal - p.normal).length() < NORMAL_EPSILON
@@ -54,9 +60,9 @@ impl PlaneSet {
         let id = self.planes.len() as u32;
         self.planes.push(p);
         self.planes.push(p.flipped());
-        self.lookup.entry(Self::key(&p, [0; 3], 0)).or_default().push(id);
+        self.lookup.entry(Self::key(&p, [0.0; 4])).or_default().push(id);
         let f = p.flipped();
-        self.lookup.entry(Self::key(&f, [0; 3], 0)).or_default().push(id + 1);
+        self.lookup.entry(Self::key(&f, [0.0; 4])).or_default().push(id + 1);
         id
     }
 
@@ -152,26 +158,26 @@ impl Brush {
     /// Split by plane `id` of `planes` into the parts in front and behind. The new sides on the
     /// plane are marked tested and invisible; sides already on it are marked tested.
     #[must_use]
-    pub(crate) fn split(&self, planes: &PlaneSet, id: u32) -> (Option<Brush>, Option<Brush>) {
+    pub(crate) fn split(self, planes: &PlaneSet, id: u32) -> (Option<Brush>, Option<Brush>) {
         let plane = *planes.get(id);
-        let (mut front, mut back) = (self.clone(), self.clone());
-        front.sides.clear();
-        back.sides.clear();
-        for s in &self.sides {
-            let (f, b) = s.winding.split(&plane);
-            if let Some(f) = f {
-                front.sides.push(BrushSide { winding: f, ..s.clone() });
-            }
-            if let Some(b) = b {
-                back.sides.push(BrushSide { winding: b, ..s.clone() });
-            }
-        }
         // The cap: the plane's square clipped inside every side of the brush.
         let extent = self.bounds.size().max_element() * 2.0 + 64.0;
         let mut cap = Some(centred_base(&plane, extent, self.bounds.center()));
         for s in &self.sides {
             let Some(w) = cap else { break };
             cap = w.clip_front(&planes.get(s.plane).flipped());
+        }
+        let part = || Brush { sides: Vec::with_capacity(self.sides.len() + 1), ..self };
+        let (mut front, mut back) = (part(), part());
+        for s in self.sides {
+            let (f, b) = s.winding.split_owned(&plane);
+            let side = |winding| BrushSide { winding, plane: s.plane, ..s };
+            if let Some(f) = f {
+                front.sides.push(side(f));
+            }
+            if let Some(b) = b {
+                back.sides.push(side(b));
+            }
         }
         let cap = cap.filter(|w| w.area() > PLANE_EPSILON);
         let mut out = [None, None];

@@ -37,6 +37,7 @@
 use std::collections::HashMap;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::brushes::{Brush as TreeBrush, BrushSide, PlaneSet};
 use super::bsp3d::{self, TreeChild};
@@ -434,27 +435,37 @@ fn solids_tree(solids: &[(Vec<Plane>, BrushContents)]) -> (bsp3d::Tree, PlaneSet
     (tree, set)
 }
 
-/// Append a solids tree as clip nodes; returns the head (a clip node, or contents when the tree
-/// is one leaf). Space the outside reaches (through the tree's portals, from beyond the solids'
-/// box) is solid, as qbsp fills each hull's outside; then every node whose two sides hold the
-/// same contents is one leaf of those contents. Nodes are written children first.
-fn emit_clip(
-    tree: &bsp3d::Tree,
-    set: &PlaneSet,
-    fill: Option<&crate::source::map3d::Map3D>,
-    planes: &mut Planes,
-    out: &mut Vec<ClipNode>,
-) -> i32 {
+/// A clip hull's tree of solids and which of its leaves are solid: the solids' own leaves and
+/// the space the outside reaches (through the tree's portals, from beyond the solids' box), as
+/// qbsp fills each hull's outside.
+struct HullTree {
+    tree: bsp3d::Tree,
+    set: PlaneSet,
+    solid: Vec<bool>,
+}
+
+/// Build a hull's tree (the part of a hull that runs in parallel with the others).
+fn hull_tree(solids: &[(Vec<Plane>, BrushContents)], fill: Option<&crate::source::map3d::Map3D>) -> HullTree {
+    let (tree, set) = solids_tree(solids);
     let mut solid: Vec<bool> = tree.leaves.iter().map(|l| l.contents != Contents::Empty).collect();
     if let Some(entities) = fill.filter(|_| !tree.nodes.is_empty()) {
-        let (portals, _) = super::portals3d::make_portals(tree, set);
+        let (portals, _) = super::portals3d::make_portals(&tree, &set);
         // A hull that leaks (an entity the hull's box cannot reach from inside) keeps its tree.
-        if let (Ok(outside), _) = super::outside::flood(tree, set, &portals, entities) {
+        if let (Ok(outside), _) = super::outside::flood(&tree, &set, &portals, entities) {
             for (s, o) in solid.iter_mut().zip(outside) {
                 *s |= o;
             }
         }
     }
+    HullTree { tree, set, solid }
+}
+
+/// Append a hull's tree as clip nodes; returns the head (a clip node, or contents when the tree
+/// is one leaf). Every node whose two sides hold the same contents is one leaf of those
+/// contents. Nodes are written in pre-order.
+fn emit_clip(hull: &HullTree, planes: &mut Planes, out: &mut Vec<ClipNode>) -> i32 {
+    let HullTree { tree, set, solid } = hull;
+    let solid = &solid[..];
     fn leaf_code(solid: &[bool], l: u32) -> i32 {
         if solid[l as usize] {
             contents::SOLID
@@ -501,8 +512,8 @@ fn emit_clip(
         }
     }
     let mut memo = vec![0i32; tree.nodes.len()];
-    collapse(tree.root, tree, &solid, &mut memo);
-    emit(tree.root, tree, &solid, &memo, set, planes, out)
+    collapse(tree.root, tree, solid, &mut memo);
+    emit(tree.root, tree, solid, &memo, set, planes, out)
 }
 
 fn bounds_f32(b: &Aabb) -> ([f32; 3], [f32; 3]) {
@@ -842,12 +853,46 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
         entities: level.entities.iter().take(1).cloned().collect(),
         ..Default::default()
     };
+    // Every hull's tree is independent of the others: the world's two and each model's three are
+    // built in parallel, then written in order (so the bytes do not depend on the threads).
+    let world_hulls: Vec<HullTree> = (0..2)
+        .into_par_iter()
+        .map(|h| hull_tree(&world_solids(Some(h), 0, level.world_brushes(), DVec3::ZERO), Some(&entities)))
+        .collect();
+    let model_solids = |m: &crate::level::Model| {
+        let offset = m.origin;
+        let local_box = Aabb::new(m.bounds.min - offset, m.bounds.max - offset);
+        let mut solids = world_solids(None, m.first_brush as usize, m.brush_count as usize, offset);
+        if solids.is_empty() && !m.bounds.is_empty() {
+            solids.push((box_planes(&local_box), BrushContents::Solid));
+        }
+        // Hull 0 holds no clip brushes (they stop boxes, not points), as qbsp's.
+        let clip: Vec<bool> = level.brushes[m.first_brush as usize..(m.first_brush + m.brush_count) as usize]
+            .iter()
+            .filter(|b| b.contents.blocks_movement())
+            .map(|b| b.contents == Contents::Clip)
+            .chain(std::iter::repeat(false))
+            .take(solids.len())
+            .collect();
+        let hull0: Vec<(Vec<Plane>, BrushContents)> =
+            solids.iter().zip(&clip).filter(|(_, &c)| !c).map(|(s, _)| s.clone()).collect();
+        (solids, hull0)
+    };
+    let model_hulls: Vec<[HullTree; 3]> = level
+        .models
+        .par_iter()
+        .map(|m| {
+            let (solids, hull0) = model_solids(m);
+            let boxed = |h: usize| -> Vec<(Vec<Plane>, BrushContents)> {
+                solids.iter().map(|(p, c)| (expand(p, HULLS[h].0, HULLS[h].1), *c)).collect()
+            };
+            [hull_tree(&hull0, None), hull_tree(&boxed(0), None), hull_tree(&boxed(1), None)]
+        })
+        .collect();
     let mut world_heads = [0i32; 2];
     for (h, head) in world_heads.iter_mut().enumerate() {
-        let solids = world_solids(Some(h), 0, level.world_brushes(), DVec3::ZERO);
-        let (tree, set) = solids_tree(&solids);
         let before = clipnodes.len();
-        *head = emit_clip(&tree, &set, Some(&entities), &mut planes, &mut clipnodes);
+        *head = emit_clip(&world_hulls[h], &mut planes, &mut clipnodes);
         stats.clipnodes[h] += clipnodes.len() - before;
     }
 
@@ -864,25 +909,10 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
     });
 
     // Brush models: hull 0 from their collision brushes (or box), their faces on its nodes.
-    for m in &level.models {
+    for (m, hulls) in level.models.iter().zip(&model_hulls) {
         let offset = m.origin;
-        let solids = world_solids(None, m.first_brush as usize, m.brush_count as usize, offset);
         let local_box = Aabb::new(m.bounds.min - offset, m.bounds.max - offset);
-        let mut solids = solids;
-        if solids.is_empty() && !m.bounds.is_empty() {
-            solids.push((box_planes(&local_box), BrushContents::Solid));
-        }
-        // Hull 0 holds no clip brushes (they stop boxes, not points), as qbsp's.
-        let clip: Vec<bool> = level.brushes[m.first_brush as usize..(m.first_brush + m.brush_count) as usize]
-            .iter()
-            .filter(|b| b.contents.blocks_movement())
-            .map(|b| b.contents == Contents::Clip)
-            .chain(std::iter::repeat(false))
-            .take(solids.len())
-            .collect();
-        let hull0: Vec<(Vec<Plane>, BrushContents)> =
-            solids.iter().zip(&clip).filter(|(_, &c)| !c).map(|(s, _)| s.clone()).collect();
-        let (tree, set) = solids_tree(&hull0);
+        let (tree, set) = (&hulls[0].tree, &hulls[0].set);
         // Hull 0: nodes and leaves.
         let first_node = nodes.len() as u32;
         fn walk0(
@@ -957,7 +987,7 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
                 first_node
             }
             r => {
-                let _ = walk0(r, &tree, &set, &mut planes, &mut nodes, &mut leafs, mbounds);
+                let _ = walk0(r, tree, set, &mut planes, &mut nodes, &mut leafs, mbounds);
                 first_node
             }
         };
@@ -989,11 +1019,8 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
         // Clip hulls.
         let mut heads = [0i32; 2];
         for (h, head) in heads.iter_mut().enumerate() {
-            let s: Vec<(Vec<Plane>, BrushContents)> =
-                solids.iter().map(|(p, c)| (expand(p, HULLS[h].0, HULLS[h].1), *c)).collect();
-            let (tree, set) = solids_tree(&s);
             let before = clipnodes.len();
-            *head = emit_clip(&tree, &set, None, &mut planes, &mut clipnodes);
+            *head = emit_clip(&hulls[h + 1], &mut planes, &mut clipnodes);
             stats.clipnodes[h] += clipnodes.len() - before;
         }
         let (mins, maxs) = bounds_f32(&local_box);

@@ -106,19 +106,38 @@ impl Winding {
     #[must_use]
     pub fn split(&self, plane: &Plane) -> (Option<Winding>, Option<Winding>) {
         let n = self.points.len();
-        let dists: Vec<f64> = self.points.iter().map(|&p| plane.distance(p)).collect();
-        let sides: Vec<Side> = dists.iter().map(|&d| classify(d)).collect();
-        if !sides.contains(&Side::Back) {
+        // Distances on the stack for the usual small polygon (this is the compiler's hottest
+        // loop: every brush split splits every side).
+        let mut buf = [0.0f64; 32];
+        let mut heap = Vec::new();
+        let dists: &mut [f64] = if n <= buf.len() {
+            &mut buf[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
+        let (mut any_front, mut any_back) = (false, false);
+        for (d, &p) in dists.iter_mut().zip(&self.points) {
+            *d = plane.distance(p);
+            match classify(*d) {
+                Side::Front => any_front = true,
+                Side::Back => any_back = true,
+                _ => {}
+            }
+        }
+        if !any_back {
             return (Some(self.clone()), None);
         }
-        if !sides.contains(&Side::Front) {
+        if !any_front {
             return (None, Some(self.clone()));
         }
+        let side = |i: usize| classify(dists[i]);
         let mut front = Vec::with_capacity(n + 2);
         let mut back = Vec::with_capacity(n + 2);
         for i in 0..n {
             let p = self.points[i];
-            match sides[i] {
+            let here = side(i);
+            match here {
                 Side::On => {
                     front.push(p);
                     back.push(p);
@@ -129,8 +148,8 @@ impl Winding {
                 Side::Spanning => unreachable!(),
             }
             let j = (i + 1) % n;
-            let next = sides[j];
-            if next == Side::On || next == sides[i] {
+            let next = side(j);
+            if next == Side::On || next == here {
                 continue;
             }
             let mid = intersect_canonical(p, self.points[j], dists[i], dists[j], plane);
@@ -142,10 +161,44 @@ impl Winding {
         (f, b)
     }
 
-    /// Keep the part in front of the plane (points within the epsilon are kept).
+    /// [`Self::split`], moving the winding to its side when the plane does not cross it (no
+    /// copy: brush splits send most sides whole to one part).
     #[must_use]
-    pub fn clip_front(&self, plane: &Plane) -> Option<Winding> {
-        self.split(plane).0
+    pub fn split_owned(self, plane: &Plane) -> (Option<Winding>, Option<Winding>) {
+        match self.one_side(plane) {
+            Some(Side::Front) => (Some(self), None),
+            Some(_) => (None, Some(self)),
+            None => self.split(plane),
+        }
+    }
+
+    /// Keep the part in front of the plane (points within the epsilon are kept); the winding is
+    /// moved, not copied, when the plane leaves it whole.
+    #[must_use]
+    pub fn clip_front(self, plane: &Plane) -> Option<Winding> {
+        match self.one_side(plane) {
+            Some(Side::Front) => Some(self),
+            Some(_) => None,
+            None => self.split(plane).0,
+        }
+    }
+
+    /// `Front` when no point is behind the plane (beyond the epsilon), `Back` when none is in
+    /// front, `None` when it crosses.
+    fn one_side(&self, plane: &Plane) -> Option<Side> {
+        let (mut front, mut back) = (false, false);
+        for &p in &self.points {
+            match classify(plane.distance(p)) {
+                Side::Front => front = true,
+                Side::Back => back = true,
+                _ => {}
+            }
+        }
+        match (front, back) {
+            (_, false) => Some(Side::Front),
+            (false, true) => Some(Side::Back),
+            (true, true) => None,
+        }
     }
 
     /// The same polygon facing the other way.
