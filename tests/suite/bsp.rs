@@ -112,14 +112,23 @@ fn broken_bsps_are_refused_with_the_lump_named() {
         // Face 0's plane number (a short) past the planes.
         ("index", patched(&good, faces_at, &((planes_len / 20) as i16).to_le_bytes()), "face 0: plane"),
         ("empty", Vec::new(), "shorter than the 124-byte header"),
+        // Clip node 0 (the world's hull 1 head) made its own front child: a trace would never end.
+        ("loop", patched(&good, lump(9).0 + 4, &0i16.to_le_bytes()), "clipnode 0: is its own descendant"),
     ];
     let dir = scratch("broken-bsps");
     for (name, bytes, want) in cases {
         let path = dir.join(format!("{name}.bsp"));
         std::fs::write(&path, &bytes).unwrap();
-        let out = run("mapc", &["info", path.to_str().unwrap()]);
+        // `mapc info` reads the lumps; the hulls are walked when the BSP becomes a level.
+        let png = dir.join(format!("{name}.png"));
+        let out = if name == "loop" {
+            run("vischeck", &["render", path.to_str().unwrap(), "-o", png.to_str().unwrap()])
+        } else {
+            run("mapc", &["info", path.to_str().unwrap()])
+        };
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert!(!png.exists(), "{name}: an image was written");
         assert!(err.contains(want) && err.contains(&path.display().to_string()), "{name}: {err}");
         assert!(!err.contains("panicked"), "{name}: {err}");
     }
@@ -212,21 +221,23 @@ fn ericw_tools_bsps_are_levels_whose_pvs_holds_and_whose_exact_methods_agree() {
     }
 }
 
-/// `walk` takes a BSP: it opens at the map's player start, inside the map, and flies (noclip,
-/// said on stderr) because a BSP's clip hulls are not read yet.
+/// `walk` takes a BSP: it opens at the map's player start, inside the map, and stands on its
+/// floor, colliding through the BSP's clip hulls (ericw-tools' BSP has no brushes of ours).
 #[test]
-fn walk_opens_a_bsp_at_its_start_in_noclip() {
+fn walk_opens_a_bsp_at_its_start_and_stands_on_its_clip_hulls() {
     let Some(bsps) = ericw_bsps() else { return };
     let bsp = bsps.iter().find(|p| p.ends_with("lq_start.bsp")).unwrap();
-    let out = run("walk", &[bsp.to_str().unwrap(), "--headless", "--frames", "5", "--size", "320x200"]);
+    let out = run("walk", &[bsp.to_str().unwrap(), "--headless", "--frames", "30", "--size", "320x200"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("no collision brushes") && err.contains("noclip is on"), "{err}");
+    assert!(!err.contains("noclip is on"), "{err}");
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!((v["inside_map"].as_bool(), v["noclip"].as_bool()), (Some(true), Some(true)), "{v}");
-    // lq_start's info_player_start is at (-1152 -672 8): the eye 22 above it.
+    assert_eq!((v["inside_map"].as_bool(), v["noclip"].as_bool()), (Some(true), Some(false)), "{v}");
+    // lq_start's info_player_start is at (-1152 -672 8): the eye 22 above it, where it stays
+    // (standing on the floor 24 below the origin, as Quake's player does).
     let eye: Vec<f64> = v["eye"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     assert!((eye[0] + 1152.0).abs() < 1e-6 && (eye[1] + 672.0).abs() < 1e-6, "{eye:?}");
+    assert!((eye[2] - 30.0).abs() < 0.5, "the player did not stay on the floor: eye {eye:?}");
 }
 
 /// `mapc vis X.bsp -o OUT.lvl` runs our full vis on another compiler's tree (portals made from
@@ -397,4 +408,100 @@ fn info_counts(path: &Path) -> serde_json::Value {
         m.insert(l["lump"].as_str().unwrap().to_string(), l["count"].clone());
     }
     serde_json::Value::Object(m)
+}
+
+/// A BSP read back collides through its clip hulls (it has no brushes) as our level does
+/// through its brushes: seeded moves of the player's box (hull 1) and of a shambler's (hull 2)
+/// on our BSP of each map, held to the same moves on our level. Both stop 1/32 unit short of
+/// what they hit, so the ends must agree within 1/32 unit (plus rounding) along the surface's
+/// normal, and both start in solid or neither. Where they may differ is where hull 1's bevels
+/// cut a corner a brush's box test also cuts, by rounding: at most 2 moves of 400 (none did
+/// when this was written: 3,200 of 3,200 agree).
+#[test]
+fn a_bsps_clip_hulls_collide_as_our_brushes_do() {
+    use sightline::collide::{BoxShape, BspTracer, LevelTracer, Tracer};
+    use sightline::compile::to_bsp::{level_to_bsp, ExportOptions};
+    use sightline::glam::DVec3;
+    let Some(maps) = shared_maps() else { return };
+    let import = sightline::source::ImportOptions::default();
+    let dir = scratch("bsp-hulls");
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for name in ["lq_start", "id_e1m1", "id_dm3", "lq_e0m1"] {
+        let path = maps.iter().find(|m| m.file_stem().unwrap() == name).unwrap();
+        let (source, warnings) = sightline::source::load(path, None, &import).unwrap();
+        let options = sightline::compile::CompileOptions {
+            vis: sightline::vis::VisMode::Fast,
+            light: sightline::compile::light::LightOptions::NONE,
+            ..Default::default()
+        };
+        let (level, _) = sightline::compile::compile(&source, path, &options, warnings).unwrap();
+        let export = level_to_bsp(&level, &ExportOptions::default()).unwrap();
+        let bsp_path = dir.join(format!("{name}.bsp"));
+        let version = export.bsp.version;
+        std::fs::write(&bsp_path, sightline::bspfile::write(&export.bsp, version).unwrap()).unwrap();
+        let (back, _) =
+            sightline::load_level(&bsp_path, None, &import, &Default::default(), &sightline::compile::Quiet).unwrap();
+        assert!(back.brushes.is_empty() && back.clip_hulls.is_some(), "{name}: read back with brushes or no hulls");
+        let mut ours = BspTracer::new(&level);
+        let mut theirs = LevelTracer::new(&back);
+        assert!(matches!(theirs, LevelTracer::Hulls(_)), "{name}: the BSP does not collide through its hulls");
+        let mut seed = 0x4855_4c4c_u64 ^ name.len() as u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let b = level.bounds;
+        let boxes = [
+            ("hull 1", BoxShape::new(DVec3::new(-16.0, -16.0, -24.0), DVec3::new(16.0, 16.0, 32.0))),
+            ("hull 2", BoxShape::new(DVec3::new(-32.0, -32.0, -24.0), DVec3::new(32.0, 32.0, 64.0))),
+        ];
+        for (label, shape) in boxes {
+            let (mut agree, mut moves, mut worst) = (0usize, 0usize, Vec::new());
+            let mut tries = 0;
+            while moves < 400 && tries < 200_000 {
+                tries += 1;
+                let p = DVec3::new(
+                    b.min.x + (b.max.x - b.min.x) * next(),
+                    b.min.y + (b.max.y - b.min.y) * next(),
+                    b.min.z + (b.max.z - b.min.z) * next(),
+                );
+                if !level.leaves[level.point_leaf(p) as usize].contents.is_open() {
+                    continue;
+                }
+                // Half the moves straight down (landing on floors), half anywhere.
+                let q = if moves % 2 == 0 {
+                    p - DVec3::Z * 256.0
+                } else {
+                    let d = DVec3::new(next() - 0.5, next() - 0.5, next() - 0.5).normalize_or_zero();
+                    p + d * (64.0 + 960.0 * next())
+                };
+                let (a, t) = (ours.trace(p, q, &shape), theirs.trace(p, q, &shape));
+                if a.start_solid && t.start_solid {
+                    continue; // both inside a wall: nothing to compare
+                }
+                moves += 1;
+                let ok = if a.start_solid != t.start_solid {
+                    false
+                } else if a.fraction >= 1.0 || t.fraction >= 1.0 {
+                    // Both get there, or the one that stops does so within rounding of the end.
+                    (a.fraction >= 1.0) == (t.fraction >= 1.0) || a.end.distance(t.end) <= 1.0 / 16.0
+                } else {
+                    let n = if a.normal == DVec3::ZERO { t.normal } else { a.normal };
+                    (a.end - t.end).dot(n).abs() <= 1.0 / 32.0 + 0.01
+                };
+                if ok {
+                    agree += 1;
+                } else if worst.len() < 4 {
+                    worst.push(format!("{p} -> {q}: brushes {a:?}, hulls {t:?}"));
+                }
+            }
+            report.push(format!("{name} {label}: {agree}/{moves}"));
+            if moves < 400 || agree + 2 < moves {
+                failures.push(format!("{name} {label}: {agree}/{moves} moves agree: {worst:?}"));
+            }
+        }
+    }
+    eprintln!("clip hulls against our brushes (moves that agree):\n  {}", report.join("\n  "));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

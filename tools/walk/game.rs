@@ -1,7 +1,7 @@
 //! What `walk` simulates and draws, with or without a window: the player (engine movement and
 //! collision), fixed-tick time, view settings and the HUD.
 
-use sightline::collide::{BspTracer, MoveInput, Player, PlayerConfig};
+use sightline::collide::{LevelTracer, MoveInput, Player, PlayerConfig};
 use sightline::glam::DVec3;
 use sightline::render::overlay::{draw_text, shade_rect, text_width};
 use sightline::render::{
@@ -91,7 +91,7 @@ impl Game {
         let ps = scene.level.player_start;
         let feet = ps.eye - DVec3::Z * cfg.eye_height;
         let (mut player, moved) = {
-            let mut tracer = BspTracer::new(&scene.level);
+            let mut tracer = LevelTracer::new(&scene.level);
             Player::spawn(&mut tracer, &cfg, feet, ps.yaw)
         };
         if moved > 1.0 {
@@ -138,7 +138,7 @@ impl Game {
             let dt = (1.0 + f64::from(u8::from(self.held.run))) / self.tick_rate;
             self.turn(yaw * KEY_TURN_RATE * dt, pitch * KEY_LOOK_RATE * dt);
         }
-        let mut tracer = BspTracer::new(&self.scene.level);
+        let mut tracer = LevelTracer::new(&self.scene.level);
         self.player.tick(&mut tracer, &self.cfg, &input, 1.0 / self.tick_rate);
         self.ticks += 1;
         if !self.player.noclip && self.inside_map(self.player.position) {
@@ -182,7 +182,7 @@ impl Game {
             // Leaving noclip inside a wall: step out to the nearest free space. Outside the map
             // (in the void, with nothing to stand on or fall to) or too deep in solid for that:
             // back to the last place inside it.
-            let mut tracer = BspTracer::new(&self.scene.level);
+            let mut tracer = LevelTracer::new(&self.scene.level);
             let (p, moved) = Player::spawn(&mut tracer, &self.cfg, self.player.position, self.player.yaw);
             if !self.inside_map(p.position) {
                 self.player.position = self.last_inside;

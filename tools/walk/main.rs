@@ -89,11 +89,11 @@ fn main() -> ExitCode {
         // Things are drawn as sprites where the level has them, else as boxes (O toggles boxes).
         let sprites = level.surfaces.as_ref().is_some_and(|s| !s.sprites.is_empty());
         let options = cli.look.apply(RenderOptions { objects: !sprites, ..RenderOptions::default() });
-        // A level without collision brushes (a Quake BSP: its clip hulls are not read yet) would
+        // A level with nothing to collide with (neither brushes nor a BSP's clip hulls) would
         // drop the player through the floor: fly instead, and say why.
-        let no_collision = level.brushes.is_empty() && !level.faces.is_empty();
+        let no_collision = !sightline::collide::LevelTracer::has_collision(&level) && !level.faces.is_empty();
         if no_collision && !cli.noclip {
-            eprintln!("walk: {name} has no collision brushes (a BSP's clip hulls are not read yet): noclip is on");
+            eprintln!("walk: {name} has no collision brushes or clip hulls: noclip is on");
         }
         let scene = Scene::new(level);
         let tick_rate = script.as_ref().map_or(cli.tick_rate, |s| s.tick_rate);

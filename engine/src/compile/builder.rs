@@ -228,6 +228,7 @@ impl LevelBuilder {
             light_grid: None,
             entities: self.entities,
             models: self.models,
+            clip_hulls: None,
         }
     }
 

@@ -18,8 +18,8 @@
 //!
 //! Read so far: the world's geometry, contents, PVS, entities and player start, its textures
 //! (with the palette from `palette.lmp`), texture axes and lightmaps (RGB from a `.lit` beside
-//! it), and its brush models (drawn where their entities put them). Not yet: the clip hulls
-//! (the models are not solid, and collision has no brushes).
+//! it), its brush models (drawn where their entities put them) and its clip hulls, which the
+//! level collides with (see [`crate::collide::hull`]: a BSP has no brushes).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -33,6 +33,7 @@ use crate::diag::Location;
 use crate::geom::Winding;
 use crate::geom::{Aabb, Plane};
 use crate::level::entities::Entity;
+use crate::level::hulls::ClipHulls;
 use crate::level::io::LoadError;
 use crate::level::pvs::{Pvs, VisMode};
 use crate::level::{
@@ -293,6 +294,7 @@ pub fn level_from_bsp_with(bsp: &Bsp, path: &Path, palette_dirs: &[std::path::Pa
         None => PlayerStart { eye: level.bounds.center(), yaw: 0.0 },
     };
     read_models(bsp, &mut level, &mut face_source, &mut materials);
+    level.clip_hulls = Some(read_hulls(bsp, &level)?);
     if level.faces.len() == face_source.len() {
         read_surfaces(bsp, path, palette_dirs, &mut level, &face_source);
     }
@@ -327,7 +329,7 @@ fn material_for(level: &mut Level, materials: &mut HashMap<String, u32>, tex_nam
 
 /// The brush models (models 1… of the BSP) as the level's, each owned by the entity whose
 /// `model` key names it: its faces moved to where the entity's `origin` puts them, drawn (a
-/// trigger's are not). They are not solid here: the BSP's clip hulls are not read yet.
+/// trigger's are not), solid unless a trigger or illusionary (their hulls: [`read_hulls`]).
 fn read_models(bsp: &Bsp, level: &mut Level, face_source: &mut Vec<u32>, materials: &mut HashMap<String, u32>) {
     let mut owner: HashMap<usize, usize> = HashMap::new();
     for (i, e) in level.entities.iter().enumerate() {
@@ -340,7 +342,12 @@ fn read_models(bsp: &Bsp, level: &mut Level, face_source: &mut Vec<u32>, materia
         let Some(&entity) = owner.get(&k) else { continue };
         let e = &level.entities[entity];
         let origin = e.origin.unwrap_or(DVec3::ZERO);
-        let drawn = !e.classname.starts_with("trigger_");
+        // As the compiler has them (see `models`): not spawned at normal skill, a trigger, or
+        // illusionary, a model is not solid; only the first two are not drawn.
+        let spawnflags = e.key("spawnflags").and_then(|s| s.trim().parse::<f64>().ok()).map_or(0, |f| f as u32);
+        let absent = spawnflags & super::models::NOT_IN_NORMAL_SKILL != 0;
+        let drawn = !absent && !e.classname.starts_with("trigger_");
+        let solid = drawn && !super::models::is_illusionary(&e.classname);
         let first_face = level.faces.len() as u32;
         let mut bounds = Aabb::EMPTY;
         for fi in m.first_face..m.first_face + m.num_faces {
@@ -396,9 +403,103 @@ fn read_models(bsp: &Bsp, level: &mut Level, face_source: &mut Vec<u32>, materia
             bounds,
             origin,
             drawn,
-            solid: false,
+            solid,
         });
     }
+}
+
+/// The clip hulls of the world and of each solid brush model, for collision: the clip nodes as
+/// they are, then hull 0 made from the tree's nodes (a leaf becomes its contents), as the
+/// engines make it. A hull whose nodes loop is refused (a trace through it would never end).
+fn read_hulls(bsp: &Bsp, level: &Level) -> Result<ClipHulls, LoadError> {
+    use crate::level::hulls::{HullModel, HullNode};
+    let planes: Vec<Plane> = level.planes[..bsp.planes.len()].to_vec();
+    let n_clip = bsp.clipnodes.len();
+    let mut nodes: Vec<HullNode> =
+        bsp.clipnodes.iter().map(|c| HullNode { plane: c.plane, children: c.children }).collect();
+    for n in &bsp.nodes {
+        let mut children = [0i32; 2];
+        for (k, c) in n.children.iter().enumerate() {
+            children[k] = match *c {
+                Child::Node(j) => (n_clip + j as usize) as i32,
+                Child::Leaf(l) => {
+                    let contents = bsp.leafs[l as usize].contents;
+                    if contents >= 0 {
+                        return Err(bad(
+                            "leaf",
+                            l as usize,
+                            format!("contents {contents} is not a Quake contents code"),
+                        ));
+                    }
+                    contents
+                }
+            };
+        }
+        nodes.push(HullNode { plane: n.plane, children });
+    }
+    // A BSP with no clip nodes (hulls 1 and 2 never built) collides boxes as points.
+    let heads = |m: &crate::bspfile::Model| {
+        let h0 = m.headnode[0] + n_clip as i32;
+        if n_clip == 0 {
+            [h0; 3]
+        } else {
+            [h0, m.headnode[1], m.headnode[2]]
+        }
+    };
+    let everywhere = Aabb::new(DVec3::splat(-1e9), DVec3::splat(1e9));
+    let mut models = vec![HullModel { heads: heads(&bsp.models[0]), origin: DVec3::ZERO, bounds: everywhere }];
+    for m in level.models.iter().filter(|m| m.solid) {
+        let e = &level.entities[m.entity as usize];
+        let Some(k) = e.key("model").and_then(|k| k.strip_prefix('*')).and_then(|k| k.parse::<usize>().ok()) else {
+            continue;
+        };
+        let bm = &bsp.models[k];
+        let bounds =
+            Aabb::new(DVec3::from(bm.mins.map(f64::from)) + m.origin, DVec3::from(bm.maxs.map(f64::from)) + m.origin);
+        models.push(HullModel { heads: heads(bm), origin: m.origin, bounds });
+    }
+    // Every node reachable from a head, depth first: one met again while still on the way down
+    // closes a loop. (0: not seen, 1: on the path, 2: done.)
+    let mut state = vec![0u8; nodes.len()];
+    for m in &models {
+        for &head in &m.heads {
+            if head < 0 || state[head as usize] == 2 {
+                continue;
+            }
+            // (node, how many of its children have been looked at)
+            let mut stack: Vec<(usize, usize)> = vec![(head as usize, 0)];
+            state[head as usize] = 1;
+            while let Some(top) = stack.last_mut() {
+                let (n, next) = *top;
+                if next == 2 {
+                    state[n] = 2;
+                    stack.pop();
+                    continue;
+                }
+                top.1 += 1;
+                let c = nodes[n].children[next];
+                if c < 0 {
+                    continue;
+                }
+                match state[c as usize] {
+                    0 => {
+                        state[c as usize] = 1;
+                        stack.push((c as usize, 0));
+                    }
+                    1 => {
+                        let (what, i) = if (c as usize) < n_clip {
+                            ("clipnode", c as usize)
+                        } else {
+                            ("node", c as usize - n_clip)
+                        };
+                        return Err(bad(what, i, "is its own descendant: the hull loops".into()));
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(ClipHulls { planes, nodes, models })
 }
 
 /// The BSP's textures, texinfo and light as the level's surfaces and lightmaps: each miptex's

@@ -31,14 +31,14 @@ pub(crate) struct ModelStats {
 }
 
 /// Quake's spawnflag for "not in skill 1" (`SPAWNFLAG_NOT_MEDIUM`).
-const NOT_IN_NORMAL_SKILL: u32 = 512;
+pub(crate) const NOT_IN_NORMAL_SKILL: u32 = 512;
 
 fn spawnflags(entity: &crate::source::map3d::Entity) -> u32 {
     entity.keys.get("spawnflags").and_then(|s| s.trim().parse::<f64>().ok()).map_or(0, |f| f as u32)
 }
 
 /// Is this a brush entity Quake draws but does not collide with?
-fn is_illusionary(classname: &str) -> bool {
+pub(crate) fn is_illusionary(classname: &str) -> bool {
     matches!(classname, "func_illusionary" | "func_detail_illusionary" | "func_illusionary_visblocker")
 }
 

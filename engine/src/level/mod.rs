@@ -15,6 +15,7 @@
 //!   into `leaves[0]`.
 
 pub mod entities;
+pub mod hulls;
 pub mod io;
 pub mod lightgrid;
 pub mod lightmap;
@@ -419,6 +420,9 @@ pub struct Level {
     pub entities: Vec<entities::Entity>,
     /// Brush models (see [`Model`]), in entity order.
     pub models: Vec<Model>,
+    /// A BSP's clip hulls, when the level was read from one (what it collides with: such a
+    /// level has no brushes). Not kept in a `.lvl` file, which holds the brushes instead.
+    pub clip_hulls: Option<hulls::ClipHulls>,
 }
 
 impl Level {
@@ -456,6 +460,7 @@ impl Level {
             light_grid: None,
             entities: Vec::new(),
             models: Vec::new(),
+            clip_hulls: None,
         }
     }
 
