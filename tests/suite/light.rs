@@ -106,12 +106,13 @@ fn a_lights_falloff_matches_its_formula_on_every_floor_luxel() {
         let mut checked = 0;
         for x in (-112..=112).step_by(16) {
             for y in (-112..=112).step_by(16) {
-                // Luxels are sampled 1 unit in front of their face; Quake's angle scale 0.5.
+                // Luxels are sampled 1 unit in front of their face; Quake's angle scale 0.5 and
+                // its `_range` 0.5 (the value halved before it is clamped, as id's light does).
                 let p = DVec3::new(f64::from(x), f64::from(y), 1.0);
                 let to = DVec3::new(0.0, 0.0, 64.0) - p;
                 let d = to.length();
                 let cos = to.z / d;
-                let want = (formula(value, d) * (0.5 + 0.5 * cos)).min(255.0);
+                let want = (0.5 * formula(value, d) * (0.5 + 0.5 * cos)).min(255.0);
                 let got = f64::from(luxel_at(&level, DVec3::new(p.x, p.y, 0.0), DVec3::Z));
                 assert!(
                     (got - want).abs() <= (want * 0.01).max(0.5),
@@ -122,6 +123,17 @@ fn a_lights_falloff_matches_its_formula_on_every_floor_luxel() {
         }
         assert_eq!(checked, 225);
     }
+    // `_range 1` doubles it (without moving where it fades out).
+    let room = room_at([-128, -128, 0], [128, 128, 128], "CEIL");
+    let under = |world: &str| {
+        let level = bake(&map(world, &room, &light([0.0, 0.0, 64.0], "\"light\" \"200\"\n")));
+        luxel_at(&level, DVec3::ZERO, DVec3::Z)
+    };
+    let (half, whole) = (under(""), under("\"_range\" \"1\"\n"));
+    assert!(
+        whole.abs_diff(137) <= 1 && half.abs_diff(69) <= 1,
+        "a light of 200 at 63 units gives 137 levels with `_range 1` and half that by default: {whole}, {half}"
+    );
 }
 
 #[test]
@@ -139,7 +151,7 @@ fn a_pillar_leaves_a_shadow_at_minlight_and_light_does_not_pass_a_1_unit_wall() 
     }
     // Beside the shadow the same wall is lit.
     let v = luxel_at(&level, DVec3::new(128.0, 96.0, 64.0), DVec3::NEG_X);
-    assert!(v > 100, "the lit luxel at (128, 96, 64) is only {v}");
+    assert!(v > 60, "the lit luxel at (128, 96, 64) is only {v}");
 
     // A 1-unit wall splits a room; a bright light 8 units from its west side.
     let mut brushes = room_at([-128, -128, 0], [128, 128, 128], "CEIL");
@@ -163,7 +175,7 @@ fn a_pillar_leaves_a_shadow_at_minlight_and_light_does_not_pass_a_1_unit_wall() 
         }
     }
     assert!(east > 100, "only {east} luxels east of the wall");
-    assert!(luxel_at(&level, DVec3::new(0.0, 0.0, 64.0), DVec3::NEG_X) > 200, "the lit side of the wall is dark");
+    assert!(luxel_at(&level, DVec3::new(0.0, 0.0, 64.0), DVec3::NEG_X) >= 140, "the lit side of the wall is dark");
 }
 
 #[test]
@@ -183,7 +195,8 @@ fn sunlight_reaches_only_faces_that_see_the_sky() {
     let text = map("\"_sunlight\" \"150\"\n", &brushes, &info_null([640.0, 0.0, 64.0]));
     let level = bake(&text);
     let under_sky = luxel_at(&level, DVec3::new(0.0, 0.0, 0.0), DVec3::Z);
-    assert_eq!(under_sky, 150, "the floor under the sky gets {under_sky}, not the sunlight");
+    // Half the sunlight: the value is scaled by `_range` (0.5) as a light's is.
+    assert_eq!(under_sky, 75, "the floor under the sky gets {under_sky}, not half the sunlight");
     let sealed = luxel_at(&level, DVec3::new(640.0, 0.0, 0.0), DVec3::Z);
     assert_eq!(sealed, 0, "the sealed room's floor gets {sealed} of sunlight");
     // Walls face sideways: the sun (straight down) does not light them.
@@ -223,13 +236,14 @@ fn the_light_grid_holds_the_light_arriving_at_props_split_into_ambient_and_direc
     let grid = level.light_grid.as_ref().expect("a level with props and lights has a light grid");
     assert!(grid.check().is_ok());
     // Between the sphere and the light: light from +x, about the light's value there (linear
-    // falloff: 300 − d) on a surface facing it, the minimum light around.
+    // falloff: (300 − d) · 0.5, the default `_range`) on a surface facing it, the minimum light
+    // around.
     for x in [80.0f32, 120.0] {
         let p = sightline::glam::Vec3::new(x, 0.0, 64.0);
         let g = grid.sample(p).expect("open corners");
         let along = g.directed.normalize().dot(sightline::glam::Vec3::X);
         assert!(along > 0.95, "at x {x} the light comes from {:?}", g.directed);
-        let want = 300.0 - (200.0 - x);
+        let want = 0.5 * (300.0 - (200.0 - x));
         let got = g.ambient + g.directed.length();
         assert!((got - want).abs() <= want * 0.25, "at x {x}: {got} light levels, the light gives {want}");
     }

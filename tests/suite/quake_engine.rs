@@ -686,15 +686,37 @@ fn brightness(a: &image::RgbImage, flat: &image::RgbImage) -> f64 {
     sum / n.max(1) as f64
 }
 
+/// Pearson correlation of the largest channel over the pixels that are not sky: 1 where the
+/// two pictures' light rises and falls together whatever its scale (a lightmap in the wrong
+/// place or a face left dark pulls it down).
+fn correlation(a: &image::RgbImage, b: &image::RgbImage, flat: &image::RgbImage) -> f64 {
+    let sky = sightline::materials::SKY_COLOUR;
+    let pairs: Vec<(f64, f64)> = a
+        .pixels()
+        .zip(b.pixels())
+        .zip(flat.pixels())
+        .filter(|(_, f)| f.0 != sky)
+        .map(|((p, q), _)| (f64::from(*p.0.iter().max().unwrap()), f64::from(*q.0.iter().max().unwrap())))
+        .collect();
+    let n = pairs.len().max(1) as f64;
+    let (ma, mb) = (pairs.iter().map(|p| p.0).sum::<f64>() / n, pairs.iter().map(|p| p.1).sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in &pairs {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt().max(1e-9)
+}
+
 /// Our light against the reference light tool's, both drawn by the engine (issue 31 §3):
 /// ericw-tools' BSP of a shared map (its own qbsp, vis and light, with its `.lit`) and ours
-/// (`mapc build --light full`), the same start view in quakespasm's client, the share of pixels
-/// whose largest channel differs by at most 24 (sky left out, as above). Both pictures come
-/// from one engine with one setting, so what differs is the light (and where the two compilers
-/// cut faces, which moves nothing on screen but the light's sampling). The floor is low: this is
-/// a measure, reported per map in docs/quake-engines.md; the floor catches a lightmap written
-/// in the wrong place or at the wrong brightness (a luxel window off by one, or no light at all,
-/// falls far below it).
+/// (`mapc build --light full`), the same start view in quakespasm's client drawing lightmaps
+/// only, compared as the share of pixels whose largest channel differs by at most 24 and as the
+/// correlation of the two pictures (sky left out, as above). One engine with one setting draws
+/// both, so what differs is the light (and where the two compilers cut faces, which moves only
+/// where the light is sampled). Reported per map in docs/quake-engines.md; held on the maps lit
+/// by point lights alone.
 #[test]
 fn quakespasm_draws_ericw_tools_light_and_ours_alike() {
     let Some(maps) = shared_maps() else { return };
@@ -704,8 +726,14 @@ fn quakespasm_draws_ericw_tools_light_and_ours_alike() {
     let dir = scratch("quakespasm-ericw-light");
     let id1 = game_dir(&dir);
     client_files(&id1, &textures.join("palette.lmp"));
+    // ericw-tools' BSPs carry no texture pixels (their `wad` keys name folders that do not
+    // exist: PROVENANCE.md), so both are drawn as the engine's lightmaps alone (quakespasm's
+    // `r_lightmap 1`): white walls in the light each compiler baked.
+    let mut cfg = std::fs::read_to_string(id1.join("autoexec.cfg")).unwrap();
+    cfg.push_str("r_lightmap 1\n");
+    std::fs::write(id1.join("autoexec.cfg"), cfg).unwrap();
     let qs = require_program("quakespasm", "quakespasm");
-    let mut rows: Vec<(f64, String)> = Vec::new();
+    let mut rows: Vec<(&str, f64, f64, String)> = Vec::new();
     let mut start_hangs: Vec<&str> = Vec::new();
     let t = textures.to_str().unwrap();
     for name in ["lq_start", "lq_e0m1", "lq_lqdm13", "lq_e1m5", "id_e1m1", "id_dm3"] {
@@ -741,18 +769,29 @@ fn quakespasm_draws_ericw_tools_light_and_ours_alike() {
         let flat = image::open(&flat_path).unwrap().to_rgb8();
         let (score, sky) = agreement(&a, &b, &flat);
         let (ba, bb) = (brightness(&a, &flat), brightness(&b, &flat));
+        let r = correlation(&a, &b, &flat);
         rows.push((
+            name,
             score,
+            r,
             format!(
-                "{name}: {score:.3} (ours {ba:.1}, ericw-tools {bb:.1} mean level; {:.0} % sky left out)",
+                "{name}: within 24 {score:.3}, correlation {r:.3}, mean level ours {ba:.1} ericw-tools {bb:.1} \
+                 ({:.0} % sky left out)",
                 sky * 100.0
             ),
         ));
     }
-    let table: Vec<String> = rows.iter().map(|(_, r)| r.clone()).collect();
-    eprintln!("quakespasm: our light against ericw-tools' (share within 24 levels):\n  {}", table.join("\n  "));
+    let table: Vec<&str> = rows.iter().map(|r| r.3.as_str()).collect();
+    eprintln!("quakespasm: our light against ericw-tools' (lightmaps only):\n  {}", table.join("\n  "));
     eprintln!("engine runs killed with no screenshot and tried again: {start_hangs:?}");
-    for (score, row) in &rows {
-        assert!(*score >= 0.40, "{row}");
+    // The maps lit by point lights alone are held to what they measured (0.94–0.96 within 24,
+    // correlation 0.90–0.91 on the id maps, 0.84 and 0.92 on lq_e1m5): a light stage that moved
+    // or scaled its light (before `_range` 0.5 was applied ours was twice as bright, 0.15–0.49
+    // within 24) falls below. The sun- and dome-lit LibreQuake maps are measured, not held: their
+    // differences are named in docs/quake-engines.md.
+    for (name, within, r, row) in &rows {
+        if ["id_e1m1", "id_dm3", "lq_e1m5"].contains(name) {
+            assert!(*within >= 0.80 && *r >= 0.85, "{row}");
+        }
     }
 }

@@ -64,6 +64,10 @@ pub struct PointLight {
     pub anglescale: f64,
     /// Beyond this distance the light adds less than [`GATE`].
     pub range: f64,
+    /// The worldspawn's `_range` (id's and ericw-tools' `-range`, 0.5 by default): what the
+    /// falloff's value is multiplied by before it is clamped to a byte, so a `light 300` gives
+    /// 150 at its centre and fades over 300 units, as in Quake's own light tools.
+    pub scale: f64,
     /// The entity it came from.
     pub entity: usize,
 }
@@ -93,29 +97,33 @@ impl PointLight {
     #[must_use]
     pub fn value_at(&self, d: f64) -> f64 {
         let x = (d * self.wait).max(1.0);
-        match self.falloff {
-            Falloff::Linear => {
-                let v = self.light - d * self.wait;
-                if self.light >= 0.0 {
-                    v.max(0.0)
-                } else {
-                    v.min(0.0)
+        // A local minlight is a floor in light levels, not scaled.
+        let scale = if self.falloff == Falloff::LocalMin { 1.0 } else { self.scale };
+        scale
+            * match self.falloff {
+                Falloff::Linear => {
+                    let v = self.light - d * self.wait;
+                    if self.light >= 0.0 {
+                        v.max(0.0)
+                    } else {
+                        v.min(0.0)
+                    }
                 }
+                Falloff::Inverse => self.light / (x / LF_SCALE),
+                Falloff::InverseSquare => self.light / (x / LF_SCALE).powi(2),
+                Falloff::None | Falloff::LocalMin => self.light,
+                Falloff::InverseSquareOffset => self.light / ((d * self.wait + LF_SCALE) / LF_SCALE).powi(2),
             }
-            Falloff::Inverse => self.light / (x / LF_SCALE),
-            Falloff::InverseSquare => self.light / (x / LF_SCALE).powi(2),
-            Falloff::None | Falloff::LocalMin => self.light,
-            Falloff::InverseSquareOffset => self.light / ((d * self.wait + LF_SCALE) / LF_SCALE).powi(2),
-        }
     }
 
     fn range(&self) -> f64 {
         let l = self.light.abs();
+        let g = GATE / self.scale.max(1e-6);
         let w = self.wait.max(1e-6);
         match self.falloff {
             Falloff::Linear => l / w,
-            Falloff::Inverse => LF_SCALE * l / GATE / w,
-            Falloff::InverseSquare | Falloff::InverseSquareOffset => LF_SCALE * (l / GATE).sqrt() / w,
+            Falloff::Inverse => LF_SCALE * l / g / w,
+            Falloff::InverseSquare | Falloff::InverseSquareOffset => LF_SCALE * (l / g).sqrt() / w,
             Falloff::None | Falloff::LocalMin => f64::INFINITY,
         }
     }
@@ -233,17 +241,17 @@ pub fn read(entities: &[Entity], warnings: &mut Vec<Warning>) -> Lights {
     out.minlight = k.number(&["light", "_minlight"], 0.0).max(0.0);
     out.min_colour = k.colour(&["_minlight_color", "_mincolor"]);
     out.anglescale = k.number(&["_anglescale", "_anglesense"], 0.5).clamp(0.0, 1.0);
-    let range = k.number(&["_range"], 0.5) / 0.5;
+    let range = k.number(&["_range"], 0.5).max(0.0);
     let dist = k.number(&["_dist"], 1.0);
     let sunlight = k.number(&["_sunlight"], 0.0);
     if sunlight != 0.0 {
         let m = k.vector(&["_sunlight_mangle", "_sun_mangle"]).unwrap_or([0.0, -90.0, 0.0]);
         let colour = k.colour(&["_sunlight_color"]);
-        out.sun = Some(Sun { light: sunlight, dir: mangle_dir(m[0], m[1]), colour });
+        out.sun = Some(Sun { light: sunlight * range, dir: mangle_dir(m[0], m[1]), colour });
     }
     let dome = k.number(&["_sunlight2"], 0.0);
     if dome != 0.0 {
-        out.dome = Some((dome, k.colour(&["_sunlight2_color", "_sunlight_color2"])));
+        out.dome = Some((dome * range, k.colour(&["_sunlight2_color", "_sunlight_color2"])));
     }
     let targets: HashMap<&str, DVec3> =
         entities.iter().filter_map(|e| Some((e.keys.get("targetname")?.as_str(), e.origin?))).collect();
@@ -256,7 +264,7 @@ pub fn read(entities: &[Entity], warnings: &mut Vec<Warning>) -> Lights {
         if k.number(&["_nostaticlight"], 0.0) != 0.0 {
             continue;
         }
-        let light = k.number(&["light", "_light"], 300.0) * range;
+        let light = k.number(&["light", "_light"], 300.0);
         let wait = k.number(&["wait"], 1.0).max(0.0) * dist;
         let delay = k.number(&["delay"], 0.0);
         let falloff = Falloff::from_delay(delay as i64).unwrap_or_else(|| {
@@ -282,7 +290,18 @@ pub fn read(entities: &[Entity], warnings: &mut Vec<Warning>) -> Lights {
             let cos_inner = if soft > 0.0 { (soft / 2.0).to_radians().cos() } else { cos_outer };
             Spot { dir, cos_outer, cos_inner }
         });
-        let mut p = PointLight { origin, light, wait, falloff, colour, spot, anglescale, range: 0.0, entity: index };
+        let mut p = PointLight {
+            origin,
+            light,
+            wait,
+            falloff,
+            colour,
+            spot,
+            anglescale,
+            range: 0.0,
+            scale: range,
+            entity: index,
+        };
         p.range = p.range();
         if p.light != 0.0 {
             out.points.push(p);
@@ -305,6 +324,7 @@ mod tests {
             spot: None,
             anglescale: 0.5,
             range: 0.0,
+            scale: 1.0,
             entity: 1,
         }
     }
