@@ -16,6 +16,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
+mod common;
+use common::maps_dir;
+
 struct Args {
     maps: Option<PathBuf>,
     only: Vec<String>,
@@ -37,19 +40,6 @@ fn args() -> Args {
         }
     }
     a
-}
-
-fn maps_dir(given: Option<PathBuf>) -> PathBuf {
-    let candidates: Vec<PathBuf> = given
-        .into_iter()
-        .chain(std::env::var_os("SIGHTLINE_QUAKE_MAPS").map(PathBuf::from))
-        .chain(std::env::current_dir().unwrap().ancestors().skip(1).take(3).map(|a| a.join("shared/quake3d/maps")))
-        .collect();
-    candidates
-        .iter()
-        .find(|d| d.join("SHA256SUMS").is_file())
-        .cloned()
-        .unwrap_or_else(|| panic!("no shared Quake maps in {candidates:?}: pass --maps DIR"))
 }
 
 /// ericw-tools' elapsed seconds from a log holding qbsp's, vis's and light's output in turn:

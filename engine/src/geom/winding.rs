@@ -165,10 +165,10 @@ impl Winding {
     /// copy: brush splits send most sides whole to one part).
     #[must_use]
     pub fn split_owned(self, plane: &Plane) -> (Option<Winding>, Option<Winding>) {
-        match self.one_side(plane) {
-            Some(Side::Front) => (Some(self), None),
-            Some(_) => (None, Some(self)),
-            None => self.split(plane),
+        match self.classify(plane) {
+            Side::Front | Side::On => (Some(self), None),
+            Side::Back => (None, Some(self)),
+            Side::Spanning => self.split(plane),
         }
     }
 
@@ -176,28 +176,10 @@ impl Winding {
     /// moved, not copied, when the plane leaves it whole.
     #[must_use]
     pub fn clip_front(self, plane: &Plane) -> Option<Winding> {
-        match self.one_side(plane) {
-            Some(Side::Front) => Some(self),
-            Some(_) => None,
-            None => self.split(plane).0,
-        }
-    }
-
-    /// `Front` when no point is behind the plane (beyond the epsilon), `Back` when none is in
-    /// front, `None` when it crosses.
-    fn one_side(&self, plane: &Plane) -> Option<Side> {
-        let (mut front, mut back) = (false, false);
-        for &p in &self.points {
-            match classify(plane.distance(p)) {
-                Side::Front => front = true,
-                Side::Back => back = true,
-                _ => {}
-            }
-        }
-        match (front, back) {
-            (_, false) => Some(Side::Front),
-            (false, true) => Some(Side::Back),
-            (true, true) => None,
+        match self.classify(plane) {
+            Side::Front | Side::On => Some(self),
+            Side::Back => None,
+            Side::Spanning => self.split(plane).0,
         }
     }
 
