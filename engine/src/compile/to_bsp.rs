@@ -369,7 +369,13 @@ fn complete_animations(list: &mut Vec<Option<MipTex>>) -> usize {
 
 /// A brush made of `planes` (a convex solid: the back sides of every plane) for the tree
 /// builder, or `None` if it has no volume.
-fn tree_brush(planes: &[Plane], set: &mut PlaneSet, contents: BrushContents, original: u32) -> Option<TreeBrush> {
+fn tree_brush(
+    planes: &[Plane],
+    set: &mut PlaneSet,
+    contents: BrushContents,
+    original: u32,
+    exposed: Option<&[bool]>,
+) -> Option<TreeBrush> {
     let mut bounds = Aabb::EMPTY;
     let mut sides = Vec::with_capacity(planes.len());
     // A box around the brush to start each side's square from.
@@ -378,7 +384,7 @@ fn tree_brush(planes: &[Plane], set: &mut PlaneSet, contents: BrushContents, ori
         extent = extent.max(p.dist.abs());
     }
     let extent = extent * 2.0 + 1024.0;
-    for p in planes {
+    for (k, p) in planes.iter().enumerate() {
         let Some(w) = super::collision::face_winding(p, planes, extent, p.normal * p.dist) else { continue };
         for &q in &w.points {
             bounds.extend(q);
@@ -390,7 +396,7 @@ fn tree_brush(planes: &[Plane], set: &mut PlaneSet, contents: BrushContents, ori
             visible: false,
             tested: false,
             original: true,
-            exposed: true,
+            exposed: exposed.is_none_or(|e| e[k]),
         });
     }
     if sides.len() < 4 || bounds.is_empty() || bounds.size().min_element() <= PLANE_EPSILON * 4.0 {
@@ -426,13 +432,102 @@ fn expand(planes: &[Plane], mins: [f64; 3], maxs: [f64; 3]) -> Vec<Plane> {
         .collect()
 }
 
-/// A tree of convex solids: `(planes, contents)` each.
-fn solids_tree(solids: &[(Vec<Plane>, BrushContents)]) -> (bsp3d::Tree, PlaneSet) {
+/// A tree of convex solids: `(planes, contents)` each; with `exposed`, only the planes it marks
+/// (per solid, per plane) partition space.
+fn solids_tree(solids: &[(Vec<Plane>, BrushContents)], exposed: Option<&[Vec<bool>]>) -> (bsp3d::Tree, PlaneSet) {
     let mut set = PlaneSet::default();
-    let brushes: Vec<TreeBrush> =
-        solids.iter().enumerate().filter_map(|(i, (p, c))| tree_brush(p, &mut set, *c, i as u32)).collect();
+    let brushes: Vec<TreeBrush> = solids
+        .iter()
+        .enumerate()
+        .filter_map(|(i, (p, c))| tree_brush(p, &mut set, *c, i as u32, exposed.map(|e| &e[i][..])))
+        .collect();
     let (tree, _) = bsp3d::build_tree(&brushes, &set);
     (tree, set)
+}
+
+/// Which planes of each world collision brush (in `world_solids`' order) can bound the open
+/// space of a clip hull, so that only they partition the hull's tree (as the level's second
+/// build partitions by exposed sides only). A point on a hull's boundary is where the box
+/// touches a brush at a point beside open space, so the boundary lies on the expansion of a
+/// face that borders open space, or on a bevel of a brush that has one: a brush side is kept
+/// when a world face lies on its plane within its bounds, a bevel (a plane that touches the
+/// brush along an edge or at a corner) when its brush keeps a side, every plane of a clip brush
+/// (it has no faces). A region no kept plane crosses is all open or all in some solid, or lies
+/// in the void, which the outside fill makes solid anyway.
+fn exposed_planes(level: &Level) -> Vec<Vec<bool>> {
+    let key = |n: DVec3, d: f64| {
+        (
+            (n.x * 1000.0).round() as i64,
+            (n.y * 1000.0).round() as i64,
+            (n.z * 1000.0).round() as i64,
+            (d * 10.0).round() as i64,
+        )
+    };
+    type PlaneKey = (i64, i64, i64, i64);
+    let mut faces: HashMap<PlaneKey, Vec<(DVec3, f64, Aabb)>> = HashMap::new();
+    for f in &level.faces[..level.world_faces()] {
+        let p = level.planes[f.plane as usize];
+        let mut b = Aabb::EMPTY;
+        for q in level.face_points(f) {
+            b.extend(q);
+        }
+        faces.entry(key(p.normal, p.dist)).or_default().push((p.normal, p.dist, b));
+    }
+    let touches = |p: &Plane, bounds: &Aabb| -> bool {
+        let k = key(p.normal, p.dist);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    for dd in -1..=1 {
+                        let Some(list) = faces.get(&(k.0 + dx, k.1 + dy, k.2 + dz, k.3 + dd)) else { continue };
+                        if list.iter().any(|(n, d, b)| {
+                            (*n - p.normal).length() < 1e-3
+                                && (d - p.dist).abs() < 0.05
+                                && b.min.cmple(bounds.max + DVec3::splat(0.1)).all()
+                                && b.max.cmpge(bounds.min - DVec3::splat(0.1)).all()
+                        }) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    };
+    level.brushes[..level.world_brushes()]
+        .iter()
+        .filter(|b| b.contents.blocks_movement())
+        .map(|b| {
+            let planes = level.brush_plane_list(b);
+            if b.contents == Contents::Clip {
+                return vec![true; planes.len()];
+            }
+            let extent = planes.iter().fold(0.0f64, |e, p| e.max(p.dist.abs())) * 2.0 + 1024.0;
+            // A side: a plane whose face on the brush has area; the rest are bevels.
+            let faces: Vec<Option<crate::geom::Winding>> = planes
+                .iter()
+                .map(|p| {
+                    super::collision::face_winding(p, planes, extent, p.normal * p.dist).filter(|w| w.area() > 0.01)
+                })
+                .collect();
+            let kept: Vec<bool> =
+                planes.iter().zip(&faces).map(|(p, f)| f.is_some() && touches(p, &b.bounds)).collect();
+            // A bevel touches the brush along the edge (or at the corner) where some sides meet:
+            // it is kept when one of those sides is.
+            planes
+                .iter()
+                .zip(&faces)
+                .enumerate()
+                .map(|(k, (p, f))| {
+                    kept[k]
+                        || (f.is_none()
+                            && faces.iter().zip(&kept).any(|(g, &kg)| {
+                                kg && g.as_ref().is_some_and(|w| w.points.iter().any(|q| p.distance(*q).abs() < 0.01))
+                            }))
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// A clip hull's tree of solids and which of its leaves are solid: the solids' own leaves and
@@ -445,8 +540,12 @@ struct HullTree {
 }
 
 /// Build a hull's tree (the part of a hull that runs in parallel with the others).
-fn hull_tree(solids: &[(Vec<Plane>, BrushContents)], fill: Option<&crate::source::map3d::Map3D>) -> HullTree {
-    let (tree, set) = solids_tree(solids);
+fn hull_tree(
+    solids: &[(Vec<Plane>, BrushContents)],
+    exposed: Option<&[Vec<bool>]>,
+    fill: Option<&crate::source::map3d::Map3D>,
+) -> HullTree {
+    let (tree, set) = solids_tree(solids, exposed);
     let mut solid: Vec<bool> = tree.leaves.iter().map(|l| l.contents != Contents::Empty).collect();
     if let Some(entities) = fill.filter(|_| !tree.nodes.is_empty()) {
         let (portals, _) = super::portals3d::make_portals(&tree, &set);
@@ -855,9 +954,12 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
     };
     // Every hull's tree is independent of the others: the world's two and each model's three are
     // built in parallel, then written in order (so the bytes do not depend on the threads).
+    let exposed = exposed_planes(level);
     let world_hulls: Vec<HullTree> = (0..2)
         .into_par_iter()
-        .map(|h| hull_tree(&world_solids(Some(h), 0, level.world_brushes(), DVec3::ZERO), Some(&entities)))
+        .map(|h| {
+            hull_tree(&world_solids(Some(h), 0, level.world_brushes(), DVec3::ZERO), Some(&exposed), Some(&entities))
+        })
         .collect();
     let model_solids = |m: &crate::level::Model| {
         let offset = m.origin;
@@ -886,7 +988,7 @@ pub fn level_to_bsp(level: &Level, options: &ExportOptions) -> Result<Export, Ex
             let boxed = |h: usize| -> Vec<(Vec<Plane>, BrushContents)> {
                 solids.iter().map(|(p, c)| (expand(p, HULLS[h].0, HULLS[h].1), *c)).collect()
             };
-            [hull_tree(&hull0, None), hull_tree(&boxed(0), None), hull_tree(&boxed(1), None)]
+            [hull_tree(&hull0, None, None), hull_tree(&boxed(0), None, None), hull_tree(&boxed(1), None, None)]
         })
         .collect();
     let mut world_heads = [0i32; 2];
