@@ -97,6 +97,11 @@ impl Version {
 }
 
 /// Leaf and clip-hull contents.
+/// The boxes hulls 0, 1 and 2 are made for, `(mins, maxs)` about an entity's origin: a point,
+/// the player (32×32×56) and large monsters (64×64×88).
+pub const HULL_BOXES: [([f64; 3], [f64; 3]); 3] =
+    [([0.0; 3], [0.0; 3]), ([-16.0, -16.0, -24.0], [16.0, 16.0, 32.0]), ([-32.0, -32.0, -24.0], [32.0, 32.0, 64.0])];
+
 pub mod contents {
     pub const EMPTY: i32 = -1;
     pub const SOLID: i32 = -2;

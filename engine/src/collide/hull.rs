@@ -17,8 +17,9 @@
 use glam::DVec3;
 
 use super::trace::{BoxShape, Trace, Tracer};
+use crate::bspfile::{contents, HULL_BOXES};
 use crate::geom::Aabb;
-pub use crate::level::hulls::{ClipHulls, HullModel, HullNode, CONTENTS_EMPTY, CONTENTS_SKY, CONTENTS_SOLID};
+pub use crate::level::hulls::{ClipHulls, HullModel};
 
 /// How far short of a solid a hull trace stops (Quake's `DIST_EPSILON`).
 pub const HULL_EPSILON: f64 = 1.0 / 32.0;
@@ -34,11 +35,11 @@ pub fn hull_for(shape: &BoxShape) -> (usize, DVec3) {
     } else {
         2
     };
-    (h, shape.mins - DVec3::from(crate::level::hulls::HULL_BOXES[h].0))
+    (h, shape.mins - DVec3::from(HULL_BOXES[h].0))
 }
 
-fn blocks(contents: i32) -> bool {
-    contents == CONTENTS_SOLID || contents == CONTENTS_SKY
+fn blocks(c: i32) -> bool {
+    c == contents::SOLID || c == contents::SKY
 }
 
 /// Traces through [`ClipHulls`] (see the module).

@@ -342,12 +342,8 @@ fn read_models(bsp: &Bsp, level: &mut Level, face_source: &mut Vec<u32>, materia
         let Some(&entity) = owner.get(&k) else { continue };
         let e = &level.entities[entity];
         let origin = e.origin.unwrap_or(DVec3::ZERO);
-        // As the compiler has them (see `models`): not spawned at normal skill, a trigger, or
-        // illusionary, a model is not solid; only the first two are not drawn.
-        let spawnflags = e.key("spawnflags").and_then(|s| s.trim().parse::<f64>().ok()).map_or(0, |f| f as u32);
-        let absent = spawnflags & super::models::NOT_IN_NORMAL_SKILL != 0;
-        let drawn = !absent && !e.classname.starts_with("trigger_");
-        let solid = drawn && !super::models::is_illusionary(&e.classname);
+        // As the compiler has them.
+        let (drawn, solid) = super::models::presence(&e.classname, e.key("spawnflags"));
         let first_face = level.faces.len() as u32;
         let mut bounds = Aabb::EMPTY;
         for fi in m.first_face..m.first_face + m.num_faces {
@@ -412,11 +408,11 @@ fn read_models(bsp: &Bsp, level: &mut Level, face_source: &mut Vec<u32>, materia
 /// they are, then hull 0 made from the tree's nodes (a leaf becomes its contents), as the
 /// engines make it. A hull whose nodes loop is refused (a trace through it would never end).
 fn read_hulls(bsp: &Bsp, level: &Level) -> Result<ClipHulls, LoadError> {
-    use crate::level::hulls::{HullModel, HullNode};
+    use crate::bspfile::ClipNode;
+    use crate::level::hulls::HullModel;
     let planes: Vec<Plane> = level.planes[..bsp.planes.len()].to_vec();
     let n_clip = bsp.clipnodes.len();
-    let mut nodes: Vec<HullNode> =
-        bsp.clipnodes.iter().map(|c| HullNode { plane: c.plane, children: c.children }).collect();
+    let mut nodes: Vec<ClipNode> = bsp.clipnodes.clone();
     for n in &bsp.nodes {
         let mut children = [0i32; 2];
         for (k, c) in n.children.iter().enumerate() {
@@ -435,7 +431,7 @@ fn read_hulls(bsp: &Bsp, level: &Level) -> Result<ClipHulls, LoadError> {
                 }
             };
         }
-        nodes.push(HullNode { plane: n.plane, children });
+        nodes.push(ClipNode { plane: n.plane, children });
     }
     // A BSP with no clip nodes (hulls 1 and 2 never built) collides boxes as points.
     let heads = |m: &crate::bspfile::Model| {

@@ -31,15 +31,21 @@ pub(crate) struct ModelStats {
 }
 
 /// Quake's spawnflag for "not in skill 1" (`SPAWNFLAG_NOT_MEDIUM`).
-pub(crate) const NOT_IN_NORMAL_SKILL: u32 = 512;
-
-fn spawnflags(entity: &crate::source::map3d::Entity) -> u32 {
-    entity.keys.get("spawnflags").and_then(|s| s.trim().parse::<f64>().ok()).map_or(0, |f| f as u32)
-}
+const NOT_IN_NORMAL_SKILL: u32 = 512;
 
 /// Is this a brush entity Quake draws but does not collide with?
-pub(crate) fn is_illusionary(classname: &str) -> bool {
+fn is_illusionary(classname: &str) -> bool {
     matches!(classname, "func_illusionary" | "func_detail_illusionary" | "func_illusionary_visblocker")
+}
+
+/// Whether a brush entity's model is `(drawn, solid)`, from its class and `spawnflags` key (the
+/// one rule for a compiled map and a read BSP). Not spawned in a normal-skill single-player game
+/// (Quake's default, skill 1): neither, as the engine removes it when the map loads; a trigger:
+/// neither; illusionary: drawn, not solid.
+pub(crate) fn presence(classname: &str, spawnflags: Option<&str>) -> (bool, bool) {
+    let flags = spawnflags.and_then(|s| s.trim().parse::<f64>().ok()).map_or(0, |f| f as u32);
+    let drawn = flags & NOT_IN_NORMAL_SKILL == 0 && !classname.starts_with("trigger_");
+    (drawn, drawn && !is_illusionary(classname))
 }
 
 /// Append every brush entity's model to `lb`: faces after the world's, collision brushes after
@@ -56,11 +62,7 @@ pub(crate) fn build(
     entities.dedup();
     for e in entities {
         let entity = &map.entities[e];
-        // Not spawned in a normal-skill single-player game (Quake's default, skill 1): kept, but
-        // neither drawn nor solid, as the engine removes it when the map loads.
-        let absent = spawnflags(entity) & NOT_IN_NORMAL_SKILL != 0;
-        let drawn = !absent && !entity.classname.starts_with("trigger_");
-        let solid = drawn && !is_illusionary(&entity.classname);
+        let (drawn, solid) = presence(&entity.classname, entity.keys.get("spawnflags").map(String::as_str));
         let own = Map3D {
             brushes: map.brushes.iter().filter(|b| b.entity == e && b.model).cloned().collect(),
             ..Map3D::default()

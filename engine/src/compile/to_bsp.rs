@@ -68,8 +68,7 @@ impl Default for ExportOptions {
     }
 }
 /// Quake's hulls 1 and 2: the player's box and the large monsters' (shamblers, fiends).
-pub const HULLS: [([f64; 3], [f64; 3]); 2] =
-    [([-16.0, -16.0, -24.0], [16.0, 16.0, 32.0]), ([-32.0, -32.0, -24.0], [32.0, 32.0, 64.0])];
+pub const HULLS: [([f64; 3], [f64; 3]); 2] = [bspfile::HULL_BOXES[1], bspfile::HULL_BOXES[2]];
 /// Texinfo flag: not lit, not subdivided (sky, liquids).
 const TEX_SPECIAL: u32 = 1;
 /// Side of a placeholder texture (a multiple of 16, as the engines require).

@@ -5,24 +5,8 @@
 
 use glam::DVec3;
 
+use crate::bspfile::ClipNode;
 use crate::geom::{Aabb, Plane};
-
-/// Quake's contents codes, as the hulls' leaves hold them.
-pub const CONTENTS_EMPTY: i32 = -1;
-pub const CONTENTS_SOLID: i32 = -2;
-pub const CONTENTS_SKY: i32 = -6;
-
-/// The boxes hulls 0, 1 and 2 are made for: `(mins, maxs)`.
-pub const HULL_BOXES: [([f64; 3], [f64; 3]); 3] =
-    [([0.0; 3], [0.0; 3]), ([-16.0, -16.0, -24.0], [16.0, 16.0, 32.0]), ([-32.0, -32.0, -24.0], [32.0, 32.0, 64.0])];
-
-/// A node of a hull: a plane and two children, each a node (≥ 0) or contents (< 0).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HullNode {
-    pub plane: u32,
-    /// Front, back.
-    pub children: [i32; 2],
-}
 
 /// The world's or a brush model's three hulls.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -39,7 +23,9 @@ pub struct HullModel {
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct ClipHulls {
     pub planes: Vec<Plane>,
-    pub nodes: Vec<HullNode>,
+    /// The file's clip nodes, then hull 0's nodes (children: a node, or Quake's contents codes,
+    /// `bspfile::contents`).
+    pub nodes: Vec<ClipNode>,
     pub models: Vec<HullModel>,
 }
 
